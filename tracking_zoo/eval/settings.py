@@ -1,0 +1,25 @@
+"""The ``eval`` block of an experiment config (validated against :class:`EvalConfig`)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+
+@dataclass
+class EvalConfig:
+    """Options of the tracking evaluation.
+
+    record: write ``recording.rrd`` (rerun) in the run folder.
+    record_points: points of the cloud kept per recorded frame (random subsample).
+    record_sequences: sequences recorded per split (the first ones); -1 = all.
+    bootstrap_samples: resamples of the 95% bootstrap interval of MGTA over sequences.
+    detection_cache: reuse / store detections under ``$TRACKING_ZOO_DATA/detections``.
+    revolution_steps: samples of a revolution symmetry when building the ground-truth set.
+    """
+
+    record: bool = True
+    record_points: int = 2000
+    record_sequences: int = 2
+    bootstrap_samples: int = 1000
+    detection_cache: bool = True
+    revolution_steps: int = 72
