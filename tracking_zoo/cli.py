@@ -1,0 +1,171 @@
+"""The ``tz`` command: plugins, run, sweep, data generate, train.
+
+Each command prints its main result (a folder or a file) as the last line of
+stdout. Bad input exits with status 2 and a one-paragraph message on stderr;
+``--debug`` adds the traceback.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+import traceback
+from collections.abc import Sequence
+from pathlib import Path
+
+from . import __version__, progress
+from .errors import ConfigError, TrackingZooError
+
+EXIT_USAGE = 2
+EXIT_INTERNAL = 1
+
+
+def _common(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--debug", action="store_true", default=argparse.SUPPRESS, help="show tracebacks on errors")
+    parser.add_argument("--quiet", "-q", action="store_true", default=argparse.SUPPRESS, help="no progress bars")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser of ``tz``."""
+    p = argparse.ArgumentParser(prog="tz", description="tracking-zoo: compare target-referenced grasp trackers.")
+    p.add_argument("--version", action="version", version=f"tracking-zoo {__version__}")
+    _common(p)
+    sub = p.add_subparsers(dest="command", metavar="COMMAND")
+    sub.required = True
+
+    sp = sub.add_parser("plugins", help="list every plugin by kind, and those that failed to load")
+    sp.add_argument("--json", action="store_true", help="print the listing as JSON")
+    _common(sp)
+
+    sp = sub.add_parser("run", help="run one experiment; prints the run folder")
+    sp.add_argument("config", help="experiment file, e.g. configs/experiment/quickstart.yaml")
+    sp.add_argument("overrides", nargs="*", metavar="key=value", help="config overrides, applied last")
+    _common(sp)
+
+    sp = sub.add_parser("sweep", help="run every variant of a sweep, then one table; prints the sweep folder")
+    sp.add_argument("sweep", help="sweep file, e.g. configs/sweep/quickstart.yaml")
+    sp.add_argument("overrides", nargs="*", metavar="key=value", help="overrides applied to every variant")
+    sp.add_argument("--resume", metavar="FOLDER", type=Path, help="finish an interrupted sweep in FOLDER")
+    _common(sp)
+
+    sp = sub.add_parser("data", help="benchmark data")
+    dsub = sp.add_subparsers(dest="data_command", metavar="ACTION")
+    dsub.required = True
+    gp = dsub.add_parser("generate", help="generate (or find cached) the config's splits; prints the data folder")
+    gp.add_argument("config", help="experiment or dataset file with a 'dataset' block and 'splits'")
+    gp.add_argument("overrides", nargs="*", metavar="key=value")
+    _common(gp)
+    _common(sp)
+
+    sp = sub.add_parser("train", help="train a detector or tracker; prints the checkpoint path")
+    sp.add_argument("kind", choices=["detector", "tracker"])
+    sp.add_argument("config", help="training file, e.g. configs/train/gnn.yaml")
+    sp.add_argument("overrides", nargs="*", metavar="key=value")
+    _common(sp)
+    return p
+
+
+def cmd_plugins(args: argparse.Namespace) -> int:
+    from . import registry
+
+    doc = registry.describe()
+    if args.json:
+        print(json.dumps(doc, indent=2))
+        return 0
+    for kind in registry.KINDS:
+        print(f"{kind}s:")
+        for item in doc[kind]:
+            print(f"  {item['name']:<14} {item['distribution']} {item['version']}")
+        if not doc[kind]:
+            print("  (none)")
+    if doc["failed"]:
+        print("failed:")
+        for f in doc["failed"]:
+            print(f"  {f['entry_point']} ({f['distribution']}): {f['error']}")
+    return 0
+
+
+def cmd_run(args: argparse.Namespace) -> int:
+    from .config import compose
+    from .experiment import execute
+    from .runs import RunDir
+
+    cfg = compose(args.config, args.overrides)
+    run_dir = RunDir.create(str(cfg.experiment))
+    progress.status(f"run folder: {run_dir.path}")
+    execute(cfg, run_dir)
+    print(run_dir.path)
+    return 0
+
+
+def cmd_sweep(args: argparse.Namespace) -> int:
+    from .eval.sweep import run_sweep
+
+    if args.resume is not None and not args.resume.is_dir():
+        raise ConfigError(f"--resume: no such sweep folder: {args.resume}")
+    folder = run_sweep(Path(args.sweep), list(args.overrides), args.resume)
+    print(folder)
+    return 0
+
+
+def cmd_data(args: argparse.Namespace) -> int:
+    from .config import build, compose
+
+    cfg = compose(args.config, args.overrides)
+    if "dataset" not in cfg:
+        raise ConfigError(f"{args.config}: no 'dataset' block to generate")
+    dataset = build("dataset", cfg.dataset)
+    splits = list(cfg.splits) or dataset.splits()
+    unknown = [s for s in splits if s not in dataset.splits()]
+    if unknown:
+        raise ConfigError(f"unknown split(s) {', '.join(unknown)} for dataset '{cfg.dataset.name}'; available: {', '.join(dataset.splits())}")
+    folders = [Path(dataset.prepare(s, progress=not progress.is_quiet())) for s in splits]
+    for split, folder in zip(splits, folders):
+        progress.status(f"{split}: {folder}")
+    print(folders[0] if len(folders) == 1 else Path(os.path.commonpath([str(f) for f in folders])))
+    return 0
+
+
+def cmd_train(args: argparse.Namespace) -> int:
+    from . import registry
+    from .config import compose
+
+    cfg = compose(args.config, args.overrides)
+    if args.kind not in cfg:
+        raise ConfigError(f"{args.config}: no '{args.kind}' block naming what to train")
+    cls = registry.get(args.kind, str(cfg[args.kind].name))
+    if not callable(getattr(cls, "train", None)):
+        raise ConfigError(f"{args.kind} '{cls.name}' cannot be trained (it has no train method)")
+    print(cls.train(cfg))
+    return 0
+
+
+COMMANDS = {"plugins": cmd_plugins, "run": cmd_run, "sweep": cmd_sweep, "data": cmd_data, "train": cmd_train}
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of ``tz``; returns the exit status."""
+    args = build_parser().parse_args(argv)
+    debug = getattr(args, "debug", False)
+    progress.set_quiet(getattr(args, "quiet", False))
+    try:
+        return COMMANDS[args.command](args)
+    except TrackingZooError as exc:
+        if debug:
+            traceback.print_exc()
+        print(f"tz {args.command}: error: {exc}", file=sys.stderr)
+        return EXIT_USAGE
+    except KeyboardInterrupt:
+        print(f"tz {args.command}: interrupted", file=sys.stderr)
+        return 130
+    except Exception as exc:  # a bug, not bad input
+        if debug:
+            traceback.print_exc()
+        print(f"tz {args.command}: internal error: {type(exc).__name__}: {exc} (run with --debug for the traceback)", file=sys.stderr)
+        return EXIT_INTERNAL
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,274 @@
+"""Experiment configs on OmegaConf: composition, overrides, validation.
+
+An experiment file may ``include`` other files (paths relative to itself);
+included files merge first, in order, then the file itself, then CLI
+``key=value`` overrides. The result is in struct mode: a misspelt key is an
+error naming the key, the file it came from and the closest valid key. Each
+plugin block (``dataset``, ``detector``, ``tracker``, ``executor``) is
+validated against its plugin's ``Config`` dataclass, and filled with its
+defaults, before anything heavy is built.
+
+When an override changes a plugin block's ``name``, the block restarts from
+``configs/<kind>/<name>.yaml`` (or just ``{name: ...}``) so that options of
+the previous plugin do not leak into the new one.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any
+
+from omegaconf import DictConfig, ListConfig, OmegaConf
+from omegaconf.errors import OmegaConfBaseException
+
+from . import registry
+from .errors import ConfigError, TrackingZooError, closest
+from .paths import project_root
+
+PLUGIN_KINDS = ("dataset", "detector", "tracker", "executor")
+MODES = ("tracking", "detector_eval", "executor")
+
+
+@dataclasses.dataclass
+class TopLevel:
+    """Top-level keys of an experiment (plugin, eval and train blocks are validated separately)."""
+
+    experiment: str = "experiment"
+    mode: str = "tracking"
+    seed: int = 0
+    splits: list[str] = dataclasses.field(default_factory=list)
+    device: str = "cpu"
+
+
+BLOCK_KEYS = PLUGIN_KINDS + ("eval", "train")
+TOP_KEYS = tuple(f.name for f in dataclasses.fields(TopLevel)) + BLOCK_KEYS
+COMMAND_LINE = "the command line"
+
+
+# -- loading files with provenance ------------------------------------------------
+def _flatten(node: Any, prefix: str = "") -> list[str]:
+    if isinstance(node, Mapping):
+        out = []
+        for k, v in node.items():
+            key = f"{prefix}.{k}" if prefix else str(k)
+            out.extend(_flatten(v, key) or [key])
+        return out
+    return []
+
+
+def _read_yaml(path: Path) -> dict:
+    if not path.is_file():
+        raise ConfigError(f"config file not found: {path}")
+    try:
+        data = OmegaConf.to_container(OmegaConf.load(path), resolve=False)
+    except Exception as exc:  # yaml syntax errors come in several types
+        raise ConfigError(f"{path}: not valid YAML ({exc})") from None
+    if data is None:
+        return {}
+    if not isinstance(data, dict):
+        raise ConfigError(f"{path}: expected a mapping at the top level, got {type(data).__name__}")
+    return data
+
+
+def load_file(path: str | Path, origins: dict[str, str] | None = None, _stack: tuple[Path, ...] = ()) -> DictConfig:
+    """Load one config file with its ``include`` list merged in; record each key's file in ``origins``."""
+    path = Path(path).resolve()
+    if path in _stack:
+        raise ConfigError(f"{path}: include cycle ({' -> '.join(str(p) for p in _stack + (path,))})")
+    origins = {} if origins is None else origins
+    data = _read_yaml(path)
+    includes = data.pop("include", []) or []
+    if isinstance(includes, str):
+        includes = [includes]
+    merged = OmegaConf.create({})
+    for inc in includes:
+        merged = OmegaConf.merge(merged, load_file(path.parent / inc, origins, _stack + (path,)))
+    for key in _flatten(data):
+        origins[key] = str(path)
+    return OmegaConf.merge(merged, OmegaConf.create(data))
+
+
+def _origin(origins: Mapping[str, str], key: str) -> str:
+    probe = key
+    while probe:
+        if probe in origins:
+            return origins[probe]
+        probe = probe.rpartition(".")[0]
+    return "the config"
+
+
+# -- overrides ----------------------------------------------------------------------
+def _plugin_defaults(kind: str, name: str, origins: dict[str, str]) -> DictConfig:
+    default = project_root() / "configs" / kind / f"{name}.yaml"
+    if default.is_file():
+        block = load_file(default, sub := {})
+        for k, v in sub.items():
+            origins[k] = v
+        if kind in block:
+            block = block[kind]
+        block = OmegaConf.merge(block, {"name": name})
+        return block
+    return OmegaConf.create({"name": name})
+
+
+def apply_overrides(cfg: DictConfig, overrides: list[str], origins: dict[str, str]) -> DictConfig:
+    """Apply ``key=value`` overrides; a changed plugin ``name`` restarts that block from its defaults."""
+    for item in overrides:
+        if "=" not in item:
+            raise ConfigError(f"override '{item}' is not of the form key=value")
+        key, _, value = item.partition("=")
+        key = key.strip()
+        if not key:
+            raise ConfigError(f"override '{item}' has an empty key")
+        parts = key.split(".")
+        if len(parts) == 2 and parts[0] in PLUGIN_KINDS and parts[1] == "name":
+            current = OmegaConf.select(cfg, key)
+            if current != value:
+                cfg[parts[0]] = _plugin_defaults(parts[0], value, origins)
+            continue
+        try:
+            parsed = OmegaConf.from_dotlist([f"{key}={value}"])
+        except OmegaConfBaseException as exc:
+            raise ConfigError(f"override '{item}': {exc}") from None
+        cfg = OmegaConf.merge(cfg, parsed)
+        origins[key] = COMMAND_LINE
+    return cfg
+
+
+# -- validation -----------------------------------------------------------------------
+def _schema_keys(schema: DictConfig, path: list[str]) -> list[str]:
+    node: Any = schema
+    for p in path:
+        try:
+            node = node[p]
+        except Exception:
+            return []
+    return list(node.keys()) if isinstance(node, DictConfig) else []
+
+
+def validate_block(kind: str, block: DictConfig | Mapping, schema_cls: type, origins: Mapping[str, str], label: str) -> DictConfig:
+    """Merge ``block`` into ``schema_cls``'s structured config; a clear ConfigError on a bad key or value."""
+    schema = OmegaConf.structured(schema_cls)
+    body = OmegaConf.create(OmegaConf.to_container(block, resolve=False) if isinstance(block, DictConfig) else dict(block))
+    body.pop("name", None)
+    try:
+        return OmegaConf.merge(schema, body)
+    except OmegaConfBaseException as exc:
+        rel = (getattr(exc, "full_key", None) or "").strip(".")
+        full = f"{kind}.{rel}" if rel else kind
+        where = _origin(origins, full)
+        msg = str(exc).splitlines()[0]
+        if "not in" in msg or "Key '" in msg and "not" in msg:
+            parts = rel.split(".")
+            candidates = _schema_keys(schema, parts[:-1])
+            best = closest(parts[-1], candidates)
+            hint = f" Did you mean '{'.'.join([kind] + parts[:-1] + [best])}'?" if best else ""
+            valid = ", ".join(candidates)
+            raise ConfigError(f"unknown key '{full}' (from {where}): {label} has no option '{parts[-1]}'.{hint} Valid keys: {valid}.") from None
+        raise ConfigError(f"invalid value for '{full}' (from {where}): {msg}") from None
+
+
+def _eval_schema() -> type | None:
+    try:
+        from .eval.settings import EvalConfig
+    except ImportError:
+        return None
+    return EvalConfig
+
+
+def validate(cfg: DictConfig, origins: Mapping[str, str]) -> DictConfig:
+    """Check top-level keys and every plugin block; return the config with all defaults filled in."""
+    for key in cfg.keys():
+        if key not in TOP_KEYS:
+            best = closest(str(key), TOP_KEYS)
+            hint = f" Did you mean '{best}'?" if best else ""
+            raise ConfigError(f"unknown key '{key}' (from {_origin(origins, str(key))}).{hint} Valid top-level keys: {', '.join(TOP_KEYS)}.")
+    top = {k: cfg[k] for k in cfg.keys() if k not in BLOCK_KEYS}
+    out = validate_block("top-level", top, TopLevel, origins, "an experiment")
+    out = OmegaConf.create(OmegaConf.to_container(out))
+    if "executor" in cfg and "mode" not in cfg:
+        out.mode = "executor"
+    if out.mode not in MODES:
+        raise ConfigError(f"invalid value for 'mode' (from {_origin(origins, 'mode')}): '{out.mode}'; one of {', '.join(MODES)}")
+    for kind in PLUGIN_KINDS:
+        if kind not in cfg:
+            continue
+        block = cfg[kind]
+        if not isinstance(block, DictConfig) or "name" not in block:
+            raise ConfigError(f"'{kind}' (from {_origin(origins, kind)}) must be a mapping with a 'name'")
+        name = str(block.name)
+        try:
+            cls = registry.get(kind, name)
+        except TrackingZooError as exc:
+            raise ConfigError(f"{kind}.name = '{name}' (from {_origin(origins, kind + '.name')}): {exc}") from None
+        merged = validate_block(kind, block, cls.Config, origins, f"{kind} '{name}'")
+        out[kind] = OmegaConf.merge({"name": name}, OmegaConf.to_container(merged))
+    if "eval" in cfg or (out.mode == "tracking" and _eval_schema() is not None):
+        schema = _eval_schema()
+        if schema is not None:
+            out["eval"] = OmegaConf.to_container(validate_block("eval", cfg.get("eval", {}) or {}, schema, origins, "the eval block"))
+        elif "eval" in cfg:
+            out["eval"] = cfg["eval"]
+    if "train" in cfg:
+        out["train"] = cfg["train"]  # validated by the trainable plugin's TrainConfig (tz train)
+    OmegaConf.set_struct(out, True)
+    return out
+
+
+def compose(path: str | Path, overrides: list[str] | None = None) -> DictConfig:
+    """Load an experiment file, apply overrides, validate; returns a resolved, struct-mode DictConfig."""
+    origins: dict[str, str] = {}
+    cfg = load_file(path, origins)
+    cfg = apply_overrides(cfg, list(overrides or []), origins)
+    try:
+        OmegaConf.resolve(cfg)
+    except OmegaConfBaseException as exc:
+        raise ConfigError(f"{path}: cannot resolve interpolation: {str(exc).splitlines()[0]}") from None
+    if "experiment" not in cfg:
+        cfg.experiment = Path(path).stem
+    return validate(cfg, origins)
+
+
+def plugin_config(kind: str, block: DictConfig) -> tuple[type, Any]:
+    """The plugin class for ``block`` and its ``Config`` instance."""
+    cls = registry.get(kind, str(block.name))
+    merged = validate_block(kind, block, cls.Config, {}, f"{kind} '{block.name}'")
+    return cls, OmegaConf.to_object(merged)
+
+
+def build(kind: str, block: DictConfig) -> Any:
+    """Construct the plugin named by ``block.name`` with the block as its ``Config``."""
+    cls, cfg = plugin_config(kind, block)
+    return cls(cfg)
+
+
+def validate_train_block(cfg: DictConfig, schema_cls: type) -> Any:
+    """Validate ``cfg.train`` against a plugin's ``TrainConfig``; returns the dataclass instance."""
+    merged = validate_block("train", cfg.get("train", {}) or {}, schema_cls, {}, "the train block")
+    return OmegaConf.to_object(merged)
+
+
+def load_sweep(path: str | Path) -> tuple[str, Path, dict[str, list[str]], list[str]]:
+    """Read a sweep file: returns (sweep name, base experiment path, {variant: overrides}, common overrides)."""
+    path = Path(path).resolve()
+    data = _read_yaml(path)
+    allowed = {"sweep", "base", "variants", "overrides"}
+    for key in data:
+        if key not in allowed:
+            best = closest(str(key), allowed)
+            raise ConfigError(f"unknown key '{key}' in sweep file {path}." + (f" Did you mean '{best}'?" if best else "") + f" Valid keys: {', '.join(sorted(allowed))}.")
+    if "base" not in data:
+        raise ConfigError(f"sweep file {path} has no 'base' experiment")
+    variants = data.get("variants") or {}
+    if not isinstance(variants, dict) or not variants:
+        raise ConfigError(f"sweep file {path}: 'variants' must be a non-empty mapping of name -> list of overrides")
+    out: dict[str, list[str]] = {}
+    for name, ovr in variants.items():
+        ovr = ovr or []
+        if not isinstance(ovr, (list, ListConfig)) or not all(isinstance(o, str) for o in ovr):
+            raise ConfigError(f"sweep file {path}: variant '{name}' must be a list of key=value strings")
+        out[str(name)] = list(ovr)
+    common = list(data.get("overrides") or [])
+    return str(data.get("sweep", path.stem)), path.parent / data["base"], out, common
