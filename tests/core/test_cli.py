@@ -1,0 +1,38 @@
+import json
+import subprocess
+import sys
+
+import pytest
+
+from tracking_zoo.cli import main
+
+
+def test_plugins_json_shape(fake_plugins, capsys):
+    assert main(["plugins", "--json"]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    assert set(doc) == {"detector", "tracker", "executor", "dataset", "failed"}
+    assert {"name": "fake_detector", "distribution": "<registered: tests-fakes>", "version": "?"} in doc["detector"]
+
+
+def test_bad_input_exits_nonzero_with_one_paragraph(tmp_path, capsys):
+    assert main(["run", str(tmp_path / "missing.yaml")]) == 2
+    err = capsys.readouterr().err
+    assert "config file not found" in err and "Traceback" not in err
+    assert len(err.strip().splitlines()) == 1
+
+
+def test_debug_shows_traceback(tmp_path, capsys):
+    assert main(["--debug", "run", str(tmp_path / "missing.yaml")]) == 2
+    assert "Traceback" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("args", [[], ["plugins"], ["run"], ["sweep"], ["data", "generate"], ["train"]])
+def test_help_everywhere(args):
+    out = subprocess.run([sys.executable, "-m", "tracking_zoo.cli", *args, "--help"], capture_output=True, text=True)
+    assert out.returncode == 0 and "usage: tz" in out.stdout
+
+
+def test_import_is_light():
+    code = "import sys, tracking_zoo, tracking_zoo.registry; print(sorted(m for m in ('torch', 'open3d', 'sapien', 'trimesh', 'rerun') if m in sys.modules))"
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "[]"
