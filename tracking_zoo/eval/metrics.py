@@ -1,0 +1,402 @@
+"""Tracking metrics as the contract defines them: MGTA (CLEAR-MOT over targets),
+coverage, detector recall, translation / rotation errors and object switches,
+per frame (:class:`FrameStats`), per sequence (:class:`SequenceEvaluator` ->
+:class:`SequenceResult`) and per split (:func:`summarize_split`).
+
+Definitions (see the contract, "Metrics"):
+
+* Grasp distance: :func:`tracking_zoo.geometry.pairwise_grasp_distance`
+  (flip-symmetric rotation angle). For a symmetric object the ground truth is
+  the set of poses over its symmetry (``SequenceTruth.target_poses``); an
+  output and a target are *admissible* when some element of the set lies
+  within 3 cm AND 30 deg, and their cost is the smallest ``dt / 3 cm + dR /
+  30 deg`` over the admissible elements. Reported errors (``dt``, ``dR``) are
+  those of the set element with the smallest cost.
+* Frame 0 fixes the mapping target k <-> output k and is not counted.
+* In a frame where target k is absent, an output with track id k is ignored
+  (don't-care) and target k is no ground truth of that frame.
+* Matching follows CLEAR-MOT exactly as ``motmetrics.MOTAccumulator.update``:
+  a target keeps its previous output when that pair is still admissible; the
+  rest is assigned by a minimum-cost assignment that first maximises the
+  number of admissible pairs; a target matched to an output other than the one
+  it was last matched to is an ID switch. This module is written here rather
+  than calling motmetrics so that the harness has no pandas dependency and
+  works per frame; ``tests/eval/test_metrics.py`` checks it against motmetrics.
+* Object switches: the object under an output is the majority ground-truth
+  object id (> 0) among the observed points inside its closing region, or
+  none. A switch is a frame where the object under target k's output is an
+  object other than k's own after a frame where it was k's own (frame 0 counts
+  as on the target: the reference lies on it). Frames without an output, or
+  whose closing region holds no object point, leave the state unchanged.
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass, field
+
+import numpy as np
+from scipy.optimize import linear_sum_assignment
+
+from ..conventions import SAME_GRASP_ANGLE, SAME_GRASP_DIST
+from ..errors import InputError
+from ..frames import SequenceTruth
+from ..geometry import grasp_rotation_distance
+from ..gripper import closing_region_mask
+from ..grasps import GraspGroup
+
+GATE_T = SAME_GRASP_DIST  # m
+GATE_R = SAME_GRASP_ANGLE  # rad
+
+
+# -- distances ------------------------------------------------------------------
+
+
+def set_distances(
+    truth_sets: list[np.ndarray], t: np.ndarray, R: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Distances from ground-truth sets to grasps.
+
+    truth_sets: G arrays (S_g, 4, 4), one set of equivalent ground-truth poses per
+    target; t (H, 3), R (H, 3, 3): the grasps. Returns ``cost`` (G, H) (the
+    smallest ``dt/3cm + dR/30deg`` over admissible set elements, inf where none is
+    admissible), ``dt`` (G, H) m and ``dR`` (G, H) rad of the set element with the
+    smallest cost (admissible or not).
+    """
+    G, H = len(truth_sets), len(t)
+    cost = np.full((G, H), np.inf)
+    dt_best = np.full((G, H), np.nan)
+    dR_best = np.full((G, H), np.nan)
+    if G == 0 or H == 0:
+        return cost, dt_best, dR_best
+    t = np.asarray(t, dtype=np.float64)
+    R = np.asarray(R, dtype=np.float64)
+    for g, poses in enumerate(truth_sets):
+        dt = np.linalg.norm(poses[:, None, :3, 3] - t[None], axis=-1)  # (S, H)
+        dR = grasp_rotation_distance(poses[:, None, :3, :3], R[None])  # (S, H)
+        c = dt / GATE_T + dR / GATE_R
+        best = np.argmin(c, axis=0)
+        cols = np.arange(H)
+        dt_best[g], dR_best[g] = dt[best, cols], dR[best, cols]
+        adm = (dt <= GATE_T) & (dR <= GATE_R)
+        cost[g] = np.where(adm, c, np.inf).min(axis=0)
+    return cost, dt_best, dR_best
+
+
+def any_admissible(truth_set: np.ndarray, t: np.ndarray, R: np.ndarray) -> bool:
+    """Whether any grasp (t (M, 3), R (M, 3, 3)) is admissible to a ground-truth set (S, 4, 4)."""
+    if len(t) == 0:
+        return False
+    dt = np.linalg.norm(truth_set[:, None, :3, 3] - np.asarray(t)[None], axis=-1)  # (S, M)
+    s, m = np.nonzero(dt <= GATE_T)  # rotations only where the centres are close
+    if s.size == 0:
+        return False
+    dR = grasp_rotation_distance(truth_set[s, :3, :3], np.asarray(R)[m])
+    return bool(np.any(dR <= GATE_R))
+
+
+def assign(cost: np.ndarray) -> list[tuple[int, int]]:
+    """Minimum-cost assignment on ``cost`` (G, H) (inf = not allowed) that first
+    maximises the number of allowed pairs; returns the allowed pairs (g, h).
+
+    Inadmissible pairs get a cost larger than any assignment of admissible ones
+    could reach (motmetrics' ``add_expensive_edges`` does the same).
+    """
+    if cost.size == 0:
+        return []
+    ok = np.isfinite(cost)
+    if not ok.any():
+        return []
+    big = (np.abs(cost[ok]).max() + 1.0) * (2 * min(cost.shape) + 1)
+    rows, cols = linear_sum_assignment(np.where(ok, cost, big))
+    return [(int(r), int(c)) for r, c in zip(rows, cols) if ok[r, c]]
+
+
+def object_under(points: np.ndarray, point_object_ids: np.ndarray, grasps: GraspGroup) -> np.ndarray:
+    """(M,) int64: the majority object id (> 0) among ``points`` (N, 3) inside each
+    grasp's closing region, or -1 when the region holds no object point."""
+    out = np.full(len(grasps), -1, dtype=np.int64)
+    if len(grasps) == 0:
+        return out
+    ids = np.asarray(point_object_ids, dtype=np.int64)
+    mask = closing_region_mask(np.asarray(points, dtype=np.float64), grasps) & (ids > 0)[None]
+    for i in range(len(grasps)):
+        inside = ids[mask[i]]
+        if inside.size:
+            out[i] = int(np.bincount(inside).argmax())
+    return out
+
+
+# -- per frame / per sequence -------------------------------------------------------
+
+
+@dataclass
+class FrameStats:
+    """Counts of one counted frame (index >= 1) of one sequence.
+
+    num_gt: present targets; tp / fp / fn / idsw: CLEAR-MOT events; covered:
+    present targets with an output (tp counts every matched pair, switched ones
+    included, as TrackEval does: tp + fn = num_gt); detected: present targets with an admissible
+    detection (-1 when no detections were given); trans_err_cm / rot_err_deg:
+    mean error of the outputs of present targets to their own ground truth
+    (NaN when none); switches: object-switch events.
+    """
+
+    index: int
+    num_gt: int = 0
+    tp: int = 0
+    fp: int = 0
+    fn: int = 0
+    idsw: int = 0
+    covered: int = 0
+    detected: int = -1
+    trans_err_cm: float = float("nan")
+    rot_err_deg: float = float("nan")
+    switches: int = 0
+
+
+@dataclass
+class SequenceResult:
+    """Totals of one sequence over its counted frames (see :class:`FrameStats`).
+
+    trans_err_cm / rot_err_deg: mean over all target-frames with an output and a
+    present target (NaN when there is none). targets: K; switched_targets: how
+    many targets had at least one object switch.
+    """
+
+    name: str
+    frames: int
+    targets: int
+    num_gt: int = 0
+    tp: int = 0
+    fp: int = 0
+    fn: int = 0
+    idsw: int = 0
+    covered: int = 0
+    detected: int = 0
+    trans_err_cm: float = float("nan")
+    rot_err_deg: float = float("nan")
+    object_switches: int = 0
+    switched_targets: int = 0
+    per_frame: list[FrameStats] = field(default_factory=list, repr=False)
+
+    @property
+    def mgta(self) -> float:
+        """1 - (FN + FP + IDSW) / GT of this sequence (NaN without ground truth)."""
+        return mgta(self.fn + self.fp + self.idsw, self.num_gt)
+
+    def row(self) -> dict:
+        """A flat dict (``per_sequence.csv`` columns, without timings)."""
+        d = {k: v for k, v in asdict(self).items() if k != "per_frame"}
+        d["mgta"] = self.mgta
+        d["coverage"] = _ratio(self.covered, self.num_gt)
+        d["detector_recall"] = _ratio(self.detected, self.num_gt)
+        return d
+
+
+def mgta(errors: float, num_gt: float) -> float:
+    """1 - errors / num_gt, NaN when num_gt is 0."""
+    return 1.0 - errors / num_gt if num_gt > 0 else float("nan")
+
+
+def _ratio(a: float, b: float) -> float:
+    return a / b if b > 0 else float("nan")
+
+
+class SequenceEvaluator:
+    """Accumulates the metrics of one sequence, frame by frame, in order.
+
+    ``truth``: the sequence's ground truth (targets 0..K-1 = the track ids of the
+    references). Call :meth:`add` for frame 0 (fixes the mapping; not counted)
+    and then every later frame; :meth:`result` gives the totals.
+    """
+
+    def __init__(self, truth: SequenceTruth, name: str = "", revolution_steps: int = 72) -> None:
+        self.truth = truth
+        self.name = name
+        self.steps = revolution_steps
+        first = truth.frames[0].targets
+        self.K = len(first)
+        self.target_objects = first.object_ids.copy()
+        self._next = 0
+        self._mapping: dict[int, int] = {}  # target -> output (track id) last matched
+        self._on_target = np.ones(self.K, dtype=bool)
+        self._switched = np.zeros(self.K, dtype=bool)
+        self._frames: list[FrameStats] = []
+        self._dt: list[float] = []
+        self._dR: list[float] = []
+
+    def add(self, j: int, points: np.ndarray, outputs: GraspGroup, detections: GraspGroup | None = None) -> FrameStats | None:
+        """Add frame ``j``: the observed points (N, 3) of that frame, the tracker's
+        outputs (track ids = targets) and optionally the detections (for
+        detector recall). Returns the frame's :class:`FrameStats` (None for frame 0).
+        """
+        if j != self._next:
+            raise InputError(f"sequence {self.name}: frames must be added in order; expected {self._next}, got {j}")
+        if j >= len(self.truth.frames):
+            raise InputError(f"sequence {self.name}: frame {j} has no ground truth ({len(self.truth.frames)} frames)")
+        self._next += 1
+        ids = np.asarray(outputs.track_ids)
+        if len(np.unique(ids)) != len(ids) or np.any((ids < 0) | (ids >= self.K)):
+            raise InputError(
+                f"sequence {self.name}, frame {j}: tracker output track ids {ids.tolist()} must be distinct "
+                f"and in 0..{self.K - 1}"
+            )
+        if j == 0:
+            self._mapping = {k: k for k in range(self.K)}
+            return None
+
+        ft = self.truth.frames[j]
+        present = np.asarray(ft.presence, dtype=bool)[: self.K]
+        stats = FrameStats(index=j, num_gt=int(present.sum()))
+
+        # Object switches (independent of presence: an output on another object is a switch).
+        under = object_under(points, ft.point_object_ids, outputs)
+        for k, obj in zip(ids, under):
+            if obj < 0:
+                continue
+            if obj == self.target_objects[k]:
+                self._on_target[k] = True
+            elif self._on_target[k]:
+                self._on_target[k] = False
+                self._switched[k] = True
+                stats.switches += 1
+
+        # Don't-care: outputs of absent targets are dropped.
+        keep = present[ids] if len(ids) else np.zeros(0, bool)
+        out = outputs[np.nonzero(keep)[0]]
+        hids = out.track_ids
+        oids = np.nonzero(present)[0]
+        sets = [self.truth.target_poses(j, int(k), self.steps) for k in oids]
+        cost, dt, dR = set_distances(sets, out.translations, out.rotation_matrices)
+
+        # Own-target errors and coverage.
+        row_of = {int(k): g for g, k in enumerate(oids)}
+        errs_t, errs_r = [], []
+        for h, k in enumerate(hids):
+            g = row_of[int(k)]
+            errs_t.append(dt[g, h])
+            errs_r.append(dR[g, h])
+        stats.covered = len(hids)
+        if errs_t:
+            stats.trans_err_cm = float(np.mean(errs_t) * 100.0)
+            stats.rot_err_deg = float(np.degrees(np.mean(errs_r)))
+            self._dt.extend(errs_t)
+            self._dR.extend(errs_r)
+
+        # CLEAR-MOT: 1. keep still-admissible previous pairs; 2. assign the rest.
+        matched_o = np.zeros(len(oids), bool)
+        matched_h = np.zeros(len(hids), bool)
+        col_of = {int(k): h for h, k in enumerate(hids)}
+        for g, k in enumerate(oids):
+            prev = self._mapping.get(int(k))
+            h = col_of.get(prev) if prev is not None else None
+            if h is not None and np.isfinite(cost[g, h]):
+                matched_o[g] = matched_h[h] = True
+                stats.tp += 1
+        rest = cost.copy()
+        rest[matched_o, :] = np.inf
+        rest[:, matched_h] = np.inf
+        for g, h in assign(rest):
+            k, hid = int(oids[g]), int(hids[h])
+            stats.tp += 1
+            if k in self._mapping and self._mapping[k] != hid:
+                stats.idsw += 1
+            self._mapping[k] = hid
+            matched_o[g] = matched_h[h] = True
+        stats.fn = int((~matched_o).sum())
+        stats.fp = int((~matched_h).sum())
+
+        if detections is not None:
+            dt_, dR_ = detections.translations, detections.rotation_matrices
+            stats.detected = sum(any_admissible(s, dt_, dR_) for s in sets)
+        self._frames.append(stats)
+        return stats
+
+    def result(self) -> SequenceResult:
+        """Totals over the frames added so far."""
+        r = SequenceResult(name=self.name, frames=self._next, targets=self.K, per_frame=list(self._frames))
+        for f in self._frames:
+            r.num_gt += f.num_gt
+            r.tp += f.tp
+            r.fp += f.fp
+            r.fn += f.fn
+            r.idsw += f.idsw
+            r.covered += f.covered
+            r.detected += max(f.detected, 0)
+            r.object_switches += f.switches
+        if self._dt:
+            r.trans_err_cm = float(np.mean(self._dt) * 100.0)
+            r.rot_err_deg = float(np.degrees(np.mean(self._dR)))
+        r.switched_targets = int(self._switched.sum())
+        return r
+
+
+# -- per split -------------------------------------------------------------------
+
+
+def bootstrap_mgta_ci(
+    errors: np.ndarray, num_gt: np.ndarray, samples: int = 1000, seed: int = 0, level: float = 0.95
+) -> tuple[float, float]:
+    """Percentile bootstrap interval of MGTA over sequences.
+
+    errors (S,): FN + FP + IDSW per sequence; num_gt (S,). Sequences are resampled
+    with replacement (pairs kept together); MGTA of a resample is the ratio of
+    sums. scipy.stats.bootstrap computes it. With fewer than 2 sequences the
+    interval collapses to the point estimate.
+    """
+    from scipy.stats import bootstrap
+
+    errors = np.asarray(errors, dtype=np.float64)
+    num_gt = np.asarray(num_gt, dtype=np.float64)
+    point = mgta(errors.sum(), num_gt.sum())
+    if len(errors) < 2 or not np.isfinite(point) or samples < 1:
+        return point, point
+
+    def stat(e: np.ndarray, g: np.ndarray, axis: int = -1) -> np.ndarray:
+        gs = g.sum(axis=axis)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            return np.where(gs > 0, 1.0 - e.sum(axis=axis) / np.where(gs > 0, gs, 1.0), np.nan)
+
+    res = bootstrap(
+        (errors, num_gt), stat, n_resamples=samples, paired=True, vectorized=True,
+        confidence_level=level, method="percentile", rng=np.random.default_rng(seed),
+    )
+    lo, hi = float(res.confidence_interval.low), float(res.confidence_interval.high)
+    return lo, hi
+
+
+def _nanmean(values: list[float]) -> float:
+    vals = np.asarray([v for v in values if np.isfinite(v)], dtype=np.float64)
+    return float(vals.mean()) if vals.size else float("nan")
+
+
+def summarize_split(results: list[SequenceResult], bootstrap_samples: int = 1000, seed: int = 0) -> dict:
+    """The contract's per-split metrics (without timings) from per-sequence results.
+
+    Returns a dict with mgta, mgta_ci95 [lo, hi], trans_err_cm, rot_err_deg
+    (means over sequences that have an error), coverage, detector_recall, num_gt,
+    tp, fp, fn, idsw, object_switches, switched_targets (share of target-sequences),
+    sequences, frames (all frames, frame 0 included).
+    """
+    tot = {k: int(sum(getattr(r, k) for r in results)) for k in ("num_gt", "tp", "fp", "fn", "idsw", "covered", "detected")}
+    errors = np.array([r.fn + r.fp + r.idsw for r in results], dtype=np.float64)
+    gts = np.array([r.num_gt for r in results], dtype=np.float64)
+    lo, hi = bootstrap_mgta_ci(errors, gts, bootstrap_samples, seed)
+    targets = sum(r.targets for r in results)
+    return {
+        "mgta": mgta(errors.sum(), gts.sum()),
+        "mgta_ci95": [lo, hi],
+        "trans_err_cm": _nanmean([r.trans_err_cm for r in results]),
+        "rot_err_deg": _nanmean([r.rot_err_deg for r in results]),
+        "coverage": _ratio(tot["covered"], tot["num_gt"]),
+        "detector_recall": _ratio(tot["detected"], tot["num_gt"]),
+        "num_gt": tot["num_gt"],
+        "tp": tot["tp"],
+        "fp": tot["fp"],
+        "fn": tot["fn"],
+        "idsw": tot["idsw"],
+        "object_switches": int(sum(r.object_switches for r in results)),
+        "switched_targets": _ratio(sum(r.switched_targets for r in results), targets),
+        "sequences": len(results),
+        "frames": int(sum(r.frames for r in results)),
+    }
