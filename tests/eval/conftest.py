@@ -7,7 +7,7 @@ sys.path.insert(0, str(Path(__file__).parent))
 
 
 @pytest.fixture
-def fake_plugins():
+def synth_plugins():
     """Register the fake dataset and detector of ``synthetic.py`` for one test."""
     from synthetic import FakePlugins
 

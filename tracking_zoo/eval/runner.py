@@ -1,0 +1,201 @@
+"""The tracking runner: a dataset split x detector x tracker -> the run folder.
+
+Per split and sequence, every frame is detected (timed; or read from the
+detection cache together with the time it took when it was computed) and
+tracked (timed separately: ``reset`` on frame 0, ``update`` after), and the
+metrics are accumulated frame by frame. Writes ``per_sequence.csv``,
+``recording.rrd`` and, last, ``summary.json`` (the contract's keys).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Iterator
+from itertools import chain
+from typing import Any
+
+import numpy as np
+from omegaconf import DictConfig, OmegaConf
+
+from ..errors import ConfigError, PluginError
+from ..grasps import GraspGroup
+from ..interfaces import Detections
+from ..progress import track
+from .metrics import SequenceEvaluator, SequenceResult, summarize_split
+from .settings import EvalConfig
+
+CSV_COLUMNS = [
+    "split", "sequence", "frames", "targets", "mgta", "num_gt", "tp", "fp", "fn", "idsw", "coverage",
+    "detector_recall", "trans_err_cm", "rot_err_deg", "object_switches", "switched_targets",
+    "detector_ms_per_frame", "tracker_ms_per_frame", "detections_cached",
+]
+
+
+def eval_settings(cfg: DictConfig) -> EvalConfig:
+    """The run's :class:`EvalConfig` (defaults where ``cfg.eval`` is absent)."""
+    block = cfg.get("eval", None) if isinstance(cfg, DictConfig) else None
+    merged = OmegaConf.merge(OmegaConf.structured(EvalConfig), block or {})
+    return OmegaConf.to_object(merged)
+
+
+def clean(obj: Any) -> Any:
+    """Replace NaN / inf floats by None (JSON has no NaN) in nested dicts and lists."""
+    if isinstance(obj, dict):
+        return {k: clean(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [clean(v) for v in obj]
+    if isinstance(obj, (float, np.floating)):
+        return float(obj) if math.isfinite(obj) else None
+    if isinstance(obj, np.integer):
+        return int(obj)
+    return obj
+
+
+def plugin_summary(block: DictConfig, keys: tuple[str, ...]) -> dict:
+    """``{"name", <keys present in the block>}`` for summary.json."""
+    out = {"name": str(block.name)}
+    for key in keys:
+        if key in block:
+            out[key] = OmegaConf.to_container(block)[key]
+    return out
+
+
+class _SequenceRun:
+    """Runs one sequence frame by frame (a generator yielding once per frame)."""
+
+    def __init__(self, seq, split: str, get_detector, tracker, cache, recorder, ecfg: EvalConfig, log) -> None:
+        self.seq, self.split = seq, split
+        self.get_detector, self.tracker = get_detector, tracker
+        self.cache, self.recorder, self.ecfg, self.log = cache, recorder, ecfg, log
+        self.result: SequenceResult | None = None
+        self.det_ms: list[float] = []
+        self.trk_ms: list[float] = []
+        self.cached = False
+
+    def frames(self) -> Iterator[None]:
+        seq = self.seq
+        truth = seq.truth()
+        ev = SequenceEvaluator(truth, seq.name, self.ecfg.revolution_steps)
+        n = seq.num_frames
+        hit = self.cache.load(seq.name, n) if self.cache is not None else None
+        self.cached = hit is not None
+        computed: list[Detections] = []
+        tname = type(self.tracker).__name__
+        for j, frame in enumerate(seq.frames()):
+            if hit is not None:
+                dets, ms = hit[0][j], hit[1][j]
+            else:
+                detector = self.get_detector()
+                t0 = time.perf_counter()
+                dets = detector.detect(frame)
+                ms = (time.perf_counter() - t0) * 1e3
+                computed.append(dets)
+            self.det_ms.append(ms)
+            t0 = time.perf_counter()
+            if j == 0:
+                self.tracker.reset(frame, dets, seq.references)
+                out = seq.references
+            else:
+                out = self.tracker.update(frame, dets)
+            self.trk_ms.append((time.perf_counter() - t0) * 1e3)
+            if not isinstance(out, GraspGroup):
+                raise PluginError(f"tracker {tname}.update returned {type(out).__name__}, expected a GraspGroup")
+            stats = ev.add(j, frame.points, out, dets.grasps)
+            if self.recorder is not None:
+                ft = truth.frames[j]
+                truth_g = ft.targets[np.nonzero(np.asarray(ft.presence, bool))[0]]
+                scalars = {} if stats is None else {
+                    "tp": stats.tp, "fp": stats.fp, "fn": stats.fn, "idsw": stats.idsw,
+                    "coverage": stats.covered / stats.num_gt if stats.num_gt else float("nan"),
+                    "trans_err_cm": stats.trans_err_cm, "rot_err_deg": stats.rot_err_deg,
+                    "detector_ms": ms, "tracker_ms": self.trk_ms[-1],
+                }
+                self.recorder.frame(self.split, seq.name, j, frame.points, frame.colors,
+                                    seq.references if j == 0 else None, truth_g, out, scalars)
+            yield
+        if hit is None and self.cache is not None and len(computed) == n:
+            self.cache.save(seq.name, computed, self.det_ms)
+        self.result = ev.result()
+        self.log(
+            f"{self.split}/{seq.name}: MGTA {self.result.mgta:.3f}, {n} frames, detections "
+            f"{'from cache' if self.cached else 'computed'}, detector {np.mean(self.det_ms):.1f} ms/frame, "
+            f"tracker {np.mean(self.trk_ms):.1f} ms/frame"
+        )
+
+    def row(self) -> dict:
+        r = self.result.row()
+        r["sequence"] = r.pop("name")
+        r.update(split=self.split, detector_ms_per_frame=float(np.mean(self.det_ms)),
+                 tracker_ms_per_frame=float(np.mean(self.trk_ms)), detections_cached=self.cached)
+        return r
+
+
+def run_tracking(cfg: DictConfig, run_dir) -> dict:
+    """Evaluate ``cfg.tracker`` with ``cfg.detector`` on ``cfg.dataset``'s ``cfg.splits``.
+
+    Writes per_sequence.csv, recording.rrd (when ``eval.record``) and finally
+    summary.json into ``run_dir`` (a :class:`tracking_zoo.runs.RunDir`); returns the summary.
+    """
+    from ..config import build
+    from .detection_cache import DetectionCache
+
+    ecfg = eval_settings(cfg)
+    for key in ("dataset", "detector", "tracker"):
+        if key not in cfg:
+            raise ConfigError(f"a tracking experiment needs a '{key}' block (experiment '{cfg.experiment}')")
+    if not cfg.splits:
+        raise ConfigError(f"experiment '{cfg.experiment}' names no splits (set 'splits: [...]')")
+    dataset = build("dataset", cfg.dataset)
+    tracker = build("tracker", cfg.tracker)
+    detector_box: list = []
+
+    def get_detector():  # built only when some detections are not cached
+        if not detector_box:
+            detector_box.append(build("detector", cfg.detector))
+        return detector_box[0]
+
+    recorder = None
+    if ecfg.record:
+        from .recording import Recorder
+
+        recorder = Recorder(run_dir.recording_path, max_points=ecfg.record_points, seed=int(cfg.seed))
+    rows: list[dict] = []
+    splits: dict[str, dict] = {}
+    available = dataset.splits()
+    try:
+        for split in cfg.splits:
+            if split not in available:
+                raise ConfigError(f"dataset '{cfg.dataset.name}' has no split '{split}'; it has: {', '.join(available)}")
+            dataset.prepare(split)
+            seqs = dataset.sequences(split)
+            cache = DetectionCache(cfg.detector, cfg.dataset, split) if ecfg.detection_cache else None
+            runs = []
+            for i, seq in enumerate(seqs):
+                rec = recorder if recorder is not None and (ecfg.record_sequences < 0 or i < ecfg.record_sequences) else None
+                runs.append(_SequenceRun(seq, split, get_detector, tracker, cache, rec, ecfg, run_dir.log))
+            total = sum(s.num_frames for s in seqs)
+            for _ in track(chain.from_iterable(r.frames() for r in runs), f"{cfg.tracker.name} on {split}", total=total):
+                pass
+            results = [r.result for r in runs]
+            summary = summarize_split(results, ecfg.bootstrap_samples, int(cfg.seed))
+            det_ms = [m for r in runs for m in r.det_ms]
+            trk_ms = [m for r in runs for m in r.trk_ms]
+            summary["detector_ms_per_frame"] = float(np.mean(det_ms)) if det_ms else float("nan")
+            summary["tracker_ms_per_frame"] = float(np.mean(trk_ms)) if trk_ms else float("nan")
+            splits[split] = summary
+            rows.extend(r.row() for r in runs)
+            run_dir.log(f"split {split}: MGTA {summary['mgta']:.3f} over {len(seqs)} sequences")
+    finally:
+        if recorder is not None:
+            recorder.close()
+    run_dir.write_csv("per_sequence.csv", [clean(r) for r in rows], CSV_COLUMNS)
+    summary = {
+        "experiment": str(cfg.experiment),
+        "dataset": {"name": str(cfg.dataset.name)},
+        "detector": plugin_summary(cfg.detector, ("num_grasps",)),
+        "tracker": plugin_summary(cfg.tracker, ("refine", "global_features")),
+        "splits": clean(splits),
+    }
+    run_dir.write_summary(summary)
+    return summary
