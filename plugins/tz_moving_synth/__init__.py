@@ -1,0 +1,118 @@
+"""Dataset plugin ``moving_synth``: synthetic sequences of moving objects with ground truth.
+
+Sheet
+-----
+Scenes
+    1 to 6 objects of a split's object set on a table (world z = 0), seen by a
+    downward-looking camera (tripod-like or wrist-like, 640x360, fov ~70 deg);
+    "identical" splits hold 2 to 4 copies of one object that pass within 2 cm
+    of each other.
+Motion
+    Smooth random SE(3) trajectories (0.05-0.3 m/s, 20-90 deg/s, mostly about
+    the vertical, some tilt and lift), collision-checked against each other and
+    the table; some objects stay still; the camera moves in some sequences.
+Observation
+    open3d ray casting, per-object surface texture, Lambertian shading,
+    depth-dependent noise, edge dropout and holes; cropped to the workspace and
+    sampled to ``num_points``.
+Ground truth
+    Object poses, per-point object ids, 10 reference grasps chosen in frame 0,
+    their contact points and presence (from the noise-free render).
+
+Heavy code lives in submodules imported lazily by the methods.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import tracking_zoo as tz
+
+
+@dataclass
+class SplitConfig:
+    """One split: where its objects come from, how many sequences and frames, which scene type."""
+
+    objects: str = "seen"  # "seen" | "similar" | "novel" or a folder of meshes
+    sequences: int = 20
+    frames: int = 40
+    scene_type: str = "mixed"  # "mixed": 1-6 different objects; "identical": 2-4 copies of one
+    min_objects: int = 1
+    max_objects: int = 6
+
+
+def default_splits() -> dict[str, SplitConfig]:
+    """The contract's splits with their default sizes."""
+    return {
+        "quickstart": SplitConfig(objects="seen", sequences=3, frames=12, min_objects=3, max_objects=5),
+        "val": SplitConfig(objects="seen", sequences=10, frames=40),
+        "seen": SplitConfig(objects="seen", sequences=20, frames=40),
+        "similar": SplitConfig(objects="similar", sequences=20, frames=40),
+        "novel": SplitConfig(objects="novel", sequences=20, frames=40),
+        "identical": SplitConfig(objects="seen", sequences=20, frames=40, scene_type="identical", min_objects=2, max_objects=4),
+    }
+
+
+@dataclass
+class Config:
+    """Generation settings of ``moving_synth`` (all lengths in m, angles in deg as named)."""
+
+    seed: int = 0
+    width: int = 640
+    height: int = 360
+    fov_deg: float = 70.0  # horizontal field of view
+    fps: float = 10.0
+    num_points: int = 20000
+    num_references: int = 10
+    reference_max_mu: float = 0.4
+    # motion
+    min_speed: float = 0.05  # m/s
+    max_speed: float = 0.3
+    min_rot_speed_deg: float = 20.0  # deg/s about the vertical
+    max_rot_speed_deg: float = 90.0
+    max_tilt_deg: float = 12.0
+    lift_prob: float = 0.3  # share of moving objects that are lifted off the table at times
+    still_prob: float = 0.2  # chance that an object of a scene with 2+ objects stays still
+    min_moving_share: float = 0.7  # of the reference grasps
+    camera_motion_prob: float = 0.4
+    max_camera_speed: float = 0.08  # m/s
+    # sensor
+    depth_noise: bool = True
+    edge_dropout: float = 0.6  # chance of losing a pixel on a depth edge
+    holes_per_frame: float = 3.0  # mean number of hole blobs
+    # dense labels used to choose the references (tracking_zoo.objects.AnnotationSettings)
+    annotation_points: int = 300
+    annotation_views: int = 300
+    splits: dict[str, SplitConfig] = field(default_factory=default_splits)
+
+
+class MovingSynthDataset(tz.Dataset):
+    """The synthetic moving-object benchmark; see the module docstring for what a sequence holds."""
+
+    name = "moving_synth"
+    Config = Config
+
+    def __init__(self, cfg: Config | None = None) -> None:
+        super().__init__(cfg if cfg is not None else Config())
+
+    def splits(self) -> list[str]:
+        """Names of the configured splits."""
+        return list(self.cfg.splits)
+
+    def prepare(self, split: str, progress: bool = True) -> Path:
+        """Find the cached split or generate it (atomically); return its folder."""
+        from .generate import prepare_split
+
+        return prepare_split(self.cfg, split, progress=progress)
+
+    def sequences(self, split: str) -> list[tz.Sequence]:
+        """The split's sequences (prepared if needed), lazily loaded, in a fixed order."""
+        from .storage import open_split
+
+        return open_split(self.prepare(split, progress=True), split)
+
+
+@tz.hookimpl
+def register_datasets(register) -> None:
+    register(MovingSynthDataset)

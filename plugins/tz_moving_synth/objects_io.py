@@ -1,0 +1,47 @@
+"""Bridge to :mod:`tracking_zoo.objects`: models of a split, their annotations, scene objects."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from tracking_zoo.errors import DataError
+
+
+def annotation_settings(cfg):
+    """The AnnotationSettings a config asks for."""
+    from tracking_zoo.objects.annotation import AnnotationSettings
+
+    return AnnotationSettings(num_points=int(cfg.annotation_points), num_views=int(cfg.annotation_views))
+
+
+def models_by_name(spec: str) -> dict:
+    """{name: ObjectModel} of an object set (``load_object_set``)."""
+    from tracking_zoo.objects.library import load_object_set
+
+    return {m.name: m for m in load_object_set(spec)}
+
+
+def scene_objects_for(seq, j: int) -> list:
+    """SceneObjects (with annotations) of frame j of a stored sequence."""
+    import json
+
+    from tracking_zoo.objects.annotation import AnnotationSettings, annotate
+    from tracking_zoo.objects.library import mesh_hash
+    from tracking_zoo.objects.scene_labels import SceneObject
+
+    from .storage import MANIFEST
+
+    manifest = json.loads((seq.folder / MANIFEST).read_text())
+    models = models_by_name(manifest["object_set"])
+    cfg = manifest["config"]
+    settings = AnnotationSettings(num_points=int(cfg["annotation_points"]), num_views=int(cfg["annotation_views"]))
+    d = seq._load()
+    out = []
+    for k, (oid, name) in enumerate(zip(d["object_ids"], seq.object_names)):
+        model = models.get(name)
+        if model is None or mesh_hash(model) != manifest["objects"][name]["mesh_hash"]:
+            raise DataError(
+                f"{seq.folder / MANIFEST}: object '{name}' of set '{manifest['object_set']}' no longer matches the stored mesh"
+            )
+        out.append(SceneObject(int(oid), model, annotate(model, settings), np.asarray(d["object_poses"][j][k])))
+    return out

@@ -1,0 +1,138 @@
+"""Reference grasps: contact points, presence (the contract's rule) and the frame-0 choice."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from tracking_zoo.conventions import SAME_GRASP_DIST
+from tracking_zoo.geometry import transform_points
+from tracking_zoo.grasps import GraspGroup
+
+PRESENCE_TOL = 0.005  # m: a contact is visible when within this of the rendered surface (contract)
+CONTACT_MARGIN = 0.005  # m: rays towards the contacts start this far outside the open fingers
+
+
+def contacts_in_object_frame(grasps: GraspGroup, mesh) -> np.ndarray:
+    """Where the closing fingers touch the object: (M, 2, 3) in the object frame.
+
+    grasps: in the object frame. From each open finger pad (t +- (w/2 + margin) y) a ray
+    runs along the closing axis towards the centre; its first hit on the mesh is the contact.
+    A ray that misses (not expected for labelled grasps) keeps the nominal pad centre.
+    """
+    import open3d as o3d
+
+    scene = o3d.t.geometry.RaycastingScene()
+    scene.add_triangles(
+        o3d.t.geometry.TriangleMesh(
+            o3d.core.Tensor(np.asarray(mesh.vertices, np.float32)), o3d.core.Tensor(np.asarray(mesh.faces, np.int32))
+        )
+    )
+    t = grasps.translations
+    y = grasps.rotation_matrices[:, :, 1]
+    reach = grasps.widths / 2 + CONTACT_MARGIN
+    out = np.zeros((len(grasps), 2, 3))
+    for side, sign in enumerate((-1.0, 1.0)):
+        start = t + sign * reach[:, None] * y
+        direction = -sign * y
+        rays = np.concatenate([start, direction], axis=1).astype(np.float32)
+        hit = scene.cast_rays(o3d.core.Tensor(rays))["t_hit"].numpy().astype(np.float64)
+        ok = np.isfinite(hit) & (hit <= 2 * reach)
+        dist = np.where(ok, hit, CONTACT_MARGIN)
+        out[:, side] = start + dist[:, None] * direction
+    return out
+
+
+def visible(points_cam: np.ndarray, depth: np.ndarray, rays_cam: np.ndarray, K: np.ndarray, tol: float = PRESENCE_TOL) -> np.ndarray:
+    """(N,) bool: which camera-frame points (N, 3) lie inside the view and within ``tol`` of the rendered surface.
+
+    depth: the noise-free depth (H, W) (inf = nothing); rays_cam (H*W, 3) with z = 1. The surface
+    near a point is read at its pixel and the 8 around it (the point need not fall on a pixel centre).
+    """
+    H, W = depth.shape
+    p = np.asarray(points_cam, np.float64)
+    out = np.zeros(len(p), bool)
+    front = p[:, 2] > 1e-6
+    u = np.full(len(p), -1, np.int64)
+    v = np.full(len(p), -1, np.int64)
+    u[front] = np.floor(K[0, 0] * p[front, 0] / p[front, 2] + K[0, 2]).astype(np.int64)
+    v[front] = np.floor(K[1, 1] * p[front, 1] / p[front, 2] + K[1, 2]).astype(np.int64)
+    inside = front & (u >= 0) & (u < W) & (v >= 0) & (v < H)
+    best = np.full(len(p), np.inf)
+    for du in (-1, 0, 1):
+        for dv in (-1, 0, 1):
+            uu = np.clip(u + du, 0, W - 1)
+            vv = np.clip(v + dv, 0, H - 1)
+            pix = vv * W + uu
+            d = depth.reshape(-1)[pix].astype(np.float64)
+            surf = rays_cam[pix] * np.where(np.isfinite(d), d, np.nan)[:, None]
+            dist = np.linalg.norm(surf - p, axis=1)
+            best = np.fmin(best, np.where(np.isfinite(dist), dist, np.inf))
+    out[inside] = best[inside] <= tol
+    return out
+
+
+def presence(contacts_cam: np.ndarray, depth: np.ndarray, rays_cam: np.ndarray, K: np.ndarray) -> np.ndarray:
+    """(M,) bool: a target is present when at least one of its two contacts (M, 2, 3) is visible."""
+    vis = visible(contacts_cam.reshape(-1, 3), depth, rays_cam, K).reshape(-1, 2)
+    return vis.any(axis=1)
+
+
+def contacts_in_camera(contacts_obj: np.ndarray, object_ids: np.ndarray, poses: dict[int, np.ndarray]) -> np.ndarray:
+    """Move object-frame contacts (M, 2, 3) of targets on object_ids (M,) by camera-from-object poses."""
+    out = np.zeros_like(contacts_obj, dtype=np.float64)
+    for m, oid in enumerate(object_ids):
+        out[m] = transform_points(poses[int(oid)], contacts_obj[m])
+    return out
+
+
+def choose_references(
+    candidates: GraspGroup,
+    present: np.ndarray,
+    moving_ids: set[int],
+    rng: np.random.Generator,
+    num: int = 10,
+    min_moving_share: float = 0.7,
+    camera_axis: np.ndarray = np.array([0.0, 0.0, 1.0]),
+) -> np.ndarray:
+    """Indices into ``candidates`` (camera frame, object ids set) of up to ``num`` reference grasps.
+
+    Kept: present in frame 0, approaching away from the camera (approach . camera_axis > 0, the
+    official code's "no upward grasps"), at least SAME_GRASP_DIST apart in translation (stronger than
+    NMS). Spread: round robin over the objects (moving ones first), at most
+    floor((1 - min_moving_share) * num) on still objects; per object, a random one among its
+    best-scoring remaining candidates.
+    """
+    approach = candidates.rotation_matrices[:, :, 0]
+    ok = present & (approach @ camera_axis > 0)
+    alive = ok.copy()
+    oids = candidates.object_ids
+    scores = candidates.scores
+    t = candidates.translations
+    objects = [int(o) for o in np.unique(oids[ok])]
+    moving = [o for o in objects if o in moving_ids]
+    still = [o for o in objects if o not in moving_ids]
+    rng.shuffle(moving)
+    rng.shuffle(still)
+    order = moving + still
+    still_quota = int(np.floor((1.0 - min_moving_share) * num + 1e-9))
+    chosen: list[int] = []
+    n_still = 0
+    while len(chosen) < num:
+        progress = False
+        for o in order:
+            if len(chosen) >= num:
+                break
+            if o not in moving_ids and n_still >= still_quota:
+                continue
+            idx = np.nonzero(alive & (oids == o))[0]
+            if idx.size == 0:
+                continue
+            best = idx[np.isclose(scores[idx], scores[idx].max())]
+            pick = int(rng.choice(best))
+            chosen.append(pick)
+            n_still += o not in moving_ids
+            alive &= np.linalg.norm(t - t[pick], axis=1) >= SAME_GRASP_DIST
+            progress = True
+        if not progress:
+            break
+    return np.asarray(chosen, dtype=np.int64)
