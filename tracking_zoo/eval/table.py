@@ -1,0 +1,136 @@
+"""Comparison tables of a sweep: ``table.md`` (laid out like the paper's Table 1)
+and ``table.csv`` (the contract's columns), from the variants' summaries.
+
+Tracking summaries (with ``splits``) give one row per variant and split;
+executor summaries (with ``success_rate``) one row per variant. Both kinds may
+appear in one sweep; the CSV then has the union of the columns.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import math
+from collections.abc import Mapping
+from typing import Any
+
+TRACKING_COLUMNS = [
+    "variant", "split", "mgta", "mgta_ci95_lo", "mgta_ci95_hi", "trans_err_cm", "rot_err_deg", "coverage",
+    "detector_recall", "idsw", "object_switches", "switched_targets", "detector_ms_per_frame", "tracker_ms_per_frame",
+]
+EXECUTOR_COLUMNS = ["variant", "tracker", "detector", "episodes", "successes", "success_rate", "object_switches"]
+
+
+def _name(block: Any) -> str:
+    return str(block.get("name", "")) if isinstance(block, Mapping) else str(block or "")
+
+
+def is_tracking(summary: Mapping) -> bool:
+    """Whether a summary is a tracking run's (it has per-split metrics)."""
+    return isinstance(summary.get("splits"), Mapping)
+
+
+def tracking_rows(summaries: Mapping[str, Mapping]) -> list[dict]:
+    """One row per (variant, split) with :data:`TRACKING_COLUMNS`."""
+    rows = []
+    for variant, s in summaries.items():
+        if not is_tracking(s):
+            continue
+        for split, m in s["splits"].items():
+            ci = m.get("mgta_ci95") or [None, None]
+            row = {"variant": variant, "split": split, "mgta_ci95_lo": ci[0], "mgta_ci95_hi": ci[1]}
+            for col in TRACKING_COLUMNS:
+                if col not in row:
+                    row[col] = m.get(col)
+            rows.append(row)
+    return rows
+
+
+def executor_rows(summaries: Mapping[str, Mapping]) -> list[dict]:
+    """One row per executor variant with :data:`EXECUTOR_COLUMNS`."""
+    rows = []
+    for variant, s in summaries.items():
+        if is_tracking(s) or "success_rate" not in s:
+            continue
+        rows.append({
+            "variant": variant, "tracker": _name(s.get("tracker")), "detector": _name(s.get("detector")),
+            "episodes": s.get("episodes"), "successes": s.get("successes"), "success_rate": s.get("success_rate"),
+            "object_switches": s.get("object_switches"),
+        })
+    return rows
+
+
+def to_csv(summaries: Mapping[str, Mapping]) -> str:
+    """``table.csv`` text."""
+    t_rows, e_rows = tracking_rows(summaries), executor_rows(summaries)
+    columns = list(TRACKING_COLUMNS) if t_rows or not e_rows else []
+    if e_rows:
+        columns += [c for c in EXECUTOR_COLUMNS if c not in columns]
+    buf = io.StringIO()
+    writer = csv.DictWriter(buf, fieldnames=columns, extrasaction="ignore", lineterminator="\n")
+    writer.writeheader()
+    for row in t_rows + e_rows:
+        writer.writerow({k: ("" if v is None else v) for k, v in row.items()})
+    return buf.getvalue()
+
+
+def _f(v: Any, digits: int = 2) -> str:
+    if v is None or (isinstance(v, float) and not math.isfinite(v)):
+        return "-"
+    if isinstance(v, int):
+        return str(v)
+    return f"{float(v):.{digits}f}"
+
+
+def _splits_in_order(summaries: Mapping[str, Mapping]) -> list[str]:
+    seen: list[str] = []
+    for s in summaries.values():
+        if is_tracking(s):
+            seen.extend(k for k in s["splits"] if k not in seen)
+    return seen
+
+
+def to_markdown(summaries: Mapping[str, Mapping], title: str = "") -> str:
+    """``table.md``: Table-1 layout (a row per variant; MGTA [95% CI] / cm / deg per split),
+    then per-split details (coverage, detector recall, switches, ms per frame), then executor results."""
+    lines: list[str] = [f"# {title}", ""] if title else []
+    splits = _splits_in_order(summaries)
+    tracking = {v: s for v, s in summaries.items() if is_tracking(s)}
+    if tracking:
+        head = ["Method"] + [h for sp in splits for h in (f"{sp} MGTA ↑", "cm ↓", "deg ↓")]
+        lines += ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+        for variant, s in tracking.items():
+            cells = [variant]
+            for sp in splits:
+                m = s["splits"].get(sp)
+                if m is None:
+                    cells += ["", "", ""]
+                    continue
+                ci = m.get("mgta_ci95") or [None, None]
+                cells += [f"{_f(m.get('mgta'))} [{_f(ci[0])}, {_f(ci[1])}]", _f(m.get("trans_err_cm")), _f(m.get("rot_err_deg"))]
+            lines.append("| " + " | ".join(cells) + " |")
+        lines += ["", "MGTA with its 95% bootstrap interval over sequences; cm / deg: mean translation / rotation "
+                  "error to the target's own ground truth (per sequence, then over sequences).", ""]
+        head = ["Method", "split", "coverage", "detector recall", "IDSW", "object switches", "switched targets",
+                "detector ms/frame", "tracker ms/frame", "sequences", "frames"]
+        lines += ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+        for variant, s in tracking.items():
+            for sp in splits:
+                m = s["splits"].get(sp)
+                if m is None:
+                    continue
+                lines.append("| " + " | ".join([
+                    variant, sp, _f(m.get("coverage")), _f(m.get("detector_recall")), _f(m.get("idsw")),
+                    _f(m.get("object_switches")), _f(m.get("switched_targets")), _f(m.get("detector_ms_per_frame"), 1),
+                    _f(m.get("tracker_ms_per_frame"), 1), _f(m.get("sequences")), _f(m.get("frames")),
+                ]) + " |")
+        lines.append("")
+    e_rows = executor_rows(summaries)
+    if e_rows:
+        head = ["Method", "tracker", "detector", "episodes", "successes", "success rate", "object switches"]
+        lines += ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+        for r in e_rows:
+            lines.append("| " + " | ".join([r["variant"], r["tracker"], r["detector"], _f(r["episodes"]),
+                                            _f(r["successes"]), _f(r["success_rate"]), _f(r["object_switches"])]) + " |")
+        lines.append("")
+    return "\n".join(lines)
