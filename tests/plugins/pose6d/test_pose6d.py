@@ -1,0 +1,58 @@
+"""The pose6d baseline on small synthetic scenes (open3d registration)."""
+
+from __future__ import annotations
+
+import pytest
+from synthetic import make_sequence, move_camera, without_object
+
+from tracking_zoo import registry
+from tracking_zoo.errors import ConfigError
+from tracking_zoo.eval.metrics import SequenceEvaluator
+
+
+def _run(seq, **kw):
+    cls = registry.get("tracker", "pose6d")
+    tr = cls(cls.Config(**kw))
+    ev = SequenceEvaluator(seq.truth(), seq.name)
+    outs = []
+    for j, frame in enumerate(seq.frames()):
+        if j == 0:
+            tr.reset(frame, None, seq.references)
+            out = seq.references
+        else:
+            out = tr.update(frame, None)
+        outs.append(out)
+        ev.add(j, frame.points, out)
+    return ev.result(), outs
+
+
+@pytest.mark.parametrize("speed,turn", [(0.01, 4.0), (0.02, 10.0)])
+def test_tracks_moving_objects(speed, turn):
+    r, _ = _run(make_sequence(num_frames=8, speed=speed, turn_deg=turn, seed=1))
+    assert r.mgta == 1.0
+    assert r.trans_err_cm < 0.5 and r.rot_err_deg < 3.0
+
+
+def test_moving_camera():
+    r, _ = _run(move_camera(make_sequence(num_frames=7, speed=0.01, seed=2)))
+    assert r.mgta == 1.0 and r.trans_err_cm < 0.5
+
+
+def test_colored_icp():
+    r, _ = _run(make_sequence(num_frames=5, seed=3), icp="colored")
+    assert r.mgta == 1.0
+
+
+def test_object_leaving_the_view_is_lost():
+    seq = without_object(make_sequence(num_frames=6, seed=1), object_id=2, from_frame=3)
+    r, outs = _run(seq)
+    lost_ids = set(seq.truth().frames[0].targets.track_ids[seq.truth().frames[0].targets.object_ids == 2].tolist())
+    for out in outs[3:]:
+        assert not lost_ids & set(out.track_ids.tolist())
+    assert r.fp == 0 and r.mgta == 1.0  # absent targets are don't-care, the others are tracked
+
+
+def test_bad_icp_option():
+    cls = registry.get("tracker", "pose6d")
+    with pytest.raises(ConfigError, match="icp"):
+        cls(cls.Config(icp="gicp"))
