@@ -1,0 +1,13 @@
+# The paper's Table 5 analogue: scenes of 2-4 identical objects placed close
+# together (split `identical`), gnn with and without global features
+# (variants in configs/sweep/global_features.yaml).
+include: [../dataset/moving_synth.yaml, ../detector/antipodal.yaml, ../tracker/gnn.yaml]
+experiment: global_features
+mode: tracking
+seed: 0
+splits: [identical]
+detector: {num_grasps: 1024}
+eval:
+  record: true
+  record_sequences: 1
+  bootstrap_samples: 1000
