@@ -5,7 +5,10 @@
 # highest val MGTA in the sweep's table.md. (cost = dt / 3 cm + dR / 30 deg.)
 sweep: nearest_val
 base: ../experiment/quickstart.yaml
-overrides: [splits=[val], tracker.name=nearest, eval.record=false]
+overrides:
+  - "splits=[val]"
+  - "tracker.name=nearest"
+  - "eval.record=false"
 variants:
   cost_1: [tracker.max_cost=1.0]
   cost_2: [tracker.max_cost=2.0]

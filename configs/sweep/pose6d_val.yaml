@@ -5,7 +5,10 @@
 # highest val MGTA in the sweep's table.md.
 sweep: pose6d_val
 base: ../experiment/quickstart.yaml
-overrides: [splits=[val], tracker.name=pose6d, eval.record=false]
+overrides:
+  - "splits=[val]"
+  - "tracker.name=pose6d"
+  - "eval.record=false"
 variants:
   fit_0.15: [tracker.lost_fitness=0.15]
   fit_0.25: [tracker.lost_fitness=0.25]
