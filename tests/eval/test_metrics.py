@@ -11,10 +11,10 @@ from tracking_zoo.errors import InputError
 from tracking_zoo.frames import FrameTruth, ObjectInfo, SequenceTruth, Symmetry
 from tracking_zoo.geometry import make_pose
 from tracking_zoo.grasps import GraspGroup
+from tracking_zoo.eval.bootstrap import bootstrap_mgta_ci
 from tracking_zoo.eval.metrics import (
     SequenceEvaluator,
     any_admissible,
-    bootstrap_mgta_ci,
     object_under,
     set_distances,
     summarize_split,

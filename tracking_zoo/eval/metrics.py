@@ -43,6 +43,7 @@ from ..frames import SequenceTruth
 from ..geometry import grasp_rotation_distance
 from ..gripper import closing_region_mask
 from ..grasps import GraspGroup
+from .bootstrap import bootstrap_mgta_ci, mgta
 
 GATE_T = SAME_GRASP_DIST  # m
 GATE_R = SAME_GRASP_ANGLE  # rad
@@ -193,11 +194,6 @@ class SequenceResult:
         return d
 
 
-def mgta(errors: float, num_gt: float) -> float:
-    """1 - errors / num_gt, NaN when num_gt is 0."""
-    return 1.0 - errors / num_gt if num_gt > 0 else float("nan")
-
-
 def _ratio(a: float, b: float) -> float:
     return a / b if b > 0 else float("nan")
 
@@ -332,37 +328,6 @@ class SequenceEvaluator:
 
 
 # -- per split -------------------------------------------------------------------
-
-
-def bootstrap_mgta_ci(
-    errors: np.ndarray, num_gt: np.ndarray, samples: int = 1000, seed: int = 0, level: float = 0.95
-) -> tuple[float, float]:
-    """Percentile bootstrap interval of MGTA over sequences.
-
-    errors (S,): FN + FP + IDSW per sequence; num_gt (S,). Sequences are resampled
-    with replacement (pairs kept together); MGTA of a resample is the ratio of
-    sums. scipy.stats.bootstrap computes it. With fewer than 2 sequences the
-    interval collapses to the point estimate.
-    """
-    from scipy.stats import bootstrap
-
-    errors = np.asarray(errors, dtype=np.float64)
-    num_gt = np.asarray(num_gt, dtype=np.float64)
-    point = mgta(errors.sum(), num_gt.sum())
-    if len(errors) < 2 or not np.isfinite(point) or samples < 1:
-        return point, point
-
-    def stat(e: np.ndarray, g: np.ndarray, axis: int = -1) -> np.ndarray:
-        gs = g.sum(axis=axis)
-        with np.errstate(divide="ignore", invalid="ignore"):
-            return np.where(gs > 0, 1.0 - e.sum(axis=axis) / np.where(gs > 0, gs, 1.0), np.nan)
-
-    res = bootstrap(
-        (errors, num_gt), stat, n_resamples=samples, paired=True, vectorized=True,
-        confidence_level=level, method="percentile", rng=np.random.default_rng(seed),
-    )
-    lo, hi = float(res.confidence_interval.low), float(res.confidence_interval.high)
-    return lo, hi
 
 
 def _nanmean(values: list[float]) -> float:
