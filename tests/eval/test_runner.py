@@ -81,3 +81,11 @@ def test_unknown_split_is_a_clear_error(experiment, tmp_path):
     with pytest.raises(ConfigError, match="no split 'nope'"):
         execute(compose(experiment, ["splits=[nope]"]), RunDir.create("e", path=tmp_path / "x"))
     assert not (tmp_path / "x" / "summary.json").exists()
+
+
+def test_all_lost_tracker_summary_is_valid_json(experiment, tmp_path):
+    summary = execute(compose(experiment, ["tracker.max_cost=-1.0", "eval.record=false"]), RunDir.create("e", path=tmp_path / "l"))
+    s = summary["splits"]["test"]
+    assert s["mgta"] == 0.0 and s["coverage"] == 0.0 and s["tp"] == 0
+    assert s["trans_err_cm"] is None and s["rot_err_deg"] is None  # no output ever: no error to average
+    json.loads((tmp_path / "l" / "summary.json").read_text(), parse_constant=lambda c: pytest.fail(f"{c} in JSON"))
