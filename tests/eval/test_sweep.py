@@ -55,6 +55,9 @@ def test_sweep_runs_variants_and_writes_tables(sweep_file, tmp_path, data_root):
 
     paths = entity_paths(folder / "compare.rrd")
     assert "/nearest/test/test0/cloud" in paths and "/hold/test/test0/tracked" in paths
+    from rerun.chunk import RrdReader
+
+    assert RrdReader(str(folder / "compare.rrd")).blueprints()  # the side-by-side layout ships with it
 
 
 def test_resume_skips_complete_variants(sweep_file):
