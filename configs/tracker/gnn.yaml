@@ -1,0 +1,33 @@
+# The paper's tracker (attentional GNN correspondence + memory-augmented refinement).
+# Defaults are the CPU-sized model the shipped checkpoint was trained with.
+# The paper's sizes (for GPU users; needs a checkpoint trained with them):
+#   model: {part_dim: 256, model_dim: 256, rounds: 4, crop_samples: 256,
+#           temporal_dim: 512, temporal_layers: 12, temporal_heads: 8, window: 5}
+tracker:
+  name: gnn
+  checkpoint: checkpoints/gnn/gnn.pt   # repo-relative; "" = random weights (benchmarking only)
+  device: cpu                          # cpu | cuda | auto
+  refine: true                         # false: correspondence only
+  global_features: true
+  detector_features: false             # use Detections.seed_features/global_feature when offered
+  lost_threshold: -1.0                 # -1: the checkpoint's value (chosen on val)
+  context_grasps: 256
+  drop_from_below: true
+  memory_size: 16
+  num_threads: 0
+  model:
+    part_dim: 64
+    model_dim: 128
+    rounds: 2
+    heads: 4
+    crop_samples: 64
+    crop_radius: 0.05
+    crop_hmin: -0.02
+    crop_hmax: 0.06
+    encoder_points: 2048
+    crop_points: 4096
+    temporal_dim: 128
+    temporal_layers: 2
+    temporal_heads: 4
+    window: 4
+    detector_feature_dim: 0

@@ -1,0 +1,61 @@
+"""Attentional GNN over two grasp sets (SuperGlue layout; paper section 4.2, official ``att_gnn.py``).
+
+Self- and cross-attention layers interleaved N_c times; each layer is post-norm
+``x <- LN(x + MHA(x, src)); x <- LN(x + MLP(x))`` with MLP (d, 4d, d). Unlike the
+official code (two LayerNorms shared by all layers) every layer has its own norms.
+Correspondence scores are S = <f1, f2> / d between the projected descriptors.
+"""
+
+from __future__ import annotations
+
+import torch
+import torch.nn.functional as F
+from torch import nn
+
+
+class AttentionLayer(nn.Module):
+    """One multi-head attention + MLP block, post-norm; ``forward(x (B,N,d), src (B,M,d)) -> (B,N,d)``."""
+
+    def __init__(self, dim: int, heads: int) -> None:
+        super().__init__()
+        if dim % heads:
+            raise ValueError(f"attention width {dim} is not divisible by {heads} heads")
+        self.heads = heads
+        self.q, self.k, self.v, self.merge = (nn.Linear(dim, dim) for _ in range(4))
+        self.norm1, self.norm2 = nn.LayerNorm(dim), nn.LayerNorm(dim)
+        self.mlp = nn.Sequential(nn.Linear(dim, 4 * dim), nn.GELU(), nn.Linear(4 * dim, dim))
+
+    def _split(self, x: torch.Tensor) -> torch.Tensor:
+        B, N, D = x.shape
+        return x.view(B, N, self.heads, D // self.heads).transpose(1, 2)
+
+    def forward(self, x: torch.Tensor, src: torch.Tensor) -> torch.Tensor:
+        B, N, D = x.shape
+        msg = F.scaled_dot_product_attention(self._split(self.q(x)), self._split(self.k(src)), self._split(self.v(src)))
+        x = self.norm1(x + self.merge(msg.transpose(1, 2).reshape(B, N, D)))
+        return self.norm2(x + self.mlp(x))
+
+
+class AttentionalGNN(nn.Module):
+    """``rounds`` x (self, cross) layers, weights shared by the two sets.
+
+    forward(a (B, Na, d), b (B, Nb, d)) -> matching descriptors (B, Na, d), (B, Nb, d).
+    Cross layers read the other set's features from before the layer.
+    """
+
+    def __init__(self, dim: int = 128, rounds: int = 2, heads: int = 4) -> None:
+        super().__init__()
+        self.kinds = ["self", "cross"] * rounds
+        self.layers = nn.ModuleList(AttentionLayer(dim, heads) for _ in self.kinds)
+        self.final_proj = nn.Linear(dim, dim)
+
+    def forward(self, a: torch.Tensor, b: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        for kind, layer in zip(self.kinds, self.layers):
+            src_a, src_b = (a, b) if kind == "self" else (b, a)
+            a, b = layer(a, src_a), layer(b, src_b)
+        return self.final_proj(a), self.final_proj(b)
+
+
+def correspondence_scores(fa: torch.Tensor, fb: torch.Tensor) -> torch.Tensor:
+    """S = <fa_i, fb_j> / d: fa (B, Na, d), fb (B, Nb, d) -> (B, Na, Nb)."""
+    return torch.einsum("bnd,bmd->bnm", fa, fb) / fa.shape[-1]

@@ -1,0 +1,125 @@
+"""Checkpoint files of the gnn tracker: ``<name>.pt`` + ``manifest.json`` beside it.
+
+The manifest records the architecture and training config, the data format
+version, the git commit, steps, wall time, final losses, val figures and the
+sha256 of the weights file. Loading verifies size, sha256 and architecture and
+raises :class:`tracking_zoo.errors.CheckpointError` on any mismatch or
+truncation. Files are written to a temp name and renamed into place.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import io
+import json
+import os
+import subprocess
+from pathlib import Path
+from typing import Any
+
+from tracking_zoo.errors import CheckpointError
+
+FORMAT = "tz-gnn-checkpoint"
+FORMAT_VERSION = 1
+MANIFEST = "manifest.json"
+
+
+def sha256_file(path: Path) -> str:
+    """Hex sha256 of a file."""
+    h = hashlib.sha256()
+    with open(path, "rb") as f:
+        for block in iter(lambda: f.read(1 << 20), b""):
+            h.update(block)
+    return h.hexdigest()
+
+
+def git_commit(root: Path) -> str:
+    """HEAD commit of the checkout holding ``root`` ('unknown' outside git)."""
+    try:
+        out = subprocess.run(["git", "-C", str(root), "rev-parse", "HEAD"], capture_output=True, text=True, timeout=10)
+        return out.stdout.strip() or "unknown"
+    except (OSError, subprocess.SubprocessError):
+        return "unknown"
+
+
+def _atomic_write(path: Path, data: bytes) -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(f".{path.name}.tmp{os.getpid()}")
+    with open(tmp, "wb") as f:
+        f.write(data)
+        f.flush()
+        os.fsync(f.fileno())
+    os.replace(tmp, path)
+
+
+def save_checkpoint(path: Path, payload: dict[str, Any], manifest: dict[str, Any], manifest_path: Path | None = None) -> dict:
+    """Write ``payload`` (torch-serialisable: ``state_dict``, ``arch`` ...) and its manifest.
+
+    The manifest gets format, file name, bytes and sha256 added; returns it.
+    ``manifest_path`` defaults to ``manifest.json`` beside the weights.
+    """
+    import torch
+
+    buf = io.BytesIO()
+    torch.save(payload, buf)
+    data = buf.getvalue()
+    _atomic_write(path, data)
+    full = {
+        "format": FORMAT,
+        "format_version": FORMAT_VERSION,
+        "file": path.name,
+        "bytes": len(data),
+        "sha256": hashlib.sha256(data).hexdigest(),
+        **manifest,
+    }
+    _atomic_write(manifest_path or path.with_name(MANIFEST), (json.dumps(full, indent=2) + "\n").encode())
+    return full
+
+
+def read_manifest(path: Path) -> dict:
+    """The manifest beside the weights file ``path``; CheckpointError when missing or not for this file."""
+    mpath = path.with_name(MANIFEST)
+    if not mpath.is_file():
+        raise CheckpointError(f"checkpoint {path}: no {MANIFEST} beside it")
+    try:
+        manifest = json.loads(mpath.read_text())
+    except (OSError, json.JSONDecodeError) as exc:
+        raise CheckpointError(f"{mpath}: cannot read the manifest ({exc})") from None
+    if manifest.get("format") != FORMAT:
+        raise CheckpointError(f"{mpath}: not a gnn checkpoint manifest (format {manifest.get('format')!r})")
+    if manifest.get("format_version", 0) > FORMAT_VERSION:
+        raise CheckpointError(f"{mpath}: format_version {manifest['format_version']} is newer than this code ({FORMAT_VERSION})")
+    if manifest.get("file") != path.name:
+        raise CheckpointError(f"{mpath}: describes {manifest.get('file')!r}, not {path.name!r}")
+    return manifest
+
+
+def load_checkpoint(path: Path, arch: dict | None = None) -> tuple[dict, dict]:
+    """Verify and load a checkpoint; returns (payload, manifest).
+
+    Raises CheckpointError when the file is missing, truncated, fails its sha256,
+    or (when ``arch`` is given) was built with a different architecture.
+    """
+    import torch
+
+    path = Path(path)
+    if not path.is_file():
+        raise CheckpointError(f"checkpoint {path} does not exist (train one with 'tz train tracker configs/train/gnn.yaml')")
+    manifest = read_manifest(path)
+    size = path.stat().st_size
+    if size != manifest.get("bytes"):
+        raise CheckpointError(f"checkpoint {path}: {size} bytes, the manifest says {manifest.get('bytes')} (truncated?)")
+    digest = sha256_file(path)
+    if digest != manifest.get("sha256"):
+        raise CheckpointError(f"checkpoint {path}: sha256 {digest[:12]}... does not match the manifest's {str(manifest.get('sha256'))[:12]}...")
+    try:
+        payload = torch.load(path, map_location="cpu", weights_only=True)
+    except Exception as exc:  # torch raises many types for corrupt files
+        raise CheckpointError(f"checkpoint {path}: cannot be read ({type(exc).__name__}: {exc})") from None
+    if arch is not None:
+        stored = payload.get("arch", {})
+        diff = {k: (stored.get(k), v) for k, v in arch.items() if stored.get(k) != v}
+        if diff:
+            desc = ", ".join(f"{k}: checkpoint {a!r} vs config {b!r}" for k, (a, b) in diff.items())
+            raise CheckpointError(f"checkpoint {path} does not fit tracker.model ({desc})")
+    return payload, manifest

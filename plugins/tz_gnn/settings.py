@@ -1,0 +1,79 @@
+"""Config dataclasses of the gnn tracker and its training (light: no torch).
+
+All field types are OmegaConf-compatible. ``ModelConfig`` fixes the
+architecture; a checkpoint stores it and loading refuses a different one.
+The defaults are the CPU-sized model, chosen by measurement (see
+``benchmarks/bench_gnn.py``); ``configs/tracker/gnn.yaml`` documents the
+paper's sizes (part_dim 256 -> 4C = 1024, model_dim 256, 4 rounds = 8 layers,
+256 crop samples, 12 temporal layers of width 512).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+
+@dataclass
+class ModelConfig:
+    """Architecture sizes."""
+
+    part_dim: int = 64  # C of each of the 4 feature parts (global, seed, geometric, appearance)
+    model_dim: int = 128  # attention width
+    rounds: int = 2  # N_c: (self, cross) pairs; 2 -> 4 attention layers
+    heads: int = 4
+    crop_samples: int = 64
+    crop_radius: float = 0.05  # m
+    crop_hmin: float = -0.02  # m, along the approach axis
+    crop_hmax: float = 0.06  # m
+    encoder_points: int = 2048  # points fed to the point-cloud encoder
+    crop_points: int = 4096  # points the cylinder crops are taken from
+    temporal_dim: int = 128
+    temporal_layers: int = 2
+    temporal_heads: int = 4
+    window: int = 4  # L: reference + L-2 memory frames + current
+    detector_feature_dim: int = 0  # > 0 builds adapters for Detections.seed_features
+
+
+@dataclass
+class TrackerConfig:
+    """The ``tracker:`` block of an experiment (name: gnn)."""
+
+    checkpoint: str = "checkpoints/gnn/gnn.pt"  # repo-relative (or absolute); "" = random weights
+    device: str = "cpu"  # "cpu", "cuda" or "auto"
+    refine: bool = True  # False: correspondence only
+    global_features: bool = True
+    detector_features: bool = False  # use Detections.seed_features/global_feature when offered
+    lost_threshold: float = -1.0  # < this best score -> target lost; -1 = the checkpoint's val-chosen value
+    context_grasps: int = 256  # reference-frame detections that join the targets as attention context
+    drop_from_below: bool = True  # drop detections approaching from below (world z up)
+    memory_size: int = 16  # bounded memory pool per target
+    num_threads: int = 0  # torch threads (0 = leave torch's default)
+    model: ModelConfig = field(default_factory=ModelConfig)
+
+
+@dataclass
+class TrainConfig:
+    """The ``train:`` block of ``configs/train/gnn.yaml``."""
+
+    out: str = "checkpoints/gnn/gnn.pt"  # where the checkpoint goes (repo-relative or absolute)
+    work_dir: str = "runs/train_gnn"  # periodic checkpoints, log, rerun recording
+    data: str = "own"  # "own" (the plugin's generator, tz_gnn/synth.py)
+    steps: int = 20000
+    max_hours: float = 3.0  # stop (and save) after this wall time
+    lr: float = 1e-3
+    weight_decay: float = 1e-4
+    targets: int = 30  # K reference grasps per window (padded by repetition)
+    grasps_per_frame: int = 256  # detected grasps per training frame
+    tau: float = 0.1
+    beta: float = 1.0
+    global_dropout: float = 0.25  # share of windows trained without global features (for the ablation)
+    refine_after: int = 300  # steps of correspondence only before the refinement loss joins
+    refine_gate: float = 0.05  # m; a pick farther than this from the truth gets no refinement loss
+    val_windows: int = 40
+    val_every: int = 500
+    save_every: int = 200
+    log_every: int = 20
+    seed: int = 0
+    device: str = "auto"
+    num_threads: int = 1
+    resume: bool = True

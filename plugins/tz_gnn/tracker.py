@@ -1,0 +1,255 @@
+"""Runtime of the gnn tracker: what ``GnnTracker.reset`` / ``update`` do.
+
+Per target k the tracker keeps: its reference feature (computed once at reset,
+together with the context features of the reference frame's detections), a
+bounded memory pool of (frame index, feature, refined pose) and nothing else,
+so memory is constant over arbitrarily long sequences. Every update:
+
+1. drop detections approaching from below (world z up, via ``frame.camera_pose``);
+2. encode the frame, compute the detections' features, run the GNN between the
+   reference side (targets + context) and the detections, S = <f1, f2> / d;
+3. per target, the best-scoring detection; below ``lost_threshold`` the target
+   is lost (absent from the output, memory untouched) and is re-acquired as soon
+   as a detection scores high enough again (matching is always to the reference);
+4. refinement (``refine``): window = reference + L-2 pool entries sampled
+   uniformly in time (padded by repetition when the pool is short) + current;
+   the refined history poses replace the pool's, the refined current grasp (pose
+   and its recomputed features) is appended; a full pool drops every other entry.
+Ground truth is never read.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from tracking_zoo.errors import ConfigError
+from tracking_zoo.frames import Frame
+from tracking_zoo.grasps import GraspGroup
+from tracking_zoo.interfaces import Detections
+
+from .settings import TrackerConfig
+
+
+class _Pool:
+    """Bounded memory of one target: lists of frame indices, features (D,), R (3, 3), t (3,)."""
+
+    def __init__(self, size: int) -> None:
+        self.size = max(2, size)
+        self.frames: list[int] = []
+        self.feats: list = []
+        self.R: list = []
+        self.t: list = []
+
+    def __len__(self) -> int:
+        return len(self.frames)
+
+    def add(self, frame: int, feat, R, t) -> None:
+        if len(self.frames) >= self.size:  # thin uniformly in time, keep the newest
+            keep = list(range(len(self.frames) - 1, -1, -2))[::-1]
+            for name in ("frames", "feats", "R", "t"):
+                setattr(self, name, [getattr(self, name)[i] for i in keep])
+        self.frames.append(frame)
+        self.feats.append(feat)
+        self.R.append(R)
+        self.t.append(t)
+
+    def sample(self, n: int) -> list[int]:
+        """n pool indices spread uniformly over the stored past, oldest first, repeated when short."""
+        if not self.frames or n <= 0:
+            return []
+        return [int(i) for i in np.linspace(0, len(self.frames) - 1, n).round()]
+
+
+class GnnRuntime:
+    """Holds the network, the reference features and the per-target memory."""
+
+    def __init__(self, cfg: TrackerConfig) -> None:
+        import torch
+
+        from .checkpoint import load_checkpoint
+        from .model import GnnNet
+        from .train import resolve
+
+        self.cfg = cfg
+        if cfg.num_threads:
+            torch.set_num_threads(cfg.num_threads)
+        if cfg.device == "auto":
+            self.device = "cuda" if torch.cuda.is_available() else "cpu"
+        else:
+            if cfg.device.startswith("cuda") and not torch.cuda.is_available():
+                raise ConfigError(f"tracker.device={cfg.device!r} but torch sees no CUDA device; use cpu or auto")
+            self.device = cfg.device
+        self.net = GnnNet(cfg.model)
+        self.manifest: dict = {}
+        threshold = cfg.lost_threshold
+        if cfg.checkpoint:
+            from dataclasses import asdict
+
+            payload, self.manifest = load_checkpoint(resolve(cfg.checkpoint), asdict(cfg.model))
+            self.net.load_state_dict(payload["state_dict"])
+            if threshold == -1.0:
+                threshold = float(self.manifest.get("lost_threshold", -1.0))
+        self.threshold = threshold
+        self.net.to(self.device).eval()
+        self.L = cfg.model.window
+
+    # -- helpers -------------------------------------------------------------
+    def _clouds(self, frame: Frame):
+        import torch
+
+        rng = np.random.default_rng(1000 + frame.index)  # deterministic subsampling per frame
+        m = self.cfg.model
+        out = []
+        for n in (m.encoder_points, m.crop_points):
+            idx = rng.choice(len(frame.points), n, replace=len(frame.points) < n)
+            out.append(torch.as_tensor(np.concatenate([frame.points[idx], frame.colors[idx]], 1), device=self.device)[None])
+        return out
+
+    def _tensor(self, a: np.ndarray):
+        import torch
+
+        return torch.as_tensor(np.asarray(a, dtype=np.float32), device=self.device)[None]
+
+    def _feats(self, scene, crop, grasps: GraspGroup, det_seeds=None, det_glob=None):
+        R, t = self._tensor(grasps.rotation_matrices), self._tensor(grasps.translations)
+        return self.net.features(scene, crop[..., :3], crop[..., 3:], R, t, self.cfg.global_features, det_seeds, det_glob)
+
+    def _det_inputs(self, detections: Detections, keep: np.ndarray | None = None):
+        """Detector feature tensors when the config asks for them (and they are offered)."""
+        if not self.cfg.detector_features:
+            return None, None
+        if detections.seed_features is None or detections.global_feature is None:
+            return None, None
+        if self.cfg.model.detector_feature_dim != detections.seed_features.shape[1]:
+            raise ConfigError(
+                f"tracker.detector_features=true: the detector gives {detections.seed_features.shape[1]}-d features but "
+                f"tracker.model.detector_feature_dim is {self.cfg.model.detector_feature_dim}"
+            )
+        seeds = detections.seed_features if keep is None else detections.seed_features[keep]
+        return self._tensor(seeds), self._tensor(detections.global_feature)
+
+    def _from_below(self, frame: Frame, grasps: GraspGroup) -> np.ndarray:
+        """(M,) bool: approach axis points up in the world (the grasp comes from below)."""
+        approach_world = np.einsum("ij,nj->ni", frame.camera_pose[:3, :3], grasps.rotation_matrices[:, :, 0])
+        return approach_world[:, 2] > 0.0
+
+    # -- interface -------------------------------------------------------------
+    def reset(self, frame: Frame, detections: Detections, targets: GraspGroup) -> None:
+        """Compute the reference side once: target features + context detections' features."""
+        import torch
+
+        with torch.inference_mode():
+            self.targets = targets
+            self.ids = targets.track_ids.copy()
+            self.pools = [_Pool(self.cfg.memory_size) for _ in range(len(targets))]
+            if len(targets) == 0:
+                self.ref = None
+                return
+            enc, crop = self._clouds(frame)
+            scene = self.net.features.encode(enc[..., :3], enc[..., 3:])
+            det = detections.grasps
+            keep = np.nonzero(~self._from_below(frame, det))[0] if self.cfg.drop_from_below else np.arange(len(det))
+            keep = keep[: self.cfg.context_grasps]
+            ds, dg = self._det_inputs(detections, keep)
+            t_seeds = None
+            if ds is not None:  # targets take the seed feature of the nearest detection
+                if len(keep) == 0:
+                    raise ConfigError("tracker.detector_features=true needs detections in the reference frame")
+                near = np.linalg.norm(targets.translations[:, None] - det.translations[keep][None], axis=-1).argmin(1)
+                t_seeds = ds[:, torch.as_tensor(near, device=self.device)]
+            ft = self._feats(scene, crop, targets, t_seeds, dg)
+            parts = [ft]
+            if len(keep):
+                parts.append(self._feats(scene, crop, det[keep], ds, dg))
+            self.ref = torch.cat(parts, 1)  # (1, K + C, D), fixed for the sequence
+            self.ref_targets = ft[0]
+
+    def update(self, frame: Frame, detections: Detections) -> GraspGroup:
+        """One grasp per target that is not lost, with its track id."""
+        import torch
+
+        if self.ref is None:
+            return GraspGroup.empty()
+        det = detections.grasps
+        keep = np.nonzero(~self._from_below(frame, det))[0] if self.cfg.drop_from_below else np.arange(len(det))
+        if len(keep) == 0:
+            return GraspGroup.empty()
+        det = det[keep]
+        with torch.inference_mode():
+            enc, crop = self._clouds(frame)
+            scene = self.net.features.encode(enc[..., :3], enc[..., 3:])
+            ds, dg = self._det_inputs(detections, keep)
+            fd = self._feats(scene, crop, det, ds, dg)
+            K = len(self.targets)
+            S = self.net.match(self.ref, fd)[0, :K]  # (K, M)
+            best, idx = S.max(-1)
+            best, idx = best.cpu().numpy(), idx.cpu().numpy()
+            found = np.nonzero(best >= self.threshold)[0]
+            if len(found) == 0:
+                return GraspGroup.empty()
+            picked = det[idx[found]]
+            R = picked.rotation_matrices.copy()
+            t = picked.translations.copy()
+            if self.cfg.refine:
+                pick_seeds = None if ds is None else ds[:, torch.as_tensor(idx[found], device=self.device)]
+                R, t = self._refine(frame, scene, crop, found, fd[0, idx[found]], R, t, pick_seeds, dg)
+            out = picked.with_poses(_poses(R, t)).with_columns(scores=best[found], object_ids=-1, track_ids=self.ids[found])
+            return out
+
+    def _refine(self, frame, scene, crop, found, cur_feats, R, t, pick_seeds, dg):
+        """Refine the current picks of targets ``found`` with their memory; update the pools.
+
+        cur_feats (F, D) the picks' features; R (F, 3, 3), t (F, 3) their poses; pick_seeds
+        (1, F, Cd) their detector seed features (or None). Returns refined R, t.
+        """
+        import torch
+
+        n_hist = self.L - 2
+        groups: dict[int, list[int]] = {}
+        for j, k in enumerate(found):
+            groups.setdefault(min(len(self.pools[k]), 1) * n_hist, []).append(j)
+        R_out, t_out = R.copy(), t.copy()
+        for h, members in groups.items():
+            ks = [int(found[j]) for j in members]
+            samples = [self.pools[k].sample(h) for k in ks]
+            seq = [torch.stack([self.pools[k].feats[i] for i in s] + [cur_feats[j]]) for k, s, j in zip(ks, samples, members)]
+            Rs = [np.stack([self.pools[k].R[i] for i in s] + [R[j]]) for k, s, j in zip(ks, samples, members)]
+            ts = [np.stack([self.pools[k].t[i] for i in s] + [t[j]]) for k, s, j in zip(ks, samples, members)]
+            dev = self.device
+            rR, rt = self.net.refiner(
+                self.ref_targets[ks],
+                torch.stack(seq),
+                torch.as_tensor(np.stack(Rs), dtype=torch.float32, device=dev),
+                torch.as_tensor(np.stack(ts), dtype=torch.float32, device=dev),
+            )
+            rR, rt = rR.double().cpu().numpy(), rt.double().cpu().numpy()
+            for b, (k, s, j) in enumerate(zip(ks, samples, members)):
+                for i in dict.fromkeys(s):  # refined history replaces the pool's poses
+                    first = s.index(i)
+                    self.pools[k].R[i], self.pools[k].t[i] = _orthonormal(rR[b, first]), rt[b, first]
+                R_out[j], t_out[j] = _orthonormal(rR[b, -1]), rt[b, -1]
+        # the refined current grasps, with features recomputed at their refined poses, join the pools
+        refined = GraspGroup.from_parts(R_out, t_out)
+        fr = self._feats(scene, crop, refined, pick_seeds, dg)[0]
+        for j, k in enumerate(found):
+            self.pools[k].add(frame.index, fr[j], R_out[j], t_out[j])
+        return R_out, t_out
+
+
+def _orthonormal(R: np.ndarray) -> np.ndarray:
+    """Nearest rotation (float32 round-off from the network is removed)."""
+    U, _, Vt = np.linalg.svd(R)
+    out = U @ Vt
+    if np.linalg.det(out) < 0:
+        U[:, -1] *= -1
+        out = U @ Vt
+    return out
+
+
+def _poses(R: np.ndarray, t: np.ndarray) -> np.ndarray:
+    from tracking_zoo.geometry import make_pose
+
+    return make_pose(np.stack([_orthonormal(r) for r in R]), t)
+
+
+__all__ = ["GnnRuntime"]

@@ -1,0 +1,324 @@
+"""Training of the gnn tracker: correspondence (L_c) + refinement (beta * L_Rt) on L-frame windows.
+
+Each step takes one window (reference frame 0 + L-1 later frames). Side A of
+every pair (0, j) is the K targets (frame-0 detections, jittered like given
+labels) plus the frame-0 detections as context; side B is frame j's
+detections. Labels: same object and, after moving the side-A grasp by the
+object's motion, within 3 cm and 45 deg (flip-aware). The refiner gets, per
+target, the top-1 pick of every frame (argmax of S, detached) and is
+supervised with the target moved to that frame.
+
+Resumable (``<work_dir>/last.pt`` holds weights, optimiser, rng, step); progress
+is printed and logged to ``<work_dir>/train.log`` and a rerun recording.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import time
+from dataclasses import asdict
+from pathlib import Path
+
+import numpy as np
+
+from tracking_zoo.conventions import CORR_LABEL_ANGLE, CORR_LABEL_DIST, SAME_GRASP_ANGLE, SAME_GRASP_DIST
+from tracking_zoo.geometry import pairwise_grasp_distance
+from tracking_zoo.paths import project_root
+
+from .settings import ModelConfig, TrainConfig
+
+
+def resolve(path: str) -> Path:
+    """A repo-relative path (or absolute) as an absolute Path."""
+    p = Path(path).expanduser()
+    return p if p.is_absolute() else project_root() / p
+
+
+def _move(R, t, obj, poses_from, poses_to):
+    """Move grasps (R (N,3,3), t (N,3), obj (N,)) with their objects from one frame to another."""
+    R2, t2 = R.copy(), t.copy()
+    for o in np.unique(obj):
+        T = poses_to[o] @ np.linalg.inv(poses_from[o])
+        s = obj == o
+        R2[s] = np.einsum("ij,njk->nik", T[:3, :3], R[s])
+        t2[s] = t[s] @ T[:3, :3].T + T[:3, 3]
+    return R2, t2
+
+
+def _jitter(R, t, rng, dist=0.004, angle=np.deg2rad(4)):
+    from scipy.spatial.transform import Rotation
+
+    dR = Rotation.from_rotvec(rng.normal(size=(len(R), 3)) * angle / np.sqrt(3)).as_matrix()
+    return R @ dR, t + rng.normal(size=t.shape) * dist / np.sqrt(3)
+
+
+def make_batch(frames, mcfg: ModelConfig, tcfg: TrainConfig, rng: np.random.Generator) -> dict:
+    """Numpy window -> dict of torch tensors (see the module docstring)."""
+    import torch
+
+    L = len(frames)
+    enc, crop = [], []
+    for f in frames:
+        for n, out in ((mcfg.encoder_points, enc), (mcfg.crop_points, crop)):
+            idx = rng.choice(len(f.points), n, replace=len(f.points) < n)
+            out.append(np.concatenate([f.points[idx], f.colors[idx]], 1))
+    f0 = frames[0]
+    K = tcfg.targets
+    pick = rng.choice(len(f0.grasp_t), K, replace=len(f0.grasp_t) < K)
+    tR, tt = _jitter(f0.grasp_R[pick], f0.grasp_t[pick], rng)
+    tobj = f0.grasp_obj[pick]
+    A_R = np.concatenate([tR, f0.grasp_R])
+    A_t = np.concatenate([tt, f0.grasp_t])
+    A_obj = np.concatenate([tobj, f0.grasp_obj])
+    labels, admissible, gt_R, gt_t = [], [], [], []
+    for f in frames[1:]:
+        mR, mt = _move(A_R, A_t, A_obj, f0.obj_poses, f.obj_poses)
+        dt, dR = pairwise_grasp_distance(mt, mR, f.grasp_t, f.grasp_R)
+        same = A_obj[:, None] == f.grasp_obj[None, :]
+        labels.append(same & (dt <= CORR_LABEL_DIST) & (dR <= CORR_LABEL_ANGLE))
+        admissible.append(same[:K] & (dt[:K] <= SAME_GRASP_DIST) & (dR[:K] <= SAME_GRASP_ANGLE))
+        gt_R.append(mR[:K])
+        gt_t.append(mt[:K])
+    T = lambda a: torch.as_tensor(np.asarray(a), dtype=torch.float32)  # noqa: E731
+    return {
+        "enc": T(np.stack(enc)),
+        "crop": T(np.stack(crop)),
+        "R": T(np.stack([f.grasp_R for f in frames])),
+        "t": T(np.stack([f.grasp_t for f in frames])),
+        "tR": T(tR)[None],
+        "tt": T(tt)[None],
+        "labels": torch.as_tensor(np.stack(labels)),
+        "admissible": torch.as_tensor(np.stack(admissible)),
+        "gt_R": T(np.stack(gt_R)),  # (L-1, K, 3, 3)
+        "gt_t": T(np.stack(gt_t)),
+        "K": K,
+        "L": L,
+    }
+
+
+def forward_window(net, b: dict, use_global: bool = True, refine: bool = True) -> dict:
+    """Run the net on one window batch; returns S (L-1, K+M, M), picks (L-1, K) and refined poses."""
+    import torch
+
+    K, L = b["K"], b["L"]
+    scene = net.features.encode(b["enc"][..., :3], b["enc"][..., 3:])
+    crop_xyz, crop_rgb = b["crop"][..., :3], b["crop"][..., 3:]
+    fg = net.features(scene, crop_xyz, crop_rgb, b["R"], b["t"], use_global)  # (L, M, D)
+    scene0 = type(scene)(scene.seed_xyz[:1], scene.seeds[:1], scene.glob[:1])
+    ft = net.features(scene0, crop_xyz[:1], crop_rgb[:1], b["tR"], b["tt"], use_global)  # (1, K, D)
+    A = torch.cat([ft, fg[:1]], 1).expand(L - 1, -1, -1)
+    S = net.match(A, fg[1:])
+    out = {"S": S}
+    picks = S[:, :K].detach().argmax(-1)  # (L-1, K)
+    out["picks"] = picks
+    ar = torch.arange(L - 1)[:, None]
+    pR, pt = b["R"][1:][ar, picks], b["t"][1:][ar, picks]  # (L-1, K, ...)
+    out["pick_R"], out["pick_t"] = pR, pt
+    if refine:
+        seq = fg[1:][ar, picks].transpose(0, 1)  # (K, L-1, D)
+        rR, rt = net.refiner(ft[0], seq, pR.transpose(0, 1), pt.transpose(0, 1))
+        out["ref_R"], out["ref_t"] = rR.transpose(0, 1), rt.transpose(0, 1)
+    return out
+
+
+def evaluate(net, batches: list[dict], tcfg: TrainConfig) -> dict:
+    """Val figures on fixed windows: top-1 within the contract gate, errors before/after refinement,
+    and the lost threshold that maximises an MGTA-like proxy (1 - (FN + FP) / GT)."""
+    import torch
+
+    from .loss import contrastive_loss
+
+    hits, counted, best_scores, correct = 0, 0, [], []
+    err = {"pick_t": [], "pick_r": [], "ref_t": [], "ref_r": []}
+    losses = []
+    net.eval()
+    with torch.inference_mode():
+        for b in batches:
+            o = forward_window(net, b)
+            losses.append(float(contrastive_loss(o["S"], b["labels"], tau=tcfg.tau)))
+            K = b["K"]
+            adm = b["admissible"]  # (L-1, K, M)
+            has = adm.any(-1)
+            ok = torch.gather(adm, 2, o["picks"][..., None])[..., 0]
+            hits += int((ok & has).sum())
+            counted += int(has.sum())
+            best_scores.append(o["S"][:, :K].max(-1).values[has].flatten())
+            correct.append(ok[has].flatten())
+            sel = ok & has
+            if sel.any():
+                for tag, R, t in (("pick", o["pick_R"], o["pick_t"]), ("ref", o["ref_R"], o["ref_t"])):
+                    dt = (t - b["gt_t"]).norm(dim=-1)[sel]
+                    M = R.transpose(-1, -2) @ b["gt_R"]
+                    tr = torch.maximum(M.diagonal(dim1=-2, dim2=-1).sum(-1), M[..., 0, 0] - M[..., 1, 1] - M[..., 2, 2])
+                    dr = torch.arccos(((tr - 1) / 2).clamp(-1, 1))[sel]
+                    err[f"{tag}_t"].append(dt)
+                    err[f"{tag}_r"].append(dr)
+    net.train()
+    s = torch.cat(best_scores).numpy() if best_scores else np.zeros(0)
+    c = torch.cat(correct).numpy() if correct else np.zeros(0, bool)
+    best_th, best_proxy = -1.0, -np.inf
+    for th in np.linspace(-1, 1, 81):
+        out = s >= th
+        fp = int((out & ~c).sum())
+        fn = int((~out).sum() + (out & ~c).sum())
+        proxy = 1 - (fp + fn) / max(len(s), 1)
+        if proxy > best_proxy:
+            best_th, best_proxy = float(th), proxy
+    res = {
+        "top1_within_gate": hits / max(counted, 1),
+        "targets_counted": counted,
+        "loss_c": float(np.mean(losses)),
+        "lost_threshold": best_th,
+        "mgta_proxy": float(best_proxy),
+    }
+    for k, v in err.items():
+        if v:
+            x = torch.cat(v)
+            res[f"{k}_mean"] = float(x.mean() * (100 if k.endswith("_t") else 180 / math.pi))
+    return res
+
+
+def train(config) -> Path:
+    """Train from a composed config (``train:`` and ``tracker:`` blocks); returns the checkpoint path."""
+    import torch
+    from omegaconf import OmegaConf
+
+    from .checkpoint import git_commit, save_checkpoint
+    from .loss import contrastive_loss, transformation_loss
+    from .model import GnnNet, count_parameters
+    from .settings import TrackerConfig
+    from .synth import FORMAT_VERSION, WindowGenerator
+
+    tcfg: TrainConfig = OmegaConf.to_object(OmegaConf.merge(OmegaConf.structured(TrainConfig), config.get("train", {})))
+    tr_block = OmegaConf.to_container(config.get("tracker", {}), resolve=True) or {}
+    tr_block.pop("name", None)
+    trk: TrackerConfig = OmegaConf.to_object(OmegaConf.merge(OmegaConf.structured(TrackerConfig), tr_block))
+    mcfg = trk.model
+    if tcfg.data != "own":
+        from tracking_zoo.errors import ConfigError
+
+        raise ConfigError(f"train.data={tcfg.data!r}: only 'own' (tz_gnn/synth.py) is implemented")
+    if tcfg.num_threads:
+        torch.set_num_threads(tcfg.num_threads)
+    device = "cuda" if tcfg.device == "auto" and torch.cuda.is_available() else ("cpu" if tcfg.device == "auto" else tcfg.device)
+    if device != "cpu":
+        print(f"note: training runs the model on {device}; batches are built on the CPU")
+    torch.manual_seed(tcfg.seed)
+    work = resolve(tcfg.work_dir)
+    work.mkdir(parents=True, exist_ok=True)
+    out_path = resolve(tcfg.out)
+    net = GnnNet(mcfg)
+    opt = torch.optim.AdamW(net.parameters(), lr=tcfg.lr, weight_decay=tcfg.weight_decay)
+    rng = np.random.default_rng(tcfg.seed)
+    step, wall_before = 0, 0.0
+    history: list[dict] = []
+    last = work / "last.pt"
+    if tcfg.resume and last.is_file():
+        st = torch.load(last, map_location="cpu", weights_only=False)
+        if st["arch"] != asdict(mcfg):
+            from tracking_zoo.errors import CheckpointError
+
+            raise CheckpointError(f"{last} was trained with another architecture; remove it or set train.resume=false")
+        net.load_state_dict(st["state_dict"])
+        opt.load_state_dict(st["optimizer"])
+        rng.bit_generator.state = st["rng"]
+        step, wall_before, history = st["step"], st["wall_s"], st.get("history", [])
+        print(f"resumed from {last} at step {step}")
+    net.to(device)
+    gen = WindowGenerator(mcfg.window, tcfg.grasps_per_frame)
+    vrng = np.random.default_rng(tcfg.seed + 1_000_003)
+    val = [make_batch(gen.window(vrng), mcfg, tcfg, vrng) for _ in range(tcfg.val_windows)]
+    log = open(work / "train.log", "a")
+    rec = None
+    try:
+        import rerun as rr
+
+        rec = rr.RecordingStream("tz-train-gnn")
+        rec.save(str(work / f"train-{step:06d}.rrd"))
+    except Exception as exc:  # the recording is a convenience; training goes on without it
+        print(f"note: no rerun recording ({exc})")
+    print(f"gnn: {count_parameters(net)} parameters, device {device}, from step {step} to {tcfg.steps}")
+
+    def save_all(final_val: dict | None) -> None:
+        payload = {"state_dict": {k: v.cpu() for k, v in net.state_dict().items()}, "arch": asdict(mcfg)}
+        torch.save({**payload, "optimizer": opt.state_dict(), "rng": rng.bit_generator.state, "step": step,
+                    "wall_s": wall_before + time.time() - t0, "history": history}, work / "last.tmp")
+        (work / "last.tmp").replace(last)
+        if final_val is not None:
+            recent = history[-50:]
+            manifest = {
+                "config": {"model": asdict(mcfg), "train": asdict(tcfg)},
+                "data": {"source": "tz_gnn.synth (own generator; see its docstring)", "format_version": FORMAT_VERSION},
+                "git_commit": git_commit(project_root()),
+                "steps": step,
+                "wall_time_s": round(wall_before + time.time() - t0, 1),
+                "device": device,
+                "parameters": count_parameters(net),
+                "final_losses": {k: float(np.mean([h[k] for h in recent])) for k in ("loss", "loss_c", "loss_rt")} if recent else {},
+                "val": final_val,
+                "lost_threshold": final_val["lost_threshold"],
+                "created": time.strftime("%Y-%m-%dT%H:%M:%S"),
+            }
+            save_checkpoint(out_path, payload, manifest)
+
+    t0 = time.time()
+    val_res: dict = {}
+    t_last = time.time()
+    while step < tcfg.steps and wall_before + time.time() - t0 < tcfg.max_hours * 3600:
+        try:
+            frames = gen.window(rng)
+        except RuntimeError:
+            continue
+        b = make_batch(frames, mcfg, tcfg, rng)
+        if device != "cpu":
+            b = {k: (v.to(device) if hasattr(v, "to") else v) for k, v in b.items()}
+        use_global = not (rng.random() < tcfg.global_dropout)
+        do_ref = step >= tcfg.refine_after
+        o = forward_window(net, b, use_global, refine=do_ref)
+        loss_c = contrastive_loss(o["S"], b["labels"], tau=tcfg.tau)
+        loss_rt = torch.zeros(())
+        if do_ref:
+            mask = (o["pick_t"] - b["gt_t"]).norm(dim=-1) < tcfg.refine_gate
+            loss_rt = transformation_loss(o["ref_R"], o["ref_t"], b["gt_R"], b["gt_t"], mask)
+        loss = loss_c + tcfg.beta * loss_rt
+        opt.zero_grad()
+        loss.backward()
+        torch.nn.utils.clip_grad_norm_(net.parameters(), 1.0)
+        opt.step()
+        step += 1
+        history.append({"step": step, "loss": float(loss), "loss_c": float(loss_c), "loss_rt": float(loss_rt)})
+        if len(history) > 2000:
+            history = history[-2000:]
+        if rec is not None:
+            rec.set_time("step", sequence=step)
+            for k in ("loss", "loss_c", "loss_rt"):
+                rec.log(f"train/{k}", rr.Scalars(history[-1][k]))
+        if step % tcfg.log_every == 0:
+            recent = history[-tcfg.log_every :]
+            dt = (time.time() - t_last) / tcfg.log_every
+            t_last = time.time()
+            line = (f"step {step} loss {np.mean([h['loss'] for h in recent]):.4f} "
+                    f"c {np.mean([h['loss_c'] for h in recent]):.4f} rt {np.mean([h['loss_rt'] for h in recent]):.4f} "
+                    f"{dt:.2f} s/step wall {(wall_before + time.time() - t0) / 60:.1f} min")
+            print(line, flush=True)
+            log.write(line + "\n")
+            log.flush()
+        if step % tcfg.val_every == 0:
+            val_res = evaluate(net, [{k: (v.to(device) if hasattr(v, "to") else v) for k, v in vb.items()} for vb in val], tcfg)
+            line = "val " + json.dumps({"step": step, **val_res})
+            print(line, flush=True)
+            log.write(line + "\n")
+            log.flush()
+            if rec is not None:
+                rec.log("val/top1_within_gate", rr.Scalars(val_res["top1_within_gate"]))
+            save_all(val_res)
+        elif step % tcfg.save_every == 0:
+            save_all(None)
+    val_res = evaluate(net, val, tcfg)
+    print("val " + json.dumps({"step": step, **val_res}), flush=True)
+    save_all(val_res)
+    log.close()
+    if rec is not None:
+        rec.flush()
+    return out_path

@@ -1,0 +1,35 @@
+"""Shared fixtures of the gnn tests: a tiny architecture and one synthetic window."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from tz_gnn.settings import ModelConfig
+
+
+@pytest.fixture
+def tiny() -> ModelConfig:
+    """An architecture small enough for fast tests."""
+    return ModelConfig(part_dim=16, model_dim=32, rounds=1, heads=4, crop_samples=8, encoder_points=256,
+                       crop_points=512, temporal_dim=32, temporal_layers=1, temporal_heads=4, window=4)
+
+
+@pytest.fixture(scope="session")
+def window():
+    """Four rendered frames of one random scene (tz_gnn.synth), 64 grasps each."""
+    from tz_gnn.synth import WindowGenerator
+
+    return WindowGenerator(4, 64).window(np.random.default_rng(7))
+
+
+def as_frames(window):
+    """SynthFrames -> (Frames, Detections) as a tracker sees them (no ground truth)."""
+    from tz_gnn.synth import FOCAL, IMAGE_H, IMAGE_W
+
+    from tracking_zoo import Detections, Frame, GraspGroup
+
+    K = np.array([[FOCAL, 0, IMAGE_W / 2], [0, FOCAL, IMAGE_H / 2], [0, 0, 1.0]])
+    frames = [Frame(f.points, f.colors, float(i), K, f.camera_pose, (IMAGE_W, IMAGE_H), i) for i, f in enumerate(window)]
+    dets = [Detections(GraspGroup.from_parts(f.grasp_R, f.grasp_t, scores=0.5)) for f in window]
+    return frames, dets
