@@ -8,7 +8,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from tracking_zoo.geometry import invert_pose, transform_points
+from tracking_zoo.geometry import invert_pose
+
+from ._fast import apply_pose
 
 
 class Collider:
@@ -19,7 +21,7 @@ class Collider:
     (negative when they interpenetrate).
     """
 
-    def __init__(self, meshes: list, samples: int = 256, seed: int = 0) -> None:
+    def __init__(self, meshes: list, samples: int = 160, seed: int = 0) -> None:
         import open3d as o3d
         import trimesh
 
@@ -45,14 +47,14 @@ class Collider:
 
     def bounding_gap(self, i: int, j: int, Ti: np.ndarray, Tj: np.ndarray) -> float:
         """Lower bound (m) of the clearance from bounding spheres."""
-        ci = transform_points(Ti, self._centre[i][None])[0]
-        cj = transform_points(Tj, self._centre[j][None])[0]
+        ci = Ti[:3, :3] @ self._centre[i] + Ti[:3, 3]
+        cj = Tj[:3, :3] @ self._centre[j] + Tj[:3, 3]
         return float(np.linalg.norm(ci - cj) - self._radius[i] - self._radius[j])
 
     def _one_way(self, i: int, j: int, Ti: np.ndarray, Tj: np.ndarray) -> float:
         import open3d as o3d
 
-        pts = transform_points(invert_pose(Tj) @ Ti, self._points[i]).astype(np.float32)
+        pts = apply_pose(invert_pose(Tj) @ Ti, self._points[i]).astype(np.float32)
         sd = self._scenes[j].compute_signed_distance(o3d.core.Tensor(pts)).numpy()
         return float(sd.min())
 

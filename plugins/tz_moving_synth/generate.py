@@ -238,13 +238,15 @@ def _observe(renderer: Renderer, r, camera_pose: np.ndarray, cfg, noise: NoiseSe
 
 
 def _presence(refs: GraspGroup, contacts_obj: np.ndarray, obj_cam: np.ndarray, ids: np.ndarray, r, renderer: Renderer) -> np.ndarray:
+    """Presence (M,) of targets in the frame just rendered (``renderer``'s last scene, noise-free)."""
     if len(refs) == 0:
         return np.zeros(0, bool)
     from .references import contacts_in_camera
 
     poses = {int(o): obj_cam[k] for k, o in enumerate(ids)}
     cam = contacts_in_camera(contacts_obj, refs.object_ids, poses)
-    return presence(cam, r.depth, renderer.rays_cam, renderer.K)
+    hits = renderer.first_hits(cam.reshape(-1, 3)).reshape(-1, 2)
+    return presence(cam, hits, renderer.K, (renderer.width, renderer.height))
 
 
 def _references(cfg, scene: Scene, ids, obj_cam0, cam0, points_q, render0, renderer, annotate_fn, rng):

@@ -42,38 +42,51 @@ def contacts_in_object_frame(grasps: GraspGroup, mesh) -> np.ndarray:
     return out
 
 
-def visible(points_cam: np.ndarray, depth: np.ndarray, rays_cam: np.ndarray, K: np.ndarray, tol: float = PRESENCE_TOL) -> np.ndarray:
-    """(N,) bool: which camera-frame points (N, 3) lie inside the view and within ``tol`` of the rendered surface.
-
-    depth: the noise-free depth (H, W) (inf = nothing); rays_cam (H*W, 3) with z = 1. The surface
-    near a point is read at its pixel and the 8 around it (the point need not fall on a pixel centre).
-    """
-    H, W = depth.shape
+def in_view(points_cam: np.ndarray, K: np.ndarray, size: tuple[int, int]) -> np.ndarray:
+    """(N,) bool: camera-frame points (N, 3) in front of the camera that project inside the image (width, height)."""
     p = np.asarray(points_cam, np.float64)
-    out = np.zeros(len(p), bool)
-    front = p[:, 2] > 1e-6
-    u = np.full(len(p), -1, np.int64)
-    v = np.full(len(p), -1, np.int64)
-    u[front] = np.floor(K[0, 0] * p[front, 0] / p[front, 2] + K[0, 2]).astype(np.int64)
-    v[front] = np.floor(K[1, 1] * p[front, 1] / p[front, 2] + K[1, 2]).astype(np.int64)
-    inside = front & (u >= 0) & (u < W) & (v >= 0) & (v < H)
-    best = np.full(len(p), np.inf)
-    for du in (-1, 0, 1):
-        for dv in (-1, 0, 1):
-            uu = np.clip(u + du, 0, W - 1)
-            vv = np.clip(v + dv, 0, H - 1)
-            pix = vv * W + uu
-            d = depth.reshape(-1)[pix].astype(np.float64)
-            surf = rays_cam[pix] * np.where(np.isfinite(d), d, np.nan)[:, None]
-            dist = np.linalg.norm(surf - p, axis=1)
-            best = np.fmin(best, np.where(np.isfinite(dist), dist, np.inf))
-    out[inside] = best[inside] <= tol
+    W, H = size
+    z = np.where(p[:, 2] > 1e-6, p[:, 2], np.nan)
+    u = K[0, 0] * p[:, 0] / z + K[0, 2]
+    v = K[1, 1] * p[:, 1] / z + K[1, 2]
+    with np.errstate(invalid="ignore"):
+        return (p[:, 2] > 1e-6) & (u >= 0) & (u < W) & (v >= 0) & (v < H)
+
+
+def visible(points_cam: np.ndarray, hit_dist: np.ndarray, K: np.ndarray, size: tuple[int, int], tol: float = PRESENCE_TOL) -> np.ndarray:
+    """(N,) bool: points (N, 3) inside the view and within ``tol`` of the first surface on their line of sight.
+
+    hit_dist (N,): distance from the camera centre to the first rendered surface along the ray
+    through each point (inf when the ray meets nothing); see :meth:`Renderer.first_hits`.
+    """
+    dist = np.linalg.norm(np.asarray(points_cam, np.float64), axis=1)
+    with np.errstate(invalid="ignore"):
+        return in_view(points_cam, K, size) & (np.abs(np.asarray(hit_dist, np.float64) - dist) <= tol)
+
+
+def hits_from_depth(points_cam: np.ndarray, depth: np.ndarray, K: np.ndarray) -> np.ndarray:
+    """First-surface distances (N,) along each point's ray, read from a depth map (H, W) at the point's pixel.
+
+    For recorded data, where no renderer exists; depth 0 or inf means no surface.
+    """
+    p = np.asarray(points_cam, np.float64)
+    H, W = depth.shape
+    out = np.full(len(p), np.inf)
+    ok = in_view(p, K, (W, H))
+    u = np.floor(K[0, 0] * p[ok, 0] / p[ok, 2] + K[0, 2]).astype(np.int64)
+    v = np.floor(K[1, 1] * p[ok, 1] / p[ok, 2] + K[1, 2]).astype(np.int64)
+    d = depth[np.clip(v, 0, H - 1), np.clip(u, 0, W - 1)].astype(np.float64)
+    d = np.where((d > 0) & np.isfinite(d), d, np.inf)
+    out[ok] = d * np.linalg.norm(p[ok], axis=1) / p[ok, 2]
     return out
 
 
-def presence(contacts_cam: np.ndarray, depth: np.ndarray, rays_cam: np.ndarray, K: np.ndarray) -> np.ndarray:
-    """(M,) bool: a target is present when at least one of its two contacts (M, 2, 3) is visible."""
-    vis = visible(contacts_cam.reshape(-1, 3), depth, rays_cam, K).reshape(-1, 2)
+def presence(contacts_cam: np.ndarray, hit_dist: np.ndarray, K: np.ndarray, size: tuple[int, int]) -> np.ndarray:
+    """(M,) bool: a target is present when at least one of its two contacts (M, 2, 3) is visible.
+
+    hit_dist (M, 2): first-surface distance along each contact's ray.
+    """
+    vis = visible(contacts_cam.reshape(-1, 3), np.asarray(hit_dist).reshape(-1), K, size).reshape(-1, 2)
     return vis.any(axis=1)
 
 

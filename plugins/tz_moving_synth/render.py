@@ -13,7 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from tracking_zoo.geometry import transform_points
+from ._fast import apply_pose as transform_points
 
 from .camera import camera_rays
 
@@ -81,6 +81,7 @@ class Renderer:
         meshes += [(transform_points(cam_from_world @ T, v), f) for T, v, f in zip(world_from_objects, self._verts, self._faces)]
         for v, f in meshes:
             scene.add_triangles(o3d.t.geometry.TriangleMesh(o3d.core.Tensor(v.astype(np.float32)), o3d.core.Tensor(f)))
+        self._scene = scene
         rays = np.zeros((len(self.rays_cam), 6), np.float32)
         rays[:, 3:] = self.rays_cam
         ans = scene.cast_rays(o3d.core.Tensor(rays))
@@ -100,6 +101,19 @@ class Renderer:
             uvs=ans["primitive_uvs"].numpy().reshape(H, W, 2),
             normals=n.reshape(H, W, 3),
         )
+
+    def first_hits(self, points_cam: np.ndarray) -> np.ndarray:
+        """(N,) distance from the camera centre to the first surface on the ray through each camera-frame
+        point (N, 3), in the scene of the last :meth:`render` (noise-free); inf where nothing is hit."""
+        import open3d as o3d
+
+        p = np.asarray(points_cam, np.float64).reshape(-1, 3)
+        if len(p) == 0:
+            return np.zeros(0)
+        n = np.linalg.norm(p, axis=1)
+        rays = np.zeros((len(p), 6), np.float32)
+        rays[:, 3:] = p / np.maximum(n, 1e-12)[:, None]
+        return self._scene.cast_rays(o3d.core.Tensor(rays))["t_hit"].numpy().astype(np.float64)
 
     def colors(self, r: RenderResult, pixels: np.ndarray, camera_pose: np.ndarray) -> np.ndarray:
         """Shaded colours (N, 3) float32 in [0, 1] at flat pixel indices (N,) of a render.
