@@ -1,0 +1,92 @@
+"""Executor ``maniskill``: closed-loop reactive grasping of moving objects in ManiSkill 3 / SAPIEN 3.
+
+Light on import: the simulator is imported only when episodes run (see :mod:`.runner`).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import tracking_zoo as tz
+from tracking_zoo.errors import ConfigError
+
+
+class ManiSkillExecutor(tz.Executor):
+    """Panda with a wrist camera grasping moving objects (the paper's section 5.4, in simulation).
+
+    Inputs: a detector and a tracker from the registry; point clouds of the wrist camera in the
+    frame of the camera at its ready pose (10 Hz perception tick by default).
+    State kept: one simulator per run (scenes are swapped by reconfiguring it).
+    Failure modes: counted per episode in ``episodes.csv`` (reason column), never raised.
+    Cost: about 0.1 s of rendering per tick plus the detector and tracker; ~1 s per reconfigure.
+    """
+
+    name = "maniskill"
+
+    @dataclass
+    class Config:
+        episodes: int = 3  # per scene
+        scenes: str = "all"  # single | multi | all
+        objects: str = "seen"  # a tracking_zoo.objects.library.load_object_set spec, or "primitives"
+        num_single: int = 8
+        num_multi: int = 6
+        objects_per_multi_scene: int = 3
+        max_speed_mps: float = 0.10
+        max_yaw_rate_dps: float = 45.0
+        tick_s: float = 0.1
+        tick_mode: str = "fixed"  # fixed | measured
+        pregrasp_back_m: float = 0.02
+        exec_xy_m: float = 0.01
+        exec_dist_m: float = 0.04
+        exec_rot_deg: float = 15.0
+        predict: bool = True  # carry the tracked grasp along its estimated velocity
+        max_tilt_deg: float = 45.0  # grasps further from straight down are not reachable
+        min_tcp_height_m: float = 0.012
+        max_reach_m: float = 0.80
+        ready_height_m: float = 0.40
+        hover_up_m: float = 0.03
+        workspace_centre: list = field(default_factory=lambda: [0.0, 0.0])
+        workspace_radius_m: float = 0.30
+        max_tcp_speed_mps: float = 0.35
+        max_tcp_rot_speed_dps: float = 180.0
+        max_wrist_turn_deg: float = 110.0  # beyond this from the ready orientation, take the grasp's flip
+        max_object_speed_est_mps: float = 0.3
+        approach_s: float = 0.3
+        close_s: float = 0.6
+        lift_m: float = 0.10
+        lift_s: float = 1.0
+        hold_s: float = 1.0
+        max_tracking_s: float = 20.0
+        lost_timeout_s: float = 4.0
+        reacquire_after_s: float = 1.0
+        reacquire_radius_m: float = 0.05
+        fault_timeout_s: float = 2.0
+        camera_width: int = 256
+        camera_height: int = 192
+        camera_fov_deg: float = 70.0
+        max_points: int = 20000
+        coacd_threshold: float = 0.05
+        record: bool = True
+        record_image_every: int = 5
+        episode_limit: int = 0  # > 0: stop after this many episodes in total (CI smoke runs)
+
+    def __init__(self, cfg: Config) -> None:
+        super().__init__(cfg)
+        if cfg.tick_mode not in ("fixed", "measured"):
+            raise ConfigError(f"executor.tick_mode must be 'fixed' or 'measured', got '{cfg.tick_mode}'")
+        if cfg.scenes not in ("single", "multi", "all"):
+            raise ConfigError(f"executor.scenes must be 'single', 'multi' or 'all', got '{cfg.scenes}'")
+        if cfg.episodes < 1:
+            raise ConfigError(f"executor.episodes must be at least 1, got {cfg.episodes}")
+
+    def run(self, detector: tz.Detector, tracker: tz.Tracker, run_dir: Path, seed: int) -> list[dict]:
+        """Run ``episodes`` episodes per scene; one record per episode (see :class:`tracking_zoo.Executor`)."""
+        from .runner import run_episodes
+
+        return run_episodes(self.cfg, detector, tracker, Path(run_dir), seed)
+
+
+@tz.hookimpl
+def register_executors(register) -> None:
+    register(ManiSkillExecutor)

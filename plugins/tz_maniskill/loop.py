@@ -1,0 +1,419 @@
+"""The closed loop of the paper's protocol (section 5.4), one episode at a time.
+
+1. Ready pose; first frame: detect, take the best reachable grasp as the target, reset the tracker.
+2. Every perception tick (0.1 s of simulated time, or the measured latency in ``measured`` mode):
+   observe, detect, track; keep the TCP at the pre-grasp pose, ``pregrasp_back_m`` back along the
+   tracked grasp's approach axis.
+3. Execute when, together, XY < ``exec_xy_m``, 3D < ``exec_dist_m`` and rotation < ``exec_rot_deg``
+   between the TCP and the pre-grasp pose: approach, close (the objects stop being driven), lift.
+4. Success: the target object (not another one) is ``lift_m`` up and held there for ``hold_s``.
+
+Faults are counted and end the episode with a reason, never with a crash: ``no_grasps``,
+``target_lost`` (after hovering and trying to re-acquire), ``ik_failure``, ``out_of_reach``,
+``out_of_view``, ``timeout``, ``grasp_failed``, ``wrong_object``, ``plugin_error``.
+Ground truth (segmentation, object poses) is used only by the judge, never shown to the tracker.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+import torch
+
+from tracking_zoo.errors import TrackingZooError
+from tracking_zoo.geometry import invert_pose, rotation_angle
+from tracking_zoo.gripper import closing_region_mask
+from tracking_zoo.grasps import GraspGroup
+
+from . import frames
+from .observation import Observation, make_observation
+from .recording import EpisodeRecorder
+
+#: Panda's largest opening (m).
+PANDA_MAX_WIDTH = 0.08
+
+
+@dataclass
+class EpisodeStats:
+    """Counters and timings of one episode (a row of ``episodes.csv`` with the identity columns)."""
+
+    success: bool = False
+    reason: str = ""
+    object: str = ""
+    object_switches: int = 0
+    ticks: int = 0
+    sim_s: float = 0.0
+    detect_ms: list = field(default_factory=list)
+    track_ms: list = field(default_factory=list)
+    no_grasp_ticks: int = 0
+    lost_ticks: int = 0
+    reacquisitions: int = 0
+    ik_failures: int = 0
+    out_of_reach_ticks: int = 0
+    out_of_view_ticks: int = 0
+    time_to_execute_s: float = float("nan")
+    lift_m: float = 0.0
+
+    def row(self) -> dict:
+        """Flat dict for the CSV (timings as means in ms)."""
+        out = {k: v for k, v in self.__dict__.items() if k not in ("detect_ms", "track_ms")}
+        out["detect_ms"] = float(np.mean(self.detect_ms)) if self.detect_ms else 0.0
+        out["track_ms"] = float(np.mean(self.track_ms)) if self.track_ms else 0.0
+        return out
+
+
+class Episode:
+    """One closed-loop episode on a reset environment (``env`` is the unwrapped MovingGraspEnv)."""
+
+    def __init__(self, env: Any, cfg: Any, detector: Any, tracker: Any, object_names: list[str],
+                 rng: np.random.Generator, recorder: EpisodeRecorder) -> None:
+        self.env, self.cfg, self.detector, self.tracker = env, cfg, detector, tracker
+        self.names = object_names
+        self.rng = rng
+        self.rec = recorder
+        self.stats = EpisodeStats()
+        self.ctrl_dt = 1.0 / env.control_freq
+        self.base = frames.sapien_pose_to_matrix(env.agent.robot.pose.p[0].numpy(), env.agent.robot.pose.q[0].numpy())
+        self.base_inv = invert_pose(self.base)
+        self.obj_ids = env.object_seg_ids()
+        self.exclude = env.robot_seg_ids()
+        c = np.asarray(cfg.workspace_centre, dtype=np.float64)
+        r = float(cfg.workspace_radius_m)
+        self.workspace = (np.array([c[0] - r, c[1] - r, -0.01]), np.array([c[0] + r, c[1] + r, 0.30]))
+        self.gripper_open = 1.0
+        self.command = self.tcp()
+        self.ready_rot: np.ndarray | None = None
+        self.k = 0
+
+    # -- robot -------------------------------------------------------------------------------
+    def tcp(self) -> np.ndarray:
+        """Current TCP pose (4, 4), world."""
+        p = self.env.agent.tcp.pose
+        return frames.sapien_pose_to_matrix(p.p[0].numpy(), p.q[0].numpy())
+
+    def set_command(self, pose: np.ndarray) -> bool:
+        """Command a TCP pose (world); False when the IK found no solution (the arm then holds)."""
+        self.command = pose
+        action = frames.matrix_to_pd_ee_action(self.base_inv @ pose, self.gripper_open)
+        self.env.agent.set_action(torch.from_numpy(action[None]))
+        ctrl = self.env.agent.controller.controllers["arm"]
+        # PDEEPoseController keeps the start joint target (the same tensor) when its IK fails.
+        return ctrl._target_qpos is not ctrl._start_qpos
+
+    def advance(self, seconds: float) -> None:
+        """Simulate ``seconds`` (rounded up to control steps, at least one) with the current command."""
+        steps = max(1, int(math.ceil(seconds / self.ctrl_dt - 1e-9)))
+        self.env.advance(None, steps)
+
+    def move_to(self, goal: np.ndarray, seconds: float, follow: np.ndarray | None = None) -> bool:
+        """Straight-line TCP motion to ``goal`` over ``seconds``, shifting by ``follow`` (3,) m/s; False on IK failure."""
+        start = self.command.copy()
+        steps = max(1, int(round(seconds / self.ctrl_dt)))
+        ok = True
+        for i in range(1, steps + 1):
+            s = i / steps
+            pose = goal.copy()
+            pose[:3, 3] = (1 - s) * start[:3, 3] + s * goal[:3, 3]
+            if follow is not None:
+                pose[:3, 3] += follow * i * self.ctrl_dt
+            ok &= self.set_command(pose)
+            self.env.advance(None, 1)
+        return ok
+
+    def limited(self, goal: np.ndarray, dt: float) -> np.ndarray:
+        """``goal`` limited to what the TCP may travel from the last command in ``dt`` s (speed caps)."""
+        from scipy.spatial.transform import Rotation, Slerp
+
+        out = goal.copy()
+        d = goal[:3, 3] - self.command[:3, 3]
+        n = np.linalg.norm(d)
+        max_d = self.cfg.max_tcp_speed_mps * dt
+        if n > max_d:
+            out[:3, 3] = self.command[:3, 3] + d * (max_d / n)
+        ang = float(rotation_angle(self.command[:3, :3].T @ goal[:3, :3]))
+        max_a = np.deg2rad(self.cfg.max_tcp_rot_speed_dps) * dt
+        if ang > max_a:
+            slerp = Slerp([0, 1], Rotation.from_matrix(np.stack([self.command[:3, :3], goal[:3, :3]])))
+            out[:3, :3] = slerp([max_a / ang]).as_matrix()[0]
+        return out
+
+    # -- perception --------------------------------------------------------------------------
+    def observe(self, ready_pose: np.ndarray) -> Observation | None:
+        obs = self.env.observe()
+        return make_observation(obs, ready_pose, self.exclude, self.workspace, self.cfg.max_points, self.rng,
+                                self.k, self.env.sim_time)
+
+    def object_under(self, ob: Observation, grasp: GraspGroup) -> int:
+        """Judge only: index of the object under ``grasp`` (majority in its closing region), -1 for none."""
+        mask = closing_region_mask(ob.frame.points, grasp)[0]
+        seg = ob.point_seg[mask]
+        counts = [int(np.sum(seg == oid)) for oid in self.obj_ids]
+        return int(np.argmax(counts)) if counts and max(counts) > 0 else -1
+
+    # -- grasp geometry ----------------------------------------------------------------------
+    def grasp_tcp(self, g: GraspGroup, ready_pose: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(world grasp pose (4, 4), TCP pose (4, 4)) for a one-row group in the ready camera frame."""
+        gw = ready_pose @ g.poses[0]
+        # Of a grasp and its flip, keep the one nearer the current command (no needless wrist turn)
+        # unless it is far from the ready orientation, the middle of the wrist joint's range.
+        tcp = frames.grasp_to_tcp(gw, float(g.depths[0]), self.command[:3, :3])
+        if self.ready_rot is not None and rotation_angle(self.ready_rot.T @ tcp[:3, :3]) > np.deg2rad(self.cfg.max_wrist_turn_deg):
+            tcp = frames.grasp_to_tcp(gw, float(g.depths[0]), self.ready_rot)
+        return gw, tcp
+
+    def reachable(self, g_world: np.ndarray, tcp: np.ndarray, width: float) -> str:
+        """'' when reachable, else why: 'tilt', 'width', 'low', 'far'."""
+        down = -g_world[:3, 0][2]
+        if down < math.cos(np.deg2rad(self.cfg.max_tilt_deg)):
+            return "tilt"
+        if width > PANDA_MAX_WIDTH:
+            return "width"
+        if tcp[2, 3] < self.cfg.min_tcp_height_m:
+            return "low"
+        if np.linalg.norm(tcp[:2, 3] - self.base[:2, 3]) > self.cfg.max_reach_m:
+            return "far"
+        return ""
+
+    def choose(self, grasps: GraspGroup, ready_pose: np.ndarray, near: np.ndarray | None = None) -> int:
+        """Index of the best reachable grasp (highest score; nearest to ``near`` (3,) world if given), -1 if none."""
+        best, best_key = -1, None
+        for i in range(len(grasps)):
+            gw, tcp = self.grasp_tcp(grasps[i], ready_pose)
+            if self.reachable(gw, tcp, float(grasps.widths[i])):
+                continue
+            key = -float(grasps.scores[i]) if near is None else float(np.linalg.norm(gw[:3, 3] - near))
+            if near is not None and key > self.cfg.reacquire_radius_m:
+                continue
+            if best_key is None or key < best_key:
+                best, best_key = i, key
+        return best
+
+    # -- the episode -------------------------------------------------------------------------
+    def run(self) -> EpisodeStats:
+        """Run to an outcome; faults set ``stats.reason``."""
+        cfg, st = self.cfg, self.stats
+        try:
+            self._run()
+        except TrackingZooError as exc:
+            st.success, st.reason = False, f"plugin_error: {exc}"[:200]
+        st.sim_s = float(self.env.sim_time)
+        self.rec.close()
+        return st
+
+    def _run(self) -> None:
+        cfg, st, env = self.cfg, self.stats, self.env
+        # Ready pose: above the workspace centre, pointing down, in the rest orientation.
+        ready = self.tcp()
+        ready[:3, 3] = [cfg.workspace_centre[0], cfg.workspace_centre[1], cfg.ready_height_m]
+        self.command = self.tcp()
+        if not self.move_to(ready, 1.0):
+            st.reason = "ik_failure"
+            st.ik_failures += 1
+            return
+        self.advance(0.5)
+        ready_cam = self.observe_pose()
+        self.ready_rot = ready[:3, :3].copy()
+        t_start = env.sim_time
+
+        # 1. First frame(s): detect until a reachable target appears.
+        target = None
+        while target is None:
+            if env.sim_time - t_start > cfg.max_tracking_s:
+                st.reason = "no_grasps" if st.no_grasp_ticks >= st.out_of_reach_ticks else "out_of_reach"
+                return
+            ob = self.observe(ready_cam)
+            if ob is None:
+                st.out_of_view_ticks += 1
+                self.advance(cfg.tick_s)
+                continue
+            t0 = time.perf_counter()
+            det = self.detector.detect(ob.frame)
+            st.detect_ms.append(1e3 * (time.perf_counter() - t0))
+            if len(det.grasps) == 0:
+                st.no_grasp_ticks += 1
+            else:
+                i = self.choose(det.grasps, ready_cam)
+                if i < 0:
+                    st.out_of_reach_ticks += 1
+                else:
+                    target = det.grasps[i].with_columns(track_ids=np.array([0]))
+                    self.tracker.reset(ob.frame, det, target)
+                    break
+            self.rec.tick(self.k, env.sim_time, ob.image, ob.world_points, ob.frame.colors, None, self.tcp(), None, "search")
+            self.k += 1
+            self.advance(cfg.tick_s)
+        target_obj = self.object_under(ob, target)
+        st.object = self.names[target_obj] if target_obj >= 0 else "none"
+        was_on_target = target_obj >= 0
+        tracked, tracked_t, vel = target, env.sim_time, np.zeros(3)
+        last_grasp = target  # the last tracked grasp, where re-acquisition looks
+        last_seen = env.sim_time
+        lost_since = None
+        ik_fail_since = None
+        reach_fail_since = None
+
+        # 2. Track and align.
+        while True:
+            now = env.sim_time
+            if now - t_start > cfg.max_tracking_s:
+                st.reason = "timeout"
+                return
+            errors = None
+            grasp_draw = None
+            if tracked is not None:
+                gw, tcp_seen = self.grasp_tcp(tracked, ready_cam)
+                # With prediction, the grasp is carried along the estimated velocity to now (for the
+                # execution test) and one tick further (for the command, which acts over the next tick).
+                tcp_goal, tcp_lead = tcp_seen.copy(), tcp_seen.copy()
+                if cfg.predict:
+                    tcp_goal[:3, 3] += vel * (now - tracked_t)
+                    tcp_lead[:3, 3] += vel * (now - tracked_t + cfg.tick_s)
+                pre = frames.retreat(tcp_goal, cfg.pregrasp_back_m)
+                why = self.reachable(gw, tcp_goal, float(tracked.widths[0]))
+                grasp_draw = (gw, float(tracked.widths[0]), float(tracked.depths[0]))
+                if why:
+                    st.out_of_reach_ticks += 1
+                    reach_fail_since = now if reach_fail_since is None else reach_fail_since
+                    if now - reach_fail_since > cfg.fault_timeout_s:
+                        st.reason = "out_of_reach"
+                        return
+                    goal = self.hover_pose()
+                else:
+                    reach_fail_since = None
+                    goal = frames.retreat(tcp_lead, cfg.pregrasp_back_m)
+                    errors = frames.pose_errors(self.tcp(), pre)
+                    if (errors[0] < cfg.exec_xy_m and errors[1] < cfg.exec_dist_m
+                            and errors[2] < np.deg2rad(cfg.exec_rot_deg)):
+                        st.time_to_execute_s = float(now - t_start)
+                        self.execute(tcp_goal, vel if cfg.predict else np.zeros(3), target_obj)
+                        return
+            else:
+                goal = self.hover_pose()
+            ob = self.observe(ready_cam)
+            self.rec.tick(self.k, now, ob.image if ob else None, ob.world_points if ob else None,
+                          ob.frame.colors if ob else None, grasp_draw, self.tcp(), errors,
+                          "align" if tracked is not None else "lost")
+            self.k += 1
+            st.ticks += 1
+            command = self.limited(goal, cfg.tick_s)
+            if cfg.tick_mode == "fixed":
+                ok = self.set_command(command)
+                if not ok:
+                    st.ik_failures += 1
+                    ik_fail_since = now if ik_fail_since is None else ik_fail_since
+                    if now - ik_fail_since > cfg.fault_timeout_s:
+                        st.reason = "ik_failure"
+                        return
+                else:
+                    ik_fail_since = None
+            # Perception of this tick.
+            latency = 0.0
+            new = None
+            if ob is None:
+                st.out_of_view_ticks += 1
+            else:
+                t0 = time.perf_counter()
+                det = self.detector.detect(ob.frame)
+                t1 = time.perf_counter()
+                if len(det.grasps) == 0:
+                    st.no_grasp_ticks += 1
+                out = self.tracker.update(ob.frame, det)
+                t2 = time.perf_counter()
+                st.detect_ms.append(1e3 * (t1 - t0))
+                st.track_ms.append(1e3 * (t2 - t1))
+                latency = t2 - t0
+                sel = np.nonzero(out.track_ids == 0)[0]
+                if sel.size:
+                    new = out[int(sel[0])]
+                elif lost_since is not None and now - lost_since > cfg.reacquire_after_s and len(det.grasps):
+                    # Re-acquire: the best reachable detection near where the target was last seen.
+                    near = (ready_cam @ last_grasp.poses[0])[:3, 3]
+                    i = self.choose(det.grasps, ready_cam, near=near)
+                    if i >= 0:
+                        new = det.grasps[i].with_columns(track_ids=np.array([0]))
+                        self.tracker.reset(ob.frame, det, new)
+                        st.reacquisitions += 1
+            # Judge: object switches (ground truth; never shown to the tracker).
+            if new is not None and ob is not None:
+                under = self.object_under(ob, new)
+                if was_on_target and target_obj >= 0 and under != target_obj:
+                    st.object_switches += 1
+                was_on_target = under == target_obj
+            # Advance simulated time by the tick (or by the measured latency, the old command running).
+            if cfg.tick_mode == "measured":
+                self.advance(latency)
+                if not self.set_command(command):
+                    st.ik_failures += 1
+            else:
+                self.advance(cfg.tick_s)
+            t_obs = now
+            if new is not None:
+                if tracked is not None and t_obs > tracked_t:
+                    v = (ready_cam[:3, :3] @ (new.translations[0] - tracked.translations[0])) / (t_obs - tracked_t)
+                    vel = 0.5 * vel + 0.5 * v if np.linalg.norm(v) < cfg.max_object_speed_est_mps else vel
+                tracked, tracked_t, last_grasp = new, t_obs, new
+                last_seen, lost_since = t_obs, None
+            else:
+                st.lost_ticks += 1
+                tracked = None
+                lost_since = t_obs if lost_since is None else lost_since
+                if env.sim_time - last_seen > cfg.lost_timeout_s:
+                    st.reason = "target_lost"
+                    return
+
+    def observe_pose(self) -> np.ndarray:
+        """World-from-camera (OpenCV) of the wrist camera now (the ready pose when called there)."""
+        from .observation import camera_pose_cv
+
+        return camera_pose_cv(self.env.observe())
+
+    def hover_pose(self) -> np.ndarray:
+        """Where to wait when the target is lost or out of reach: up by ``hover_up_m`` (capped at the ready height)."""
+        pose = self.command.copy()
+        pose[2, 3] = min(self.cfg.ready_height_m, pose[2, 3] + self.cfg.hover_up_m)
+        return pose
+
+    def execute(self, tcp_goal: np.ndarray, vel: np.ndarray, target_obj: int) -> None:
+        """Approach, close, lift, hold; sets the outcome."""
+        cfg, st, env = self.cfg, self.stats, self.env
+        follow = vel.copy()
+        follow[2] = 0.0
+        goal = tcp_goal.copy()
+        goal[2, 3] = max(goal[2, 3], cfg.min_tcp_height_m)
+        # The pre-grasp was aimed at "now + one tick"; the approach carries on along the estimated motion.
+        if not self.move_to(goal, cfg.approach_s, follow=follow):
+            st.ik_failures += 1
+        env.release()  # the objects stop when the gripper closes
+        self.gripper_open = -1.0
+        self.set_command(self.command)
+        self.advance(cfg.close_s)
+        z0 = env.object_poses()[:, 2, 3].copy()
+        up = self.command.copy()
+        up[2, 3] += cfg.lift_m + 0.03
+        if not self.move_to(up, cfg.lift_s):
+            st.ik_failures += 1
+        held_from = None
+        lifted = np.zeros(len(z0), dtype=bool)
+        t_end = env.sim_time + cfg.hold_s + 1.0
+        while env.sim_time < t_end:
+            self.advance(0.1)
+            rise = env.object_poses()[:, 2, 3] - z0
+            lifted = rise >= cfg.lift_m
+            if target_obj >= 0 and lifted[target_obj]:
+                held_from = env.sim_time if held_from is None else held_from
+                if env.sim_time - held_from >= cfg.hold_s:
+                    break
+            else:
+                held_from = None
+        rise = env.object_poses()[:, 2, 3] - z0
+        st.lift_m = float(rise[target_obj]) if target_obj >= 0 else float(rise.max(initial=0.0))
+        if target_obj >= 0 and held_from is not None and env.sim_time - held_from >= cfg.hold_s - 1e-6:
+            st.success, st.reason = True, "success"
+        elif lifted.any():
+            st.reason = "wrong_object"
+        else:
+            st.reason = "grasp_failed"

@@ -1,0 +1,97 @@
+"""Runs the executor's episodes: builds the simulator once, swaps scenes, collects the records."""
+
+from __future__ import annotations
+
+import logging
+import os
+import time
+import warnings
+import zlib
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from tracking_zoo import progress
+
+from .scenes import scene_list, tray_offsets
+
+
+def make_env(cfg: Any, scene_objects: list[dict]) -> Any:
+    """``gym.make`` of the task on the CPU simulator and renderer, with the wrist camera of ``cfg``."""
+    os.environ.setdefault("MS_SKIP_ASSET_DOWNLOAD_PROMPT", "1")
+    warnings.filterwarnings("ignore", module="mani_skill")
+    logging.getLogger("mani_skill").setLevel(logging.ERROR)
+    import gymnasium as gym
+
+    from . import env as _env  # noqa: F401  (registers the task)
+
+    return gym.make(
+        _env.ENV_ID,
+        obs_mode="pointcloud",
+        sim_backend="physx_cpu",
+        render_backend="cpu",
+        control_mode="pd_ee_pose",
+        scene_objects=scene_objects,
+        sensor_configs=dict(hand_camera=dict(width=cfg.camera_width, height=cfg.camera_height,
+                                             fov=float(np.deg2rad(cfg.camera_fov_deg)), near=0.01, far=2.0)),
+    )
+
+
+def episode_seed(seed: int, scene: str, episode: int) -> int:
+    """A stable per-episode seed from the run seed, the scene name and the episode number."""
+    return zlib.crc32(f"{seed}/{scene}/{episode}".encode()) & 0x7FFFFFFF
+
+
+def run_episodes(cfg: Any, detector: Any, tracker: Any, run_dir: Path, seed: int) -> list[dict]:
+    """All episodes of the run; per-episode recordings under ``run_dir/recordings/``."""
+    from . import assets
+    from .loop import Episode
+    from .motion import sample_motion
+    from .recording import EpisodeRecorder
+
+    models = assets.load_models(cfg.objects)
+    scenes = scene_list(models, cfg.scenes, cfg.num_single, cfg.num_multi, cfg.objects_per_multi_scene)
+    used = sorted({i for s in scenes for i in s.objects})
+    sim_objects = {i: assets.prepare(models[i], cfg.coacd_threshold) for i in progress.track(used, "convex decomposition")}
+    jobs = [(s, e) for s in scenes for e in range(cfg.episodes)]
+    if cfg.episode_limit > 0:
+        jobs = jobs[: cfg.episode_limit]
+    env = None
+    rows: list[dict] = []
+    current = None
+    for n, (scene, e) in enumerate(progress.track(jobs, "episodes")):
+        specs = []
+        for k, i in enumerate(scene.objects):
+            d = dict(sim_objects[i].__dict__)
+            d["name"] = f"{d['name']}#{k}"
+            specs.append(d)
+        t_wall = time.perf_counter()
+        if env is None:
+            env = make_env(cfg, specs)
+        reconfigure = current != scene.name
+        env.unwrapped.scene_objects = specs
+        current = scene.name
+        s = episode_seed(seed, scene.name, e)
+        rng = np.random.default_rng(s)
+        offsets = tray_offsets(len(specs), rng)
+        max_offset = float(np.max(np.linalg.norm(offsets[:, :2], axis=1)) + max(o["half_extent_xy"] for o in specs))
+        motion = sample_motion(rng, tuple(cfg.workspace_centre), cfg.max_speed_mps, np.deg2rad(cfg.max_yaw_rate_dps), max_offset)
+        env.reset(seed=s, options=dict(motion=motion.to_dict(), offsets=offsets.tolist(), reconfigure=reconfigure))
+        rec_path = run_dir / "recordings" / f"episode_{n:03d}.rrd" if cfg.record else None
+        recorder = EpisodeRecorder(rec_path, f"episode_{n:03d}", cfg.record_image_every)
+        names = [models[i].name for i in scene.objects]
+        stats = Episode(env.unwrapped, cfg, detector, tracker, names, rng, recorder).run()
+        row = {"episode": n, "scene": scene.name, "kind": scene.kind, "scene_episode": e, "seed": s}
+        row.update(stats.row())
+        if row["object"] in ("", "none") and scene.kind == "single":
+            row["object"] = names[0]
+        row["wall_s"] = time.perf_counter() - t_wall
+        row["tick_mode"] = cfg.tick_mode
+        row["max_speed_mps"] = cfg.max_speed_mps
+        row["recording"] = str(rec_path.relative_to(run_dir)) if rec_path else ""
+        rows.append(row)
+        progress.status(f"episode {n} {scene.name}: {row['reason']} ({row['wall_s']:.1f} s)")
+    if env is not None:
+        env.close()
+    return rows

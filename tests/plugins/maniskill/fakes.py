@@ -1,0 +1,62 @@
+"""A small model-free top-down detector for the executor tests (no learned weights, no ground truth)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+import tracking_zoo as tz
+from tracking_zoo.geometry import invert_pose, make_pose, transform_points
+
+
+class TopDownDetector(tz.Detector):
+    """One vertical grasp per point cluster above the table, closing across the cluster's narrow side.
+
+    Clusters come from open3d DBSCAN on the points more than 8 mm above the table plane (the
+    world plane z = 0, through ``frame.camera_pose``).
+    """
+
+    name = "topdown_test"
+
+    @dataclass
+    class Config:
+        num_grasps: int = 16
+        depth: float = 0.025
+        num_angles: int = 12
+
+    def detect(self, frame: tz.Frame) -> tz.Detections:
+        import open3d as o3d
+
+        T = np.asarray(frame.camera_pose)
+        world = transform_points(T, frame.points)
+        above = world[world[:, 2] > 0.008]
+        if len(above) < 20:
+            return tz.Detections(tz.GraspGroup.empty())
+        pcd = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(above))
+        labels = np.asarray(pcd.cluster_dbscan(eps=0.012, min_points=15))
+        poses, widths, scores = [], [], []
+        for lab in range(labels.max() + 1):
+            pts = above[labels == lab]
+            if len(pts) < 30:
+                continue
+            xy = pts[:, :2] - pts[:, :2].mean(axis=0)
+            for ang in np.arange(self.cfg.num_angles) * np.pi / self.cfg.num_angles:
+                c2 = np.array([np.cos(ang), np.sin(ang)])
+                width = float(np.ptp(xy @ c2)) + 0.01
+                if width > 0.1:
+                    continue
+                a = np.array([0.0, 0.0, -1.0])
+                c = np.array([c2[0], c2[1], 0.0])
+                R = np.stack([a, c, np.cross(a, c)], axis=1)
+                top = float(np.percentile(pts[:, 2], 95))
+                t = np.array([*pts[:, :2].mean(axis=0), top])
+                poses.append(make_pose(R, t))
+                widths.append(width)
+                scores.append(1.0 - 5.0 * width)  # narrow grasps first
+        if not poses:
+            return tz.Detections(tz.GraspGroup.empty())
+        cam = invert_pose(T) @ np.stack(poses)
+        g = tz.GraspGroup.from_parts(cam[:, :3, :3], cam[:, :3, 3], scores=np.array(scores), widths=np.array(widths),
+                                     depths=self.cfg.depth)
+        return tz.Detections(g.sort_by_score()[: self.cfg.num_grasps])
