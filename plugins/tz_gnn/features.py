@@ -137,7 +137,7 @@ class GraspFeatureNet(nn.Module):
         loc, col, valid = cylinder_crop(crop_xyz, crop_rgb, R, t, **self.crop)
         v = valid[..., None].float()
         g = self.geom(loc / self.crop["radius"])
-        g = torch.where(valid[..., None], g, torch.zeros_like(g)).max(dim=2).values
+        g = (g * v).max(dim=2).values  # ReLU outputs are >= 0, so zeroed empty slots never win
         c = (self.colour(col - 0.5) * v).sum(2) / v.sum(2).clamp(min=1.0)
         x = torch.cat([glob[:, None, :].expand(-1, M, -1), seed, g, c], -1)
         return self.reduce(x + self.pose(pose_vector(R, t)))

@@ -22,7 +22,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from tracking_zoo.errors import ConfigError
+from tracking_zoo.errors import ConfigError, InputError
 from tracking_zoo.frames import Frame
 from tracking_zoo.grasps import GraspGroup
 from tracking_zoo.interfaces import Detections
@@ -91,6 +91,8 @@ class GnnRuntime:
                 threshold = float(self.manifest.get("lost_threshold", -1.0))
         self.threshold = threshold
         self.net.to(self.device).eval()
+        self.ref = None
+        self._started = False
         self.L = cfg.model.window
 
     # -- helpers -------------------------------------------------------------
@@ -138,6 +140,7 @@ class GnnRuntime:
         """Compute the reference side once: target features + context detections' features."""
         import torch
 
+        self._started = True
         with torch.inference_mode():
             self.targets = targets
             self.ids = targets.track_ids.copy()
@@ -168,6 +171,8 @@ class GnnRuntime:
         """One grasp per target that is not lost, with its track id."""
         import torch
 
+        if not self._started:
+            raise InputError("gnn tracker: update() called before reset()")
         if self.ref is None:
             return GraspGroup.empty()
         det = detections.grasps

@@ -190,7 +190,12 @@ def train(config) -> Path:
     from .settings import TrackerConfig
     from .synth import FORMAT_VERSION, WindowGenerator
 
-    tcfg: TrainConfig = OmegaConf.to_object(OmegaConf.merge(OmegaConf.structured(TrainConfig), config.get("train", {})))
+    try:
+        from tracking_zoo.config import validate_train_block
+    except ImportError:  # the core's config module is optional here
+        tcfg: TrainConfig = OmegaConf.to_object(OmegaConf.merge(OmegaConf.structured(TrainConfig), config.get("train", {})))
+    else:
+        tcfg = validate_train_block(config, TrainConfig)
     tr_block = OmegaConf.to_container(config.get("tracker", {}), resolve=True) or {}
     tr_block.pop("name", None)
     trk: TrackerConfig = OmegaConf.to_object(OmegaConf.merge(OmegaConf.structured(TrackerConfig), tr_block))
@@ -287,7 +292,8 @@ def train(config) -> Path:
         torch.nn.utils.clip_grad_norm_(net.parameters(), 1.0)
         opt.step()
         step += 1
-        history.append({"step": step, "loss": float(loss), "loss_c": float(loss_c), "loss_rt": float(loss_rt)})
+        history.append({"step": step, "loss": float(loss.detach()), "loss_c": float(loss_c.detach()),
+                        "loss_rt": float(loss_rt.detach())})
         if len(history) > 2000:
             history = history[-2000:]
         if rec is not None:
@@ -315,7 +321,7 @@ def train(config) -> Path:
             save_all(val_res)
         elif step % tcfg.save_every == 0:
             save_all(None)
-    val_res = evaluate(net, val, tcfg)
+    val_res = evaluate(net, [{k: (v.to(device) if hasattr(v, "to") else v) for k, v in vb.items()} for vb in val], tcfg)
     print("val " + json.dumps({"step": step, **val_res}), flush=True)
     save_all(val_res)
     log.close()

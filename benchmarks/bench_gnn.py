@@ -1,0 +1,65 @@
+"""Tracker time per frame of the gnn tracker at M = 512 / 1024 / 2048 detections.
+
+Usage: .venv/bin/python benchmarks/bench_gnn.py [--threads 2] [--frames 8] [--targets 10] [--paper-sizes]
+Frames and detections come from the plugin's own scene generator (tz_gnn.synth);
+only ``update`` is timed (the reference features are computed once in ``reset``).
+Prints one line per M and the machine's load average (the machine is shared,
+so figures under load are upper bounds).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import time
+
+import numpy as np
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--threads", type=int, default=2)
+    ap.add_argument("--frames", type=int, default=8)
+    ap.add_argument("--targets", type=int, default=10)
+    ap.add_argument("--ms", type=int, nargs="+", default=[512, 1024, 2048])
+    ap.add_argument("--paper-sizes", action="store_true", help="the paper's sizes with random weights")
+    ap.add_argument("--no-refine", action="store_true")
+    ap.add_argument("--checkpoint", default=None, help='weights to load ("" = random weights of the default sizes)')
+    args = ap.parse_args()
+
+    import torch
+
+    from tracking_zoo import Detections, Frame, GraspGroup
+    from tz_gnn import GnnTracker, ModelConfig, TrackerConfig
+    from tz_gnn.synth import FOCAL, IMAGE_H, IMAGE_W, WindowGenerator
+
+    torch.set_num_threads(args.threads)
+    model = ModelConfig()
+    ckpt = TrackerConfig().checkpoint if args.checkpoint is None else args.checkpoint
+    if args.paper_sizes:
+        model = ModelConfig(part_dim=256, model_dim=256, rounds=4, crop_samples=256, temporal_dim=512,
+                            temporal_layers=12, temporal_heads=8, window=5)
+        ckpt = ""
+    Kmat = np.array([[FOCAL, 0, IMAGE_W / 2], [0, FOCAL, IMAGE_H / 2], [0, 0, 1.0]])
+    results = {}
+    for M in args.ms:
+        gen = WindowGenerator(args.frames + 1, M)
+        win = gen.window(np.random.default_rng(M))
+        frames = [Frame(f.points, f.colors, float(i), Kmat, f.camera_pose, (IMAGE_W, IMAGE_H), i) for i, f in enumerate(win)]
+        dets = [Detections(GraspGroup.from_parts(f.grasp_R, f.grasp_t)) for f in win]
+        trk = GnnTracker(TrackerConfig(checkpoint=ckpt, model=model, lost_threshold=-1e9, refine=not args.no_refine))
+        trk.reset(frames[0], dets[0], dets[0].grasps[np.arange(args.targets)].with_columns(track_ids=np.arange(args.targets)))
+        times = []
+        for f, d in zip(frames[1:], dets[1:]):
+            t0 = time.perf_counter()
+            trk.update(f, d)
+            times.append(1000 * (time.perf_counter() - t0))
+        results[M] = {"median_ms": float(np.median(times)), "mean_ms": float(np.mean(times)), "frames": len(times)}
+        print(f"M={M}: median {np.median(times):.0f} ms/frame, mean {np.mean(times):.0f} ms ({len(times)} frames)", flush=True)
+    print(json.dumps({"threads": args.threads, "loadavg": os.getloadavg(), "paper_sizes": args.paper_sizes,
+                      "refine": not args.no_refine, "results": results}))
+
+
+if __name__ == "__main__":
+    main()

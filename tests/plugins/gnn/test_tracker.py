@@ -1,0 +1,70 @@
+from dataclasses import asdict
+
+import numpy as np
+import pytest
+
+from tracking_zoo.grasps import GraspGroup
+from tracking_zoo.paths import project_root
+from tz_gnn import GnnTracker, TrackerConfig
+from tz_gnn.checkpoint import save_checkpoint
+from tz_gnn.model import GnnNet
+
+from .conftest import as_frames
+
+
+def _targets(det, n=5):
+    return det.grasps[np.arange(n)].with_columns(track_ids=np.arange(10, 10 + n))
+
+
+def _tiny_tracker(tmp_path, tiny, **kw):
+    net = GnnNet(tiny)
+    path = tmp_path / "gnn.pt"
+    save_checkpoint(path, {"state_dict": net.state_dict(), "arch": asdict(tiny)}, {"lost_threshold": -5.0})
+    return GnnTracker(TrackerConfig(checkpoint=str(path), model=tiny, num_threads=1, **kw))
+
+
+def test_tracks_every_target_with_its_id_and_keeps_memory_bounded(tmp_path, tiny, window):
+    frames, dets = as_frames(window)
+    trk = _tiny_tracker(tmp_path, tiny, memory_size=4)
+    trk.reset(frames[0], dets[0], _targets(dets[0]))
+    for _ in range(3):  # 9 updates: more than the pool holds
+        for f, d in zip(frames[1:], dets[1:]):
+            out = trk.update(f, d)
+            assert isinstance(out, GraspGroup)
+            assert sorted(out.track_ids.tolist()) == list(range(10, 15))
+    assert all(len(p) <= 4 for p in trk._rt.pools) and all(len(p) >= 2 for p in trk._rt.pools)
+
+
+def test_lost_below_threshold_then_reacquired(tmp_path, tiny, window):
+    frames, dets = as_frames(window)
+    trk = _tiny_tracker(tmp_path, tiny, lost_threshold=1e6)  # no score reaches this
+    trk.reset(frames[0], dets[0], _targets(dets[0]))
+    assert len(trk.update(frames[1], dets[1])) == 0
+    assert all(len(p) == 0 for p in trk._rt.pools)  # nothing remembered while lost
+    trk._rt.threshold = -5.0  # the target "scores high enough" again
+    assert len(trk.update(frames[2], dets[2])) == 5
+
+
+def test_correspondence_only_returns_detections(tmp_path, tiny, window):
+    frames, dets = as_frames(window)
+    trk = _tiny_tracker(tmp_path, tiny, refine=False, global_features=False)
+    trk.reset(frames[0], dets[0], _targets(dets[0]))
+    out = trk.update(frames[1], dets[1])
+    det_t = dets[1].grasps.translations
+    assert len(out) == 5
+    assert all(np.min(np.linalg.norm(det_t - t, axis=1)) < 1e-9 for t in out.translations)
+
+
+def test_shipped_checkpoint_loads_and_runs(window):
+    cfg = TrackerConfig(num_threads=1)
+    if not (project_root() / cfg.checkpoint).is_file():
+        pytest.fail(f"no shipped checkpoint at {cfg.checkpoint}")
+    trk = GnnTracker(cfg)
+    assert trk._rt.manifest["steps"] > 0
+    frames, dets = as_frames(window)
+    trk.reset(frames[0], dets[0], _targets(dets[0]))
+    outs = [trk.update(f, d) for f, d in zip(frames[1:], dets[1:])]
+    assert all(set(o.track_ids.tolist()) <= set(range(10, 15)) for o in outs)
+    for o in outs:
+        R = o.rotation_matrices
+        assert np.allclose(np.einsum("nji,njk->nik", R, R), np.eye(3), atol=1e-6)
