@@ -89,3 +89,7 @@ def test_tables_for_executor_summaries():
     assert rows == [{"variant": "gnn", "tracker": "gnn", "detector": "antipodal", "episodes": "10", "successes": "7",
                      "success_rate": "0.7", "object_switches": "1"}]
     assert "| gnn | gnn | antipodal | 10 | 7 | 0.70 | 1 |" in to_markdown(summaries)
+    summaries["gnn"]["by_kind"] = {"single": {"episodes": 4, "successes": 4, "success_rate": 1.0},
+                                   "multi": {"episodes": 6, "successes": 3, "success_rate": 0.5}}
+    assert to_csv(summaries).splitlines()[0].endswith("object_switches,single_success_rate,multi_success_rate")
+    assert "| gnn | gnn | antipodal | 10 | 7 | 0.70 | 1 | 1.00 | 0.50 |" in to_markdown(summaries)

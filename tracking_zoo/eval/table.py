@@ -19,6 +19,8 @@ TRACKING_COLUMNS = [
     "detector_recall", "idsw", "object_switches", "switched_targets", "detector_ms_per_frame", "tracker_ms_per_frame",
 ]
 EXECUTOR_COLUMNS = ["variant", "tracker", "detector", "episodes", "successes", "success_rate", "object_switches"]
+#: per-kind success rates, when an executor summary has ``by_kind`` (the paper's Tables 3 / 4)
+EXECUTOR_KINDS = ("single", "multi")
 
 
 def _name(block: Any) -> str:
@@ -57,6 +59,10 @@ def executor_rows(summaries: Mapping[str, Mapping]) -> list[dict]:
             "episodes": s.get("episodes"), "successes": s.get("successes"), "success_rate": s.get("success_rate"),
             "object_switches": s.get("object_switches"),
         })
+        by_kind = s.get("by_kind") or {}
+        for kind in EXECUTOR_KINDS:
+            if isinstance(by_kind.get(kind), Mapping):
+                rows[-1][f"{kind}_success_rate"] = by_kind[kind].get("success_rate")
     return rows
 
 
@@ -66,6 +72,7 @@ def to_csv(summaries: Mapping[str, Mapping]) -> str:
     columns = list(TRACKING_COLUMNS) if t_rows or not e_rows else []
     if e_rows:
         columns += [c for c in EXECUTOR_COLUMNS if c not in columns]
+        columns += [f"{k}_success_rate" for k in EXECUTOR_KINDS if any(f"{k}_success_rate" in r for r in e_rows)]
     buf = io.StringIO()
     writer = csv.DictWriter(buf, fieldnames=columns, extrasaction="ignore", lineterminator="\n")
     writer.writeheader()
@@ -127,10 +134,14 @@ def to_markdown(summaries: Mapping[str, Mapping], title: str = "") -> str:
         lines.append("")
     e_rows = executor_rows(summaries)
     if e_rows:
+        kinds = [k for k in EXECUTOR_KINDS if any(f"{k}_success_rate" in r for r in e_rows)]
         head = ["Method", "tracker", "detector", "episodes", "successes", "success rate", "object switches"]
+        head += [f"{k} success rate" for k in kinds]
         lines += ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
         for r in e_rows:
-            lines.append("| " + " | ".join([r["variant"], r["tracker"], r["detector"], _f(r["episodes"]),
-                                            _f(r["successes"]), _f(r["success_rate"]), _f(r["object_switches"])]) + " |")
+            cells = [r["variant"], r["tracker"], r["detector"], _f(r["episodes"]), _f(r["successes"]),
+                     _f(r["success_rate"]), _f(r["object_switches"])]
+            cells += [_f(r.get(f"{k}_success_rate")) for k in kinds]
+            lines.append("| " + " | ".join(cells) + " |")
         lines.append("")
     return "\n".join(lines)
