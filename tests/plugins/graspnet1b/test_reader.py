@@ -1,0 +1,173 @@
+"""graspnet1b on a tiny fixture written in GraspNet-1Billion's layout, keys and dtypes."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from tracking_zoo.errors import DataError
+from tracking_zoo.geometry import invert_pose
+
+W, H = 96, 72
+SCENE = 100
+VIEWS = 3
+OBJ_IDS = [0, 1, 2]  # 0-based GraspNet object ids; cls_indexes and label values are id + 1
+PLACES = [(-0.06, -0.03), (0.05, -0.04), (0.0, 0.06)]
+P, V, A, D = 3, 300, 12, 4
+
+
+class _Grey:
+    def __init__(self, mesh):
+        self.mesh = mesh
+
+    def colors_at(self, faces, bary):
+        return np.full((len(faces), 3), 0.6, np.float32)
+
+
+def _box():
+    import trimesh
+
+    box = trimesh.creation.box((0.04, 0.04, 0.06))
+    box.apply_translation([0, 0, 0.03])
+    return box
+
+
+def write_fixture(root):
+    """One scene (scene_0100, realsense, 3 views) with three boxes, labels and collision labels."""
+    import scipy.io
+    from PIL import Image
+
+    from tz_moving_synth.camera import intrinsics, look_at
+    from tz_moving_synth.render import Renderer
+
+    cam_dir = root / "scenes" / f"scene_{SCENE:04d}" / "realsense"
+    for sub in ("rgb", "depth", "label", "meta", "annotations"):
+        (cam_dir / sub).mkdir(parents=True)
+    K = intrinsics(W, H, 70.0)
+    eyes = [np.array([0.25 * np.cos(a), 0.25 * np.sin(a), 0.45]) for a in np.linspace(0.2, 0.5, VIEWS)]
+    table_from_cam = [look_at(e, np.array([0.0, 0.0, 0.03])) for e in eyes]
+    cam0_wrt_table = table_from_cam[0]
+    camera_poses = np.tile(np.eye(4), (256, 1, 1))
+    for i, T in enumerate(table_from_cam):
+        camera_poses[i] = invert_pose(cam0_wrt_table) @ T
+    np.save(cam_dir / "camK.npy", K)
+    np.save(cam_dir / "camera_poses.npy", camera_poses.astype(np.float32))
+    np.save(cam_dir / "cam0_wrt_table.npy", cam0_wrt_table.astype(np.float32))
+    # the float32 files are what the reader sees: build the images from them
+    table_from_cam = [np.load(cam_dir / "cam0_wrt_table.npy").astype(np.float64) @ np.load(cam_dir / "camera_poses.npy")[i].astype(np.float64)
+                      for i in range(VIEWS)]
+    world_obj = []
+    for x, y in PLACES:
+        T = np.eye(4)
+        T[:2, 3] = (x, y)
+        world_obj.append(T)
+    mesh = _box()
+    r = Renderer([_Grey(mesh)] * 3, [o + 1 for o in OBJ_IDS], K, W, H)
+    for i in range(VIEWS):
+        res = r.render(np.stack(world_obj), table_from_cam[i])
+        depth_mm = np.where(np.isfinite(res.depth), np.round(res.depth * 1000), 0).astype(np.uint16)
+        Image.fromarray(depth_mm).save(cam_dir / "depth" / f"{i:04d}.png")
+        Image.fromarray(np.clip(res.ids, 0, 255).astype(np.uint8)).save(cam_dir / "label" / f"{i:04d}.png")
+        Image.fromarray(r.image(res, table_from_cam[i])).save(cam_dir / "rgb" / f"{i:04d}.png")
+        cam_from_obj = np.stack([invert_pose(table_from_cam[i]) @ T for T in world_obj])
+        scipy.io.savemat(cam_dir / "meta" / f"{i:04d}.mat", {
+            "poses": np.moveaxis(cam_from_obj[:, :3, :], 0, 2).astype(np.float32),
+            "cls_indexes": np.array([[o + 1 for o in OBJ_IDS]], dtype=np.uint8),
+            "intrinsic_matrix": K.astype(np.float64),
+            "factor_depth": np.array([[1000]], dtype=np.uint16),
+        })
+        (cam_dir / "annotations" / f"{i:04d}.xml").write_text("<scene></scene>\n")
+    (root / "grasp_label").mkdir()
+    (root / "collision_label" / f"scene_{SCENE:04d}").mkdir(parents=True)
+    collisions = {}
+    for k, obj in enumerate(OBJ_IDS):
+        (root / "models" / f"{obj:03d}").mkdir(parents=True)
+        mesh.export(root / "models" / f"{obj:03d}" / "nontextured.ply")
+        points = np.array([[0.0, 0.0, 0.057], [0.004, 0.0, 0.057], [0.0, 0.004, 0.057]], np.float32)
+        offsets = np.zeros((P, V, A, D, 3), np.float32)
+        offsets[..., 0] = (np.arange(A) * np.pi / A)[None, None, :, None]
+        offsets[..., 1] = (np.arange(1, D + 1) * 0.01)[None, None, None, :]
+        offsets[..., 2] = 0.05
+        scores = np.full((P, V, A, D), -1.0, np.float32)
+        scores[:, V - 1, :, 1] = 0.2  # approach straight down (the last template view points up)
+        scores[:, V - 2, :, 1] = 1.0  # feasible only for mu = 1.0: above the 0.4 threshold
+        coll = np.zeros((P, V, A, D), bool)
+        coll[:, V - 1, A // 2:, 1] = True  # half of the good ones collide
+        np.savez(root / "grasp_label" / f"{obj:03d}_labels.npz", points=points, offsets=offsets, scores=scores)
+        collisions[f"arr_{k}"] = coll
+    np.savez(root / "collision_label" / f"scene_{SCENE:04d}" / "collision_labels.npz", **collisions)
+    return root
+
+
+@pytest.fixture(scope="module")
+def fixture_root(tmp_path_factory):
+    return write_fixture(tmp_path_factory.mktemp("graspnet"))
+
+
+def _dataset(root, **kw):
+    from tz_graspnet1b import Config, GraspNet1BDataset
+
+    cfg = Config(root=str(root), frames=VIEWS, num_points=2000, num_references=3, splits={"seen": [SCENE, SCENE]}, **kw)
+    return GraspNet1BDataset(cfg)
+
+
+def test_round_trip(fixture_root):
+    from tz_graspnet1b.reader import viewpoint_to_matrix
+
+    ds = _dataset(fixture_root)
+    assert ds.prepare("seen") == fixture_root
+    (seq,) = ds.sequences("seen")
+    assert seq.name == "scene_0100_realsense" and seq.num_frames == VIEWS
+    frames = list(seq.frames())
+    truth = seq.truth()
+    assert [f.points.shape for f in frames] == [(2000, 3)] * VIEWS
+    assert frames[0].image_size == (W, H)
+    refs = seq.references
+    assert len(refs) == 3 and sorted(refs.object_ids) == [1, 2, 3]  # one per object: spread, 3 cm apart
+    assert np.all(np.isclose(refs.scores, 1.1 - 0.2))  # only mu = 0.2 entries pass mu <= 0.4
+    first = truth.frames[0]
+    assert first.presence.all()
+    # each reference, in its object's frame, is a label entry: view V-1, depth index 1, a collision-free angle
+    up = np.array([0, 0, 1.0])
+    for k, oid in enumerate(refs.object_ids):
+        G = invert_pose(first.pose_of(oid)) @ refs.poses[k]
+        assert G[:3, 0] @ -up > 0.99  # approach straight down
+        angles = np.arange(A // 2) * np.pi / A
+        from tz_graspnet1b.reader import fibonacci_views
+
+        view = fibonacci_views(V)[V - 1]
+        Rs = viewpoint_to_matrix(np.tile(-view, (len(angles), 1)), angles)
+        assert np.min(np.abs(Rs - G[:3, :3]).reshape(len(angles), -1).max(1)) < 1e-5
+        assert np.isclose(refs.depths[k], 0.02) and np.isclose(refs.widths[k], 0.05)
+    # the objects are static, the camera moves: targets are fixed in the table frame
+    for j, (f, ft) in enumerate(zip(frames, truth.frames)):
+        assert np.allclose(f.camera_pose @ ft.targets.poses, frames[0].camera_pose @ first.targets.poses, atol=1e-5)
+        # object points lie on the boxes: 1 mm depth steps, and half a pixel (~4 mm here) because the
+        # fixture renders through pixel centres while graspnetAPI back-projects integer pixel coordinates
+        for oid in ft.object_ids:
+            pts = f.points[ft.point_object_ids == oid]
+            local = (pts - ft.pose_of(oid)[:3, 3]) @ ft.pose_of(oid)[:3, :3]
+            assert len(local) > 10
+            assert np.all(np.abs(local[:, :2]) <= 0.02 + 0.008) and np.all(local[:, 2] <= 0.06 + 0.008)
+    assert set(truth.objects) == {1, 2, 3}
+
+
+def test_missing_and_corrupt_files(fixture_root, tmp_path):
+    import shutil
+
+    with pytest.raises(DataError, match="does not exist"):
+        _dataset(tmp_path / "nowhere").prepare("seen")
+    root = tmp_path / "copy"
+    shutil.copytree(fixture_root, root)
+    cam = root / "scenes" / "scene_0100" / "realsense"
+    (cam / "depth" / "0001.png").write_bytes(b"not a png")
+    (seq,) = _dataset(root).sequences("seen")
+    with pytest.raises(DataError, match=r"depth/0001.png: cannot read image"):
+        list(seq.frames())
+    np.savez(root / "grasp_label" / "001_labels.npz", points=np.zeros((1, 3), np.float32))
+    (seq,) = _dataset(root).sequences("seen")
+    with pytest.raises(DataError, match=r"001_labels.npz: key 'offsets' is missing"):
+        seq.references
+    (cam / "meta" / "0000.mat").unlink()
+    with pytest.raises(DataError, match=r"meta/0000.mat: missing"):
+        _dataset(root).prepare("seen")
