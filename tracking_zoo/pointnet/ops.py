@@ -21,6 +21,8 @@ two cores) and give the same indices.
 
 from __future__ import annotations
 
+import itertools
+
 import numpy as np
 import torch
 
@@ -122,7 +124,7 @@ def _first_k_ragged(lists: list, keep: np.ndarray | None, m: int, nsample: int) 
     their concatenation (None keeps all). Padding as in :func:`first_k_in_order`.
     """
     lens = np.fromiter((len(a) for a in lists), np.int64, m)
-    cols = np.concatenate([np.asarray(a, np.int64) for a in lists]) if lens.sum() else np.zeros(0, np.int64)
+    cols = _flatten(lists, int(lens.sum()))
     rows = np.repeat(np.arange(m), lens)
     if keep is not None:
         rows, cols = rows[keep], cols[keep]
@@ -134,6 +136,11 @@ def _first_k_ragged(lists: list, keep: np.ndarray | None, m: int, nsample: int) 
     out[rows[sel], rank[sel]] = cols[sel]
     slot = np.arange(nsample)
     return np.where(slot[None] < np.minimum(counts, nsample)[:, None], out, out[:, :1])
+
+
+def _flatten(lists: list, total: int) -> np.ndarray:
+    """Concatenate ragged int lists into one (total,) int64 array (faster than per-list asarray)."""
+    return np.fromiter(itertools.chain.from_iterable(lists), np.int64, count=total)
 
 
 def _ball_lists(points: np.ndarray, centres: np.ndarray, radius: float) -> list:
@@ -161,8 +168,9 @@ def ball_query(radius: float, nsample: int, xyz: torch.Tensor, new_xyz: torch.Te
         res = []
         for p, c in zip(xyz.float().numpy(), new_xyz.float().numpy()):
             lists = _ball_lists(p, c, radius)
-            flat = np.concatenate([np.asarray(a, np.int64) for a in lists]) if any(len(a) for a in lists) else np.zeros(0, np.int64)
-            centre = np.repeat(c, [len(a) for a in lists], axis=0)
+            lens = np.fromiter((len(a) for a in lists), np.int64, m)
+            flat = _flatten(lists, int(lens.sum()))
+            centre = np.repeat(c, lens, axis=0)
             d2 = ((p[flat] - centre) ** 2).sum(1)
             res.append(_first_k_ragged(lists, d2 < r2, m, nsample))
         return torch.from_numpy(np.stack(res))
@@ -207,8 +215,8 @@ def cylinder_query(
         reach = float(np.sqrt(r2 + max(hmin * hmin, max(h * h for h in hmaxs))))
         for p, c, R in zip(xyz.float().numpy(), new_xyz.float().numpy(), rot.float().numpy()):
             lists = _ball_lists(p, c, reach)  # every cylinder lies inside this ball
-            lens = [len(a) for a in lists]
-            flat = np.concatenate([np.asarray(a, np.int64) for a in lists]) if sum(lens) else np.zeros(0, np.int64)
+            lens = np.fromiter((len(a) for a in lists), np.int64, m)
+            flat = _flatten(lists, int(lens.sum()))
             q = np.repeat(np.arange(m), lens)
             local = np.einsum("ld,ldk->lk", p[flat] - c[q], R[q])  # R^T (p - c)
             base = (local[:, 1] ** 2 + local[:, 2] ** 2 < r2) & (local[:, 0] > hmin)

@@ -1,0 +1,19 @@
+# The learned detector: GraspNet-baseline in pure PyTorch with the shipped checkpoint.
+# CPU-sized defaults (sampled cloud, trained sample counts); on a GPU: device: cuda.
+detector:
+  name: graspnet
+  num_grasps: 1024                             # M: seeds = grasps out
+  checkpoint: checkpoints/graspnet/graspnet.pt # repo-relative
+  device: cpu
+  num_points: 8000           # the cloud is randomly subsampled to this many points
+  sa1_npoint: 1024           # SA1 centres (raised to num_grasps when smaller)
+  sa_nsamples: null          # null = the checkpoint's training values
+  crop_nsample: null
+  remove_background: true
+  collision_thresh: 0.01     # model-free collision filter (voxel 1 cm, approach 5 cm); <= 0 disables
+  collision_voxel: 0.01
+  approach_dist: 0.05
+  drop_rejected: false       # false: rejected grasps stay last with score -1 (M grasps, features aligned)
+  nms: false
+  seed: 0
+  threads: 0

@@ -1,0 +1,224 @@
+"""Training loop: Adam on graspnet's loss over the cached moving_synth training set.
+
+Resumable: ``<out>/last.pt`` (weights, optimiser, step, elapsed time, history)
+is written every ``save_every`` steps and on SIGINT/SIGTERM or a ``<out>/STOP``
+file; a new run continues from it. Every ``val_every`` steps the val AP (label
+lookup proxy, :mod:`.val`) is measured; the best weights go to
+``<out>/graspnet.pt`` with ``manifest.json``. Training stops at ``max_steps``,
+after ``max_hours`` of training time in total, or when val AP has not improved
+for ``patience`` validations. Losses go to the console and to a rerun recording.
+"""
+
+from __future__ import annotations
+
+import json
+import signal
+import time
+from pathlib import Path
+
+import numpy as np
+import torch
+from omegaconf import DictConfig, OmegaConf
+
+from tracking_zoo.config import validate_train_block
+from tracking_zoo.paths import project_root
+from tracking_zoo.progress import status
+
+from . import Config, NetConfig, TrainConfig
+from . import checkpoint as ckpt_io
+from .data import DATA_FORMAT_VERSION, TrainingSet, build_training_set, data_folder, describe
+from .detector import GraspNetRuntime
+from .loss import graspnet_loss
+from .model import GraspNet, count_parameters
+from .val import average_precision, label_mu, precision_table
+
+SHIPPED = "graspnet.pt"
+LAST = "last.pt"
+
+
+def _out_folder(tc: TrainConfig) -> Path:
+    p = Path(tc.out).expanduser()
+    return p if p.is_absolute() else project_root() / p
+
+
+def _device(spec: str) -> torch.device:
+    if spec == "auto":
+        return torch.device("cuda" if torch.cuda.is_available() else "cpu")
+    return torch.device(spec)
+
+
+def validate(net: GraspNet, data: TrainingSet, tc: TrainConfig, device: torch.device, max_frames: int = 40) -> dict:
+    """Val AP (proxy) of ``net`` on up to ``max_frames`` val frames, through the detector's own pipeline."""
+    frames = data.frames("val")[:max_frames]
+    if not frames:
+        return {"ap": float("nan"), "ap_mu04": float("nan"), "ap_mu08": float("nan"), "frames": 0}
+    was_training = net.training
+    net.eval()
+    seeds = net.cfg.sa_npoints[1]
+    cfg = Config(num_grasps=seeds, device=str(device), num_points=tc.num_points, sa1_npoint=net.cfg.sa_npoints[0])
+    runtime = GraspNetRuntime(cfg, net=net)
+    tables = []
+    rng = np.random.default_rng(12345)
+    for path, j in frames:
+        _, _, info = data.sample(path, j, rng)
+        grasps, _, _ = runtime.detect_points(info["full_points"])
+        grasps = grasps[grasps.scores > -1].nms()[:50]
+        objs = [(data.table(n), p) for oid, n, p in zip(info["object_ids"], info["object_names"], info["object_poses"])]
+        mus = label_mu(grasps, [o[0] for o in objs], [o[1] for o in objs], info["camera_pose"])
+        tables.append(precision_table(mus))
+    net.train(was_training)
+    out = average_precision(tables)
+    out["frames"] = len(frames)
+    return out
+
+
+def _rerun(path: Path):
+    try:
+        import rerun as rr
+    except ImportError:
+        return None
+    rec = rr.RecordingStream("tz_graspnet_train")
+    path.parent.mkdir(parents=True, exist_ok=True)
+    rec.save(str(path))
+    return rec
+
+
+def train(config: DictConfig) -> Path:
+    """Run (or resume) training from a composed config with a ``train`` block; returns the shipped checkpoint path."""
+    tc: TrainConfig = validate_train_block(config, TrainConfig)
+    torch.set_num_threads(max(1, tc.threads))
+    device = _device(tc.device)
+    out = _out_folder(tc)
+    out.mkdir(parents=True, exist_ok=True)
+    folder = data_folder(tc.data)
+    if not (folder / "manifest.json").exists():
+        status(f"building the graspnet training set in {folder} (resumable)")
+        build_training_set(folder, tc.train_scenes, tc.val_scenes, tc.objects, tc.frames_per_scene, seed=tc.seed)
+    data = TrainingSet(folder, tc.num_points)
+    train_frames = data.frames("train")
+
+    torch.manual_seed(tc.seed)
+    net = GraspNet(tc.net).to(device)
+    opt = torch.optim.Adam(net.parameters(), lr=tc.lr)
+    state = {"step": 0, "elapsed_s": 0.0, "best_ap": -1.0, "best_step": -1, "bad_vals": 0, "history": [], "val": []}
+    last = out / LAST
+    if last.exists():
+        blob, net_cfg, _ = ckpt_io.load(last, expected=tc.net)
+        ckpt_io.load_into(net, blob, str(last))
+        opt.load_state_dict(blob["optimizer"])
+        state.update(blob["train_state"])
+        status(f"resuming from {last} at step {state['step']}")
+    status(f"graspnet: {count_parameters(net)} parameters, {len(train_frames)} training frames, device {device}")
+    rec = _rerun(folder / "logs" / f"train-{time.strftime('%Y%m%d-%H%M%S')}.rrd") if tc.rerun else None
+
+    stop = {"reason": None}
+
+    def _handler(signum, _frame):
+        stop["reason"] = f"signal {signum}"
+
+    old = {s: signal.signal(s, _handler) for s in (signal.SIGINT, signal.SIGTERM)}
+    train_cfg_dict = OmegaConf.to_container(OmegaConf.structured(tc))
+
+    def manifest(extra: dict) -> dict:
+        return {
+            "plugin": "graspnet", "training_config": train_cfg_dict, "data_format_version": DATA_FORMAT_VERSION,
+            "data": describe(folder), "git_commit": ckpt_io.git_commit(project_root()), "device": str(device),
+            "steps": state["step"], "wall_time_s": round(state["elapsed_s"], 1),
+            "final_losses": state["history"][-1] if state["history"] else {}, **extra,
+        }
+
+    def save_last() -> None:
+        ckpt_io.save(last, net.state_dict(), tc.net, manifest({"kind": "resume state"}),
+                     extra={"optimizer": opt.state_dict(), "train_state": state})
+
+    rng = np.random.default_rng([tc.seed, state["step"]])
+    net.train()
+    t_mark = time.time()
+    window: list[dict] = []
+    try:
+        while stop["reason"] is None:
+            if state["step"] >= tc.max_steps:
+                stop["reason"] = f"max_steps {tc.max_steps}"
+                break
+            if state["elapsed_s"] >= tc.max_hours * 3600:
+                stop["reason"] = f"max_hours {tc.max_hours}"
+                break
+            if (out / "STOP").exists():
+                stop["reason"] = "STOP file"
+                break
+            lr = tc.lr * 0.1 ** sum(state["step"] >= s for s in tc.lr_decay_steps)
+            for g in opt.param_groups:
+                g["lr"] = lr
+            picks = [train_frames[i] for i in rng.choice(len(train_frames), tc.batch_size)]
+            samples = [data.sample(p, j, rng) for p, j in picks]
+            xyz = torch.from_numpy(np.stack([s[0] for s in samples])).to(device)
+            end = net(xyz, labels=[s[1] for s in samples])
+            loss, parts = graspnet_loss(end)
+            opt.zero_grad(set_to_none=True)
+            loss.backward()
+            opt.step()
+            now = time.time()
+            state["elapsed_s"] += now - t_mark
+            t_mark = now
+            state["step"] += 1
+            parts["lr"] = lr
+            window.append(parts)
+            if rec is not None:
+                import rerun as rr
+
+                rec.set_time("step", sequence=state["step"])
+                for k, v in parts.items():
+                    rec.log(f"train/{k}", rr.Scalars(v))
+            if state["step"] % 10 == 0:
+                mean = {k: float(np.mean([w[k] for w in window])) for k in window[0]}
+                state["history"].append({"step": state["step"], **{k: round(v, 5) for k, v in mean.items()}})
+                window = []
+                status(f"step {state['step']}  loss {mean['loss']:.4f}  obj {mean['objectness']:.3f} (acc {mean['objectness_acc']:.2f})"
+                       f"  view {mean['view']:.3f}  score {mean['score']:.3f}  angle {mean['angle']:.3f}"
+                       f"  width {mean['width']:.3f}  tol {mean['tolerance']:.3f}  lr {lr:.0e}  {state['elapsed_s'] / 60:.1f} min")
+            if state["step"] % tc.save_every == 0:
+                save_last()
+            if state["step"] % tc.val_every == 0:
+                v = validate(net, data, tc, device, tc.val_frames)
+                v["step"] = state["step"]
+                state["val"].append(v)
+                status(f"val at step {state['step']}: AP {v['ap']:.4f}  AP0.4 {v['ap_mu04']:.4f}  AP0.8 {v['ap_mu08']:.4f} ({v['frames']} frames)")
+                if rec is not None:
+                    import rerun as rr
+
+                    for k in ("ap", "ap_mu04", "ap_mu08"):
+                        rec.log(f"val/{k}", rr.Scalars(v[k]))
+                if v["ap"] > state["best_ap"]:
+                    state["best_ap"], state["best_step"], state["bad_vals"] = v["ap"], state["step"], 0
+                    ckpt_io.save(out / SHIPPED, net.state_dict(), tc.net, manifest({"val": v}), shared_manifest=True)
+                else:
+                    state["bad_vals"] += 1
+                    if state["bad_vals"] >= tc.patience:
+                        stop["reason"] = f"val AP did not improve for {tc.patience} validations"
+                t_mark = time.time()  # validation time is not training time
+    finally:
+        for s, h in old.items():
+            signal.signal(s, h)
+        save_last()
+    status(f"training stopped: {stop['reason']} at step {state['step']} ({state['elapsed_s'] / 3600:.2f} h)")
+    shipped = out / SHIPPED
+    if not shipped.exists():  # no validation ran yet: ship the current weights, saying so
+        ckpt_io.save(shipped, net.state_dict(), tc.net, manifest({"val": None}), shared_manifest=True)
+    _finish_manifest(shipped, state, stop["reason"])
+    return shipped
+
+
+def _finish_manifest(shipped: Path, state: dict, reason: str | None) -> None:
+    """Add the whole run's outcome to the shipped checkpoint's manifest (the sha256 stays the file's)."""
+    mpath = shipped.parent / "manifest.json"
+    m = json.loads(mpath.read_text())
+    m["training_run"] = {
+        "total_steps": state["step"], "total_wall_time_s": round(state["elapsed_s"], 1), "stop_reason": reason,
+        "best_val_step": state["best_step"], "best_val_ap": state["best_ap"], "val_history": state["val"],
+        "loss_history_tail": state["history"][-20:],
+    }
+    tmp = mpath.with_suffix(".json.tmp")
+    tmp.write_text(json.dumps(m, indent=2) + "\n")
+    tmp.replace(mpath)
+
+
