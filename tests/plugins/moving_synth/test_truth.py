@@ -106,3 +106,17 @@ def test_presence_hand_made():
     contacts = np.array([[on_wall, behind], [behind, near], [behind, outside], [outside, right], [behind, behind]])
     hits = hits_from_depth(contacts.reshape(-1, 3), depth, K).reshape(-1, 2)
     assert presence(contacts, hits, K, (40, 30)).tolist() == [True, True, False, False, False]
+
+
+def test_scene_level_labels_hold_the_references(tiny_split):
+    """The references were chosen among frame 0's scene labels; later frames' labels sit on the moved objects."""
+    from tracking_zoo.geometry import pairwise_grasp_distance
+
+    _, _, seqs, _ = tiny_split
+    seq = seqs[0]
+    labels = seq.scene_grasps(0, max_mu=0.4)
+    refs = seq.references
+    dt, dR = pairwise_grasp_distance(refs.translations, refs.rotation_matrices, labels.translations, labels.rotation_matrices)
+    assert np.all((dt < 1e-3).any(axis=1))  # stored points are quantised, the rest is exact
+    later = seq.scene_grasps(3, max_mu=0.4)
+    assert len(later) > 0 and set(later.object_ids) <= set(seq.truth().frames[3].object_ids)
