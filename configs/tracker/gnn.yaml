@@ -10,7 +10,7 @@ tracker:
   refine: true                         # false: correspondence only
   global_features: true
   detector_features: false             # use Detections.seed_features/global_feature when offered
-  lost_threshold: -1.0                 # -1: the checkpoint's value (chosen on val)
+  lost_threshold: null                 # null: the checkpoint's value (chosen on val)
   context_grasps: 256
   drop_from_below: true
   memory_size: 16

@@ -123,3 +123,19 @@ def load_checkpoint(path: Path, arch: dict | None = None) -> tuple[dict, dict]:
             desc = ", ".join(f"{k}: checkpoint {a!r} vs config {b!r}" for k, (a, b) in diff.items())
             raise CheckpointError(f"checkpoint {path} does not fit tracker.model ({desc})")
     return payload, manifest
+
+
+def update_manifest(path: Path, **fields: Any) -> dict:
+    """Merge ``fields`` into the manifest beside weights ``path`` (e.g. val figures measured later).
+
+    The weights and their sha256 are untouched; the manifest is rewritten atomically.
+    """
+    path = Path(path)
+    manifest = read_manifest(path)
+    for key, value in fields.items():
+        if isinstance(value, dict) and isinstance(manifest.get(key), dict):
+            manifest[key] = {**manifest[key], **value}
+        else:
+            manifest[key] = value
+    _atomic_write(path.with_name(MANIFEST), (json.dumps(manifest, indent=2) + "\n").encode())
+    return manifest

@@ -11,6 +11,7 @@ paper's sizes (part_dim 256 -> 4C = 1024, model_dim 256, 4 rounds = 8 layers,
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import Optional
 
 
 @dataclass
@@ -43,7 +44,7 @@ class TrackerConfig:
     refine: bool = True  # False: correspondence only
     global_features: bool = True
     detector_features: bool = False  # use Detections.seed_features/global_feature when offered
-    lost_threshold: float = -1.0  # < this best score -> target lost; -1 = the checkpoint's val-chosen value
+    lost_threshold: Optional[float] = None  # best score below this -> target lost; None = the checkpoint's (val-chosen)
     context_grasps: int = 256  # reference-frame detections that join the targets as attention context
     drop_from_below: bool = True  # drop detections approaching from below (world z up)
     memory_size: int = 16  # bounded memory pool per target

@@ -87,9 +87,9 @@ class GnnRuntime:
 
             payload, self.manifest = load_checkpoint(resolve(cfg.checkpoint), asdict(cfg.model))
             self.net.load_state_dict(payload["state_dict"])
-            if threshold == -1.0:
-                threshold = float(self.manifest.get("lost_threshold", -1.0))
-        self.threshold = threshold
+            if threshold is None:
+                threshold = float(self.manifest.get("lost_threshold", float("-inf")))
+        self.threshold = float("-inf") if threshold is None else float(threshold)
         self.net.to(self.device).eval()
         self.ref = None
         self._started = False

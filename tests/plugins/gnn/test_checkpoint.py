@@ -53,3 +53,12 @@ def test_other_architecture_and_missing_files_are_refused(tmp_path, tiny):
     (tmp_path / "manifest.json").unlink()
     with pytest.raises(CheckpointError, match="manifest"):
         load_checkpoint(path)
+
+
+def test_update_manifest_keeps_the_weights_valid(tmp_path, tiny):
+    from tz_gnn.checkpoint import update_manifest
+
+    _, path, _ = _save(tmp_path, tiny)
+    update_manifest(path, val={"mgta": 0.5})
+    _, m = load_checkpoint(path, asdict(tiny))
+    assert m["val"] == {"mgta": 0.5} and m["steps"] == 3
