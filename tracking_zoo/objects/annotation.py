@@ -26,15 +26,22 @@ import numpy as np
 from ..conventions import FRICTION_COEFFS, GRIPPER_HEIGHT, MAX_GRASP_WIDTH
 from ..grasps import GraspGroup
 from ..paths import data_root
-from .contacts import WIDTH_MARGIN, closing_contacts, friction_score, gripper_points_mask, raycasting_scene
+from .contacts import (
+    GRIPPER_REACH,
+    WIDTH_MARGIN,
+    body_rays_collide,
+    closing_contacts,
+    friction_score,
+    raycasting_scene,
+)
+from ._threads import single_blas_thread
 from .library import ObjectModel, mesh_hash
 
 #: Bump when the labelling rule changes: old cache files are then ignored.
 ANNOTATION_VERSION = 1
 #: Spacing of the surface points used for the gripper collision check (m).
 COLLISION_SPACING = 0.006
-#: No part of the gripper body is farther than this from the grasp point (m): sqrt(0.12^2 + 0.06^2 + 0.01^2).
-_REACH = 0.136
+
 #: Width labels are stored in units of 10 micrometres (uint16).
 _WIDTH_UNIT = 1e-5
 
@@ -162,7 +169,7 @@ def _object_collisions(
     from .contacts import APPROACH_DIST
 
     q = (cpts - p).astype(np.float32)
-    q = q[np.einsum("ij,ij->i", q, q) < _REACH**2]
+    q = q[np.einsum("ij,ij->i", q, q) < GRIPPER_REACH**2]
     out = np.zeros(widths.shape, dtype=bool)
     if len(q) == 0:
         return out
@@ -190,28 +197,12 @@ def gripper_collisions(
     -- the object's surface crossing one, or a segment starting inside the object, is a collision; (2)
     for candidates no ray flagged, the surface points inside the gripper body (:func:`_object_collisions`).
     """
-    from ..conventions import FINGER_LENGTH, FINGER_WIDTH
-    from .contacts import APPROACH_DIST, cast
-
     P, V, A, D = todo.shape
     collision = np.zeros(todo.shape, bool)
     p, v, a, d = np.nonzero(todo)
     if p.size == 0:
         return collision
-    Rc = R[v, a]  # (M, 3, 3)
-    ax, ay = Rc[:, :, 0], Rc[:, :, 1]
-    dep = depths[d][:, None]
-    w = widths[p, v, a, d][:, None]
-    tip = points[p] + dep * ax
-    base = tip - FINGER_LENGTH * ax
-    off = (w / 2 + FINGER_WIDTH / 2) * ay
-    origins = np.concatenate([base, tip - off, tip + off])
-    dirs = np.concatenate([-ax, -ax, -ax])
-    lengths = np.concatenate(
-        [np.full(len(p), FINGER_WIDTH + APPROACH_DIST), np.full(2 * len(p), FINGER_LENGTH + FINGER_WIDTH + APPROACH_DIST)]
-    )
-    t_hit, _, _ = cast(scene, origins.astype(np.float32), dirs.astype(np.float32))
-    ray_hit = (t_hit <= lengths).reshape(3, -1).any(0)
+    ray_hit = body_rays_collide(scene, points[p], R[v, a], widths[p, v, a, d], depths[d])
     collision[p[ray_hit], v[ray_hit], a[ray_hit], d[ray_hit]] = True
 
     rest = np.zeros(todo.shape, bool)
@@ -317,7 +308,8 @@ def annotate(obj: ObjectModel, settings: AnnotationSettings = AnnotationSettings
         ann = _load(path)
         if ann is not None:
             return ann
-    ann = compute_annotation(obj, settings)
+    with single_blas_thread():
+        ann = compute_annotation(obj, settings)
     _save(path, ann)
     return ann
 

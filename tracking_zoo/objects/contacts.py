@@ -204,8 +204,128 @@ def gripper_box_corners(
     return np.einsum("mij,mbkj->mbki", R, local) + t[:, None, None, :]
 
 
+#: No part of the gripper body is farther than this from the grasp centre (m):
+#: sqrt(0.11^2 + 0.06^2 + 0.01^2) for depths >= 1 cm, rounded up.
+GRIPPER_REACH = 0.136
+
+
+def body_rays_collide(
+    scene, translations: np.ndarray, rotations: np.ndarray, widths: np.ndarray, depths: np.ndarray
+) -> np.ndarray:
+    """(M,) bool: one of three segments inside the gripper body meets a mesh of ``scene``.
+
+    The segments run backwards (along -approach) through the body: the approach axis from the base
+    to the end of the approach column, and each finger's mid-line from its tip through the base.
+    A surface crossing a segment, or a segment starting inside a mesh, is a collision for sure;
+    the converse does not hold (see :func:`points_collide`).
+    """
+    t = np.asarray(translations, dtype=np.float64).reshape(-1, 3)
+    R = np.asarray(rotations, dtype=np.float64).reshape(-1, 3, 3)
+    m = len(t)
+    if m == 0:
+        return np.zeros(0, bool)
+    ax, ay = R[:, :, 0], R[:, :, 1]
+    d = np.broadcast_to(np.asarray(depths, dtype=np.float64), (m,))[:, None]
+    w = np.broadcast_to(np.asarray(widths, dtype=np.float64), (m,))[:, None]
+    tip = t + d * ax
+    base = tip - FINGER_LENGTH * ax
+    off = (w / 2 + FINGER_WIDTH / 2) * ay
+    origins = np.concatenate([base, tip - off, tip + off]).astype(np.float32)
+    dirs = np.concatenate([-ax, -ax, -ax]).astype(np.float32)
+    lengths = np.concatenate(
+        [np.full(m, FINGER_WIDTH + APPROACH_DIST), np.full(2 * m, FINGER_LENGTH + FINGER_WIDTH + APPROACH_DIST)]
+    )
+    t_hit, _, _ = cast(scene, origins, dirs)
+    return (t_hit <= lengths).reshape(3, m).any(0)
+
+
+def points_collide(
+    points: np.ndarray,
+    translations: np.ndarray,
+    rotations: np.ndarray,
+    widths: np.ndarray,
+    depths: np.ndarray,
+    heights: np.ndarray | float = GRIPPER_HEIGHT,
+    approach_dist: float = APPROACH_DIST,
+    tree=None,
+) -> np.ndarray:
+    """(M,) bool: any of ``points`` (N, 3) lies inside grasp m's gripper body (:func:`gripper_points_mask`).
+
+    Only the pairs within GRIPPER_REACH of the grasp centre are tested (a scipy cKDTree, built
+    here unless ``tree`` is given), so sparse scenes cost little.
+    """
+    from scipy.spatial import cKDTree
+
+    t = np.asarray(translations, dtype=np.float64).reshape(-1, 3)
+    m = len(t)
+    out = np.zeros(m, bool)
+    pts = np.asarray(points, dtype=np.float64).reshape(-1, 3)
+    if m == 0 or len(pts) == 0:
+        return out
+    R = np.asarray(rotations, dtype=np.float64).reshape(-1, 3, 3)
+    w = np.broadcast_to(np.asarray(widths, dtype=np.float64), (m,))
+    d = np.broadcast_to(np.asarray(depths, dtype=np.float64), (m,))
+    h = np.broadcast_to(np.asarray(heights, dtype=np.float64), (m,))
+    tree = cKDTree(pts) if tree is None else tree
+    counts = tree.query_ball_point(t, r=GRIPPER_REACH, return_length=True)
+    near = np.nonzero(counts > 0)[0]
+    for s in range(0, len(near), 4096):
+        idx = near[s : s + 4096]
+        lists = tree.query_ball_point(t[idx], r=GRIPPER_REACH)
+        lens = np.fromiter((len(x) for x in lists), dtype=np.int64, count=len(idx))
+        gi = np.repeat(idx, lens)
+        pi = np.fromiter((j for x in lists for j in x), dtype=np.int64, count=int(lens.sum()))
+        local = np.einsum("nji,nj->ni", R[gi], pts[pi] - t[gi])
+        inside = gripper_points_mask(local[:, 0], local[:, 1], local[:, 2], w[gi], d[gi], h[gi], approach_dist)
+        out[np.unique(gi[inside])] = True
+    return out
+
+
+def boxes_below_plane(
+    rotations: np.ndarray, translations: np.ndarray, widths: np.ndarray, depths: np.ndarray,
+    plane: np.ndarray, heights: np.ndarray | float = GRIPPER_HEIGHT, approach_dist: float = APPROACH_DIST,
+) -> np.ndarray:
+    """(M,) bool: a gripper box (fingers, base + approach column) reaches the negative side of
+    ``plane`` (a, b, c, d) with unit normal: a box's lowest value is n.centre + d - sum_k |n.axis_k| e_k."""
+    R = np.asarray(rotations, dtype=np.float64).reshape(-1, 3, 3)
+    m = len(R)
+    if m == 0:
+        return np.zeros(0, bool)
+    t = np.asarray(translations, dtype=np.float64).reshape(m, 3)
+    n, off = np.asarray(plane[:3], dtype=np.float64), float(plane[3])
+    w = np.broadcast_to(np.asarray(widths, dtype=np.float64), (m,))
+    d = np.broadcast_to(np.asarray(depths, dtype=np.float64), (m,))
+    h = np.broadcast_to(np.asarray(heights, dtype=np.float64), (m,))
+    mloc = np.einsum("mji,j->mi", R, n)  # the normal in each grasp frame
+    base_val = t @ n + off
+    back = d - FINGER_LENGTH
+    # (centre, half extents) of each box in the grasp frame
+    boxes = [
+        (np.stack([d - FINGER_LENGTH / 2, -(w / 2 + FINGER_WIDTH / 2), 0 * d], 1), np.stack([FINGER_LENGTH / 2 + 0 * d, FINGER_WIDTH / 2 + 0 * d, h / 2], 1)),
+        (np.stack([d - FINGER_LENGTH / 2, w / 2 + FINGER_WIDTH / 2, 0 * d], 1), np.stack([FINGER_LENGTH / 2 + 0 * d, FINGER_WIDTH / 2 + 0 * d, h / 2], 1)),
+        (np.stack([back - (FINGER_WIDTH + approach_dist) / 2, 0 * d, 0 * d], 1), np.stack([(FINGER_WIDTH + approach_dist) / 2 + 0 * d, w / 2 + FINGER_WIDTH, h / 2], 1)),
+    ]
+    out = np.zeros(m, bool)
+    for centre, half in boxes:
+        low = base_val + np.einsum("mi,mi->m", mloc, centre) - np.einsum("mi,mi->m", np.abs(mloc), half)
+        out |= low < 0
+    return out
+
+
+def table_collides(poses_world: np.ndarray, widths: np.ndarray, depths: np.ndarray, table_z: float = 0.0) -> np.ndarray:
+    """(M,) bool: a gripper box of world-frame grasp poses (M, 4, 4) dips below the table plane z = table_z."""
+    poses_world = np.asarray(poses_world, dtype=np.float64)
+    return boxes_below_plane(
+        poses_world[:, :3, :3], poses_world[:, :3, 3], widths, depths, np.array([0.0, 0.0, 1.0, -table_z])
+    )
+
 __all__ = [
     "APPROACH_DIST",
+    "GRIPPER_REACH",
+    "body_rays_collide",
+    "boxes_below_plane",
+    "points_collide",
+    "table_collides",
     "Contacts",
     "MAX_GRASP_WIDTH",
     "WIDTH_MARGIN",

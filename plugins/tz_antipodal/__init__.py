@@ -1,0 +1,72 @@
+"""The ``antipodal`` detector: model-free grasps from one partial point cloud, no training.
+
+Pipeline per frame (heavy code in :mod:`tz_antipodal.detector`, imported on first use):
+find the
+dominant plane as the table (RANSAC) and keep the points above it; pair seeds with every observed
+point whose normal faces the other way along the line joining them (antipodal pairs within the
+gripper width, mu <= max_mu, the most antipodal partners per seed); build grasps closing along the pair with approaches
+from the camera's side; reject those whose gripper body (fingers, base, approach column) contains
+observed points; score = 1.1 - mu of the pair (graspnet's label convention), times a support
+factor (observed points between the fingers).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import tracking_zoo as tz
+
+
+class AntipodalDetector(tz.Detector):
+    """Analytic antipodal grasp detector (see the module docstring).
+
+    Returns exactly ``num_grasps`` grasps sorted by score, fewer only when fewer valid grasps
+    exist (possibly none: an empty group). Raises :class:`tracking_zoo.errors.InputError` on an
+    empty cloud.
+    """
+
+    name = "antipodal"
+
+    @dataclass
+    class Config:
+        #: M: grasps returned per frame
+        num_grasps: int = 1024
+        #: voxel size of the working cloud (m)
+        voxel_size: float = 0.005
+        #: radius of the normal estimation neighbourhood (m)
+        normal_radius: float = 0.015
+        #: seeds sampled per frame (off the table plane)
+        num_seeds: int = 1500
+        #: pairs are kept up to this friction coefficient
+        max_mu: float = 1.2
+        #: finger depth beyond the grasp centre (m)
+        depth: float = 0.02
+        #: approach tilts about the closing axis, deg (0 = from the camera's side)
+        tilts_deg: list[float] = field(default_factory=lambda: [0.0, -30.0, 30.0])
+        #: drop the dominant plane (the table) from the seeds when it holds this share of points
+        table_min_share: float = 0.2
+        #: random seed for seed sampling (frames are processed deterministically)
+        seed: int = 0
+
+    def __init__(self, cfg: Config) -> None:
+        super().__init__(cfg)
+        from .detector import check_config
+
+        check_config(cfg)
+
+    def detect(self, frame: tz.Frame) -> tz.Detections:
+        """Grasps for one frame (camera frame), best first."""
+        from .detector import detect_points
+
+        return tz.Detections(detect_points(frame.points, self.cfg))
+
+    def detect_points(self, points) -> tz.GraspGroup:
+        """Grasps for a raw (N, 3) camera-frame cloud; InputError when it is empty or malformed."""
+        from .detector import detect_points
+
+        return detect_points(points, self.cfg)
+
+
+@tz.hookimpl
+def register_detectors(register):
+    register(AntipodalDetector)
