@@ -46,7 +46,7 @@ class ManiSkillExecutor(tz.Executor):
         max_reach_m: float = 0.80
         ready_height_m: float = 0.40
         hover_up_m: float = 0.03
-        workspace_centre: list = field(default_factory=lambda: [0.0, 0.0])
+        workspace_centre: list[float] = field(default_factory=lambda: [0.0, 0.0])
         workspace_radius_m: float = 0.30
         max_tcp_speed_mps: float = 0.35
         max_tcp_rot_speed_dps: float = 180.0

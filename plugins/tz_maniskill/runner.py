@@ -52,11 +52,11 @@ def run_episodes(cfg: Any, detector: Any, tracker: Any, run_dir: Path, seed: int
 
     models = assets.load_models(cfg.objects)
     scenes = scene_list(models, cfg.scenes, cfg.num_single, cfg.num_multi, cfg.objects_per_multi_scene)
-    used = sorted({i for s in scenes for i in s.objects})
-    sim_objects = {i: assets.prepare(models[i], cfg.coacd_threshold) for i in progress.track(used, "convex decomposition")}
     jobs = [(s, e) for s in scenes for e in range(cfg.episodes)]
     if cfg.episode_limit > 0:
         jobs = jobs[: cfg.episode_limit]
+    used = sorted({i for s, _ in jobs for i in s.objects})
+    sim_objects = {i: assets.prepare(models[i], cfg.coacd_threshold) for i in progress.track(used, "convex decomposition")}
     env = None
     rows: list[dict] = []
     current = None
@@ -66,9 +66,12 @@ def run_episodes(cfg: Any, detector: Any, tracker: Any, run_dir: Path, seed: int
             d = dict(sim_objects[i].__dict__)
             d["name"] = f"{d['name']}#{k}"
             specs.append(d)
-        t_wall = time.perf_counter()
+        setup_s = 0.0
         if env is None:
+            t0 = time.perf_counter()
             env = make_env(cfg, specs)
+            setup_s = time.perf_counter() - t0  # simulator and renderer start, once per run
+        t_wall = time.perf_counter()
         reconfigure = current != scene.name
         env.unwrapped.scene_objects = specs
         current = scene.name
@@ -87,6 +90,7 @@ def run_episodes(cfg: Any, detector: Any, tracker: Any, run_dir: Path, seed: int
         if row["object"] in ("", "none") and scene.kind == "single":
             row["object"] = names[0]
         row["wall_s"] = time.perf_counter() - t_wall
+        row["setup_s"] = setup_s
         row["tick_mode"] = cfg.tick_mode
         row["max_speed_mps"] = cfg.max_speed_mps
         row["recording"] = str(rec_path.relative_to(run_dir)) if rec_path else ""

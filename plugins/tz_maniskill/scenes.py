@@ -34,25 +34,27 @@ def scene_list(models: list, kind: str, num_single: int, num_multi: int, per_sce
         for i in order[:num_single]:
             out.append(SceneSpec(f"single/{models[i].name}", "single", (i,)))
     if kind in ("multi", "all") and num_multi > 0:
-        multi: list[SceneSpec] = []
-        for j in range((num_multi + 1) // 2):
-            i = j % n
-            multi.append(SceneSpec(f"multi/identical_{models[i].name}", "multi", (i,) * per_scene))
+        # Families in order of first appearance; identical scenes take families 0, 2, 4, ...,
+        # similar scenes families 1, 3, 5, ... (three members of one family), so both kinds vary.
         families: dict[str, list[int]] = {}
         for i, m in enumerate(models):
-            families.setdefault(str(getattr(m, "family", "")), []).append(i)
-        groups = [tuple(v[:per_scene]) for k, v in families.items() if k and len(v) >= per_scene]
-        j = 0
-        while len(multi) < num_multi:
-            if j < len(groups):
-                idx = groups[j]
-                label = f"similar_{getattr(models[idx[0]], 'family', '')}"
-            else:
-                s = (per_scene * (j - len(groups))) % n
+            families.setdefault(str(getattr(m, "family", "")) or m.name, []).append(i)
+        fams = list(families.values())
+        triples = [v for v in fams if len(v) >= per_scene]
+        multi: list[SceneSpec] = []
+        n_identical = (num_multi + 1) // 2
+        for j in range(n_identical):
+            i = fams[(2 * j) % len(fams)][0]
+            multi.append(SceneSpec(f"multi/identical_{models[i].name}", "multi", (i,) * per_scene))
+        for j in range(num_multi - n_identical):
+            if triples:
+                idx = tuple(triples[(2 * j + 1) % len(triples)][:per_scene])
+                label = f"similar_{getattr(models[idx[0]], 'family', '') or models[idx[0]].name}"
+            else:  # no family with enough members: consecutive objects of the set
+                s = (per_scene * j) % n
                 idx = tuple((s + k) % n for k in range(per_scene))
                 label = "mixed_" + "_".join(models[i].name for i in idx)
             multi.append(SceneSpec(f"multi/{label}", "multi", idx))
-            j += 1
         out += multi
     return out
 

@@ -40,7 +40,11 @@ class TopDownDetector(tz.Detector):
             pts = above[labels == lab]
             if len(pts) < 30:
                 continue
-            xy = pts[:, :2] - pts[:, :2].mean(axis=0)
+            top = float(np.percentile(pts[:, 2], 95))
+            # The top surface only: side points seen obliquely would pull the centre towards the camera.
+            cap = pts[pts[:, 2] > top - 0.01]
+            centre = cap[:, :2].mean(axis=0)
+            xy = cap[:, :2] - centre
             for ang in np.arange(self.cfg.num_angles) * np.pi / self.cfg.num_angles:
                 c2 = np.array([np.cos(ang), np.sin(ang)])
                 width = float(np.ptp(xy @ c2)) + 0.01
@@ -49,8 +53,7 @@ class TopDownDetector(tz.Detector):
                 a = np.array([0.0, 0.0, -1.0])
                 c = np.array([c2[0], c2[1], 0.0])
                 R = np.stack([a, c, np.cross(a, c)], axis=1)
-                top = float(np.percentile(pts[:, 2], 95))
-                t = np.array([*pts[:, :2].mean(axis=0), top])
+                t = np.array([*centre, top])
                 poses.append(make_pose(R, t))
                 widths.append(width)
                 scores.append(1.0 - 5.0 * width)  # narrow grasps first

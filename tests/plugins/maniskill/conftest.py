@@ -1,0 +1,23 @@
+"""Fixtures of the executor tests: the test-only top-down detector, registered through pluggy."""
+
+from __future__ import annotations
+
+import importlib.util
+import sys
+from pathlib import Path
+
+import pytest
+
+from fakes import make_plugin_module
+
+_spec = importlib.util.spec_from_file_location("maniskill_test_fakes", Path(__file__).with_name("topdown.py"))
+maniskill_fakes = importlib.util.module_from_spec(_spec)
+sys.modules["maniskill_test_fakes"] = maniskill_fakes
+_spec.loader.exec_module(maniskill_fakes)
+
+
+@pytest.fixture
+def topdown_detector(register_plugin):
+    """Registers the ``topdown_test`` detector for one test."""
+    register_plugin(make_plugin_module("tests-maniskill", register_detectors=[maniskill_fakes.TopDownDetector]))
+    return maniskill_fakes.TopDownDetector
