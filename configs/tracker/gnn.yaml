@@ -14,6 +14,7 @@ tracker:
   context_grasps: 256
   drop_from_below: true
   memory_size: 16
+  max_jump: 0.0                        # m; > 0: gate around the last tracked position (an addition; 0 = off)
   num_threads: 0
   model:
     part_dim: 64

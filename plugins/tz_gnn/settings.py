@@ -48,6 +48,7 @@ class TrackerConfig:
     context_grasps: int = 256  # reference-frame detections that join the targets as attention context
     drop_from_below: bool = True  # drop detections approaching from below (world z up)
     memory_size: int = 16  # bounded memory pool per target
+    max_jump: float = 0.0  # m; > 0 gates candidates around the last tracked position (not in the paper; 0 = off)
     num_threads: int = 0  # torch threads (0 = leave torch's default)
     model: ModelConfig = field(default_factory=ModelConfig)
 

@@ -145,6 +145,7 @@ class GnnRuntime:
             self.targets = targets
             self.ids = targets.track_ids.copy()
             self.pools = [_Pool(self.cfg.memory_size) for _ in range(len(targets))]
+            self.last_t = list(targets.translations)
             if len(targets) == 0:
                 self.ref = None
                 return
@@ -186,10 +187,16 @@ class GnnRuntime:
             ds, dg = self._det_inputs(detections, keep)
             fd = self._feats(scene, crop, det, ds, dg)
             K = len(self.targets)
-            S = self.net.match(self.ref, fd)[0, :K]  # (K, M)
-            best, idx = S.max(-1)
-            best, idx = best.cpu().numpy(), idx.cpu().numpy()
+            S = self.net.match(self.ref, fd)[0, :K].cpu().numpy()  # (K, M)
+            if self.cfg.max_jump > 0:  # optional gate around each target's last tracked position
+                for k in range(K):
+                    if self.last_t[k] is not None:
+                        far = np.linalg.norm(det.translations - self.last_t[k], axis=1) > self.cfg.max_jump
+                        S[k, far] = -np.inf
+            idx = S.argmax(-1)
+            best = S[np.arange(K), idx]
             found = np.nonzero(best >= self.threshold)[0]
+            self.last_t = [None] * K
             if len(found) == 0:
                 return GraspGroup.empty()
             picked = det[idx[found]]
@@ -198,6 +205,8 @@ class GnnRuntime:
             if self.cfg.refine:
                 pick_seeds = None if ds is None else ds[:, torch.as_tensor(idx[found], device=self.device)]
                 R, t = self._refine(frame, scene, crop, found, fd[0, idx[found]], R, t, pick_seeds, dg)
+            for j, k in enumerate(found):
+                self.last_t[k] = t[j]
             out = picked.with_poses(_poses(R, t)).with_columns(scores=best[found], object_ids=-1, track_ids=self.ids[found])
             return out
 

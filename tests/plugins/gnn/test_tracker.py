@@ -68,3 +68,11 @@ def test_shipped_checkpoint_loads_and_runs(window):
     for o in outs:
         R = o.rotation_matrices
         assert np.allclose(np.einsum("nji,njk->nik", R, R), np.eye(3), atol=1e-6)
+
+
+def test_max_jump_gate_loses_then_reacquires_without_gate(tmp_path, tiny, window):
+    frames, dets = as_frames(window)
+    trk = _tiny_tracker(tmp_path, tiny, max_jump=1e-6)  # no detection of frame 1 sits on a target's frame-0 centre
+    trk.reset(frames[0], dets[0], _targets(dets[0]))
+    assert len(trk.update(frames[1], dets[1])) == 0
+    assert len(trk.update(frames[2], dets[2])) == 5  # after a lost frame the gate is open
