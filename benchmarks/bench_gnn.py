@@ -48,7 +48,8 @@ def main() -> None:
         win = gen.window(np.random.default_rng(M))
         frames = [Frame(f.points, f.colors, float(i), Kmat, f.camera_pose, (IMAGE_W, IMAGE_H), i) for i, f in enumerate(win)]
         dets = [Detections(GraspGroup.from_parts(f.grasp_R, f.grasp_t)) for f in win]
-        trk = GnnTracker(TrackerConfig(checkpoint=ckpt, model=model, lost_threshold=-1e9, refine=not args.no_refine))
+        trk = GnnTracker(TrackerConfig(checkpoint=ckpt, model=model, lost_threshold=-1e9, refine=not args.no_refine,
+                                         num_threads=args.threads))
         trk.reset(frames[0], dets[0], dets[0].grasps[np.arange(args.targets)].with_columns(track_ids=np.arange(args.targets)))
         times = []
         for f, d in zip(frames[1:], dets[1:]):

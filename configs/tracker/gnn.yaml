@@ -15,7 +15,7 @@ tracker:
   drop_from_below: true
   memory_size: 16
   max_jump: 0.0                        # m; > 0: gate around the last tracked position (an addition; 0 = off)
-  num_threads: 0
+  num_threads: 1                       # torch threads (process-wide); 0 = torch's default
   model:
     part_dim: 64
     model_dim: 128

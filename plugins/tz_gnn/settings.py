@@ -49,7 +49,9 @@ class TrackerConfig:
     drop_from_below: bool = True  # drop detections approaching from below (world z up)
     memory_size: int = 16  # bounded memory pool per target
     max_jump: float = 0.0  # m; > 0 gates candidates around the last tracked position (not in the paper; 0 = off)
-    num_threads: int = 0  # torch threads (0 = leave torch's default)
+    # torch threads (0 = torch's default). 1 by default: on a shared 2-core machine two intra-op
+    # threads contend badly (measured 7x slower under load); this sets torch's process-wide value.
+    num_threads: int = 1
     model: ModelConfig = field(default_factory=ModelConfig)
 
 
