@@ -112,7 +112,7 @@ def forward_window(net, b: dict, use_global: bool = True, refine: bool = True) -
     out = {"S": S}
     picks = S[:, :K].detach().argmax(-1)  # (L-1, K)
     out["picks"] = picks
-    ar = torch.arange(L - 1)[:, None]
+    ar = torch.arange(L - 1, device=S.device)[:, None]
     pR, pt = b["R"][1:][ar, picks], b["t"][1:][ar, picks]  # (L-1, K, ...)
     out["pick_R"], out["pick_t"] = pR, pt
     if refine:
@@ -155,8 +155,8 @@ def evaluate(net, batches: list[dict], tcfg: TrainConfig) -> dict:
                     err[f"{tag}_t"].append(dt)
                     err[f"{tag}_r"].append(dr)
     net.train()
-    s = torch.cat(best_scores).numpy() if best_scores else np.zeros(0)
-    c = torch.cat(correct).numpy() if correct else np.zeros(0, bool)
+    s = torch.cat(best_scores).cpu().numpy() if best_scores else np.zeros(0)
+    c = torch.cat(correct).cpu().numpy() if correct else np.zeros(0, bool)
     best_th, best_proxy = -1.0, -np.inf
     for th in np.linspace(-1, 1, 81):
         out = s >= th
@@ -282,7 +282,7 @@ def train(config) -> Path:
         do_ref = step >= tcfg.refine_after
         o = forward_window(net, b, use_global, refine=do_ref)
         loss_c = contrastive_loss(o["S"], b["labels"], tau=tcfg.tau)
-        loss_rt = torch.zeros(())
+        loss_rt = torch.zeros((), device=device)
         if do_ref:
             mask = (o["pick_t"] - b["gt_t"]).norm(dim=-1) < tcfg.refine_gate
             loss_rt = transformation_loss(o["ref_R"], o["ref_t"], b["gt_R"], b["gt_t"], mask)
