@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from tracking_zoo.geometry import invert_pose, make_pose
+from tracking_zoo.geometry import invert_pose
 from tracking_zoo.grasps import GraspGroup
 from tracking_zoo.objects.annotation import AnnotationSettings, compute_annotation
 from tracking_zoo.objects.grasp_quality import evaluate_grasps, grasp_quality
