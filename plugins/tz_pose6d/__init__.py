@@ -28,7 +28,9 @@ class Pose6DTracker(tz.Tracker):
         Crop the table-free cloud around the predicted object; register the
         keyframe points that face the camera to it with point-to-plane (or
         coloured) ICP from the prediction; when ICP fitness is low, re-initialise
-        with FPFH + RANSAC on a wider crop and refine by ICP, keeping the better.
+        (optionally coarse-to-fine first) with FPFH + RANSAC on a wider crop refined by
+        ICP; of the fits about as good as the best, the one nearest the
+        prediction is kept (symmetric shapes fit several poses equally well).
         Output: T_obj^j G_k^0 for the object's targets. A new keyframe is added
         when the pose has turned by ``keyframe_angle_deg`` from every keyframe.
     Failure modes
@@ -56,6 +58,8 @@ class Pose6DTracker(tz.Tracker):
         icp: str = "point_to_plane"  # or "colored"
         min_fitness: float = 0.6  # below: re-initialise with FPFH + RANSAC
         lost_fitness: float = 0.35  # below (after re-initialising): lost in this frame
+        coarse_icp: bool = False  # when the fine ICP fails, try coarse-to-fine before RANSAC
+        fitness_tie: float = 0.05  # fits within this of the best count as equal: the one nearest the prediction wins
         keyframes: int = 8
         keyframe_angle_deg: float = 15.0
         seed: int = 0

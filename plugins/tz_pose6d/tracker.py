@@ -16,6 +16,7 @@ from tracking_zoo.geometry import invert_pose, rotation_angle, transform_points
 from tracking_zoo.gripper import closing_region_mask
 
 reg = o3d.pipelines.registration
+o3d.utility.set_verbosity_level(o3d.utility.VerbosityLevel.Error)  # RANSAC fallbacks are expected, not news
 
 
 def _cloud(points: np.ndarray, colors: np.ndarray | None = None, normals: np.ndarray | None = None) -> o3d.geometry.PointCloud:
@@ -124,12 +125,20 @@ class PoseTracking:
         return tracks
 
     # -- registration ---------------------------------------------------------------------
-    def _icp(self, src: o3d.geometry.PointCloud, tgt: o3d.geometry.PointCloud, init: np.ndarray):
+    def _icp(self, src: o3d.geometry.PointCloud, tgt: o3d.geometry.PointCloud, init: np.ndarray, coarse: bool = False):
+        """ICP at ``icp_dist``; with ``coarse``, first a pass at 3x that distance (for objects
+        that moved further than ``icp_dist`` from the prediction)."""
         cfg = self.cfg
-        crit = reg.ICPConvergenceCriteria(relative_fitness=1e-6, relative_rmse=1e-6, max_iteration=40)
-        if cfg.icp == "colored":
-            return reg.registration_colored_icp(src, tgt, cfg.icp_dist, init, reg.TransformationEstimationForColoredICP(), crit)
-        return reg.registration_icp(src, tgt, cfg.icp_dist, init, reg.TransformationEstimationPointToPlane(), crit)
+        T = init
+        passes = ((3 * cfg.icp_dist, 20), (cfg.icp_dist, 30)) if coarse else ((cfg.icp_dist, 40),)
+        for dist, iters in passes:
+            crit = reg.ICPConvergenceCriteria(relative_fitness=1e-6, relative_rmse=1e-6, max_iteration=iters)
+            if cfg.icp == "colored":
+                res = reg.registration_colored_icp(src, tgt, dist, T, reg.TransformationEstimationForColoredICP(), crit)
+            else:
+                res = reg.registration_icp(src, tgt, dist, T, reg.TransformationEstimationPointToPlane(), crit)
+            T = res.transformation
+        return res
 
     def _global(self, src: o3d.geometry.PointCloud, tgt: o3d.geometry.PointCloud) -> np.ndarray:
         v = self.cfg.voxel
@@ -163,18 +172,27 @@ class PoseTracking:
             return _cloud(scene.points[idx], scene.colors[idx], scene.normals[idx])
 
         tgt = crop(radius + cfg.crop_margin)
-        best_T, best_fit = tr.pose, 0.0
+        # Candidates, cheapest first; the next is tried only while none fits well.
+        cands: list[tuple[np.ndarray, float]] = []
         if len(tgt.points) >= 10:
-            res = self._icp(src, tgt, pred)
-            best_T, best_fit = np.asarray(res.transformation), res.fitness
-        if best_fit < cfg.min_fitness:
+            for coarse in (False, True) if cfg.coarse_icp else (False,):
+                res = self._icp(src, tgt, pred, coarse)
+                cands.append((np.asarray(res.transformation), res.fitness))
+                if res.fitness >= cfg.min_fitness:
+                    break
+        if not cands or max(f for _, f in cands) < cfg.min_fitness:
             wide = crop(radius + 2 * cfg.crop_margin + np.linalg.norm(velocity[:3, 3]))
             if len(wide.points) >= 10:
-                init = self._global(src, wide)
-                res = self._icp(src, wide, init)
-                if res.fitness > best_fit:
-                    best_T, best_fit = np.asarray(res.transformation), res.fitness
-        return best_T, float(best_fit)
+                res = self._icp(src, wide, self._global(src, wide))
+                cands.append((np.asarray(res.transformation), res.fitness))
+        if not cands:
+            return tr.pose, 0.0
+        # Among fits about as good as the best (symmetric shapes fit several poses equally),
+        # take the one closest to the prediction.
+        best = max(f for _, f in cands)
+        near = [(T, f) for T, f in cands if f >= best - cfg.fitness_tie]
+        T, f = min(near, key=lambda c: rotation_angle(c[0][:3, :3] @ pred[:3, :3].T) + np.linalg.norm(c[0][:3, 3] - pred[:3, 3]) / 0.03)
+        return T, float(f)
 
     def _maybe_add_keyframe(self, tr: Track, scene: Scene, T: np.ndarray) -> None:
         cfg = self.cfg
