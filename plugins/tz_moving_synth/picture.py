@@ -29,12 +29,16 @@ def gripper_lines(grasps: GraspGroup) -> np.ndarray:
 
 
 def frame_picture(points: np.ndarray, colors: np.ndarray, K: np.ndarray, size: tuple[int, int],
-                  grasps: GraspGroup, present: np.ndarray | None, path: str | Path, splat: int = 2) -> Path:
+                  grasps: GraspGroup, present: np.ndarray | None, path: str | Path, splat: int = 2,
+                  background: np.ndarray | None = None) -> Path:
     """Write a PNG: points (N, 3) camera frame with colours (N, 3) in [0, 1] (z-buffered splats of
-    ``splat`` px), each grasp as a gripper in its track colour (dashed grey when not present)."""
+    ``splat`` px) or, when given, the image ``background`` (H, W, 3) uint8; each grasp drawn as a
+    gripper in its track colour (grey when not present)."""
     from PIL import Image, ImageDraw
 
     W, H = size
+    if background is not None:
+        return _draw(Image.fromarray(background), K, grasps, present, path)
     img = np.full((H, W, 3), 30, np.uint8)
     zbuf = np.full((H, W), np.inf)
     p = np.asarray(points, np.float64)
@@ -48,7 +52,12 @@ def frame_picture(points: np.ndarray, colors: np.ndarray, K: np.ndarray, size: t
             ok = (uu >= 0) & (uu < W) & (vv >= 0) & (vv < H)
             img[vv[ok], uu[ok]] = c[order][ok]
             zbuf[vv[ok], uu[ok]] = np.minimum(zbuf[vv[ok], uu[ok]], p[order][ok, 2])
-    im = Image.fromarray(img)
+    return _draw(Image.fromarray(img), K, grasps, present, path)
+
+
+def _draw(im, K: np.ndarray, grasps: GraspGroup, present: np.ndarray | None, path: str | Path) -> Path:
+    from PIL import ImageDraw
+
     draw = ImageDraw.Draw(im)
     for m, segs in enumerate(gripper_lines(grasps)):
         tid = int(grasps.track_ids[m]) if grasps.track_ids[m] >= 0 else m
@@ -67,9 +76,28 @@ def frame_picture(points: np.ndarray, colors: np.ndarray, K: np.ndarray, size: t
     return path
 
 
-def sequence_picture(seq, j: int, path: str | Path) -> Path:
-    """PNG of frame j of a stored moving_synth sequence with its targets (ground truth of frame j)."""
+def sequence_picture(seq, j: int, path: str | Path, rendered: bool = True) -> Path:
+    """PNG of frame j of a stored moving_synth sequence with its targets (ground truth of frame j).
+
+    rendered: re-render the noise-free colour image from the stored poses and the split's object set
+    (else splat the stored cloud).
+    """
+    import json
+
     frames = list(seq.frames())
     truth = seq.truth().frames[j]
     f = frames[j]
-    return frame_picture(f.points, f.colors, f.intrinsics, f.image_size, truth.targets, truth.presence, path)
+    background = None
+    if rendered:
+        from .objects_io import models_by_name
+        from .render import Renderer
+        from .storage import MANIFEST
+
+        manifest = json.loads((seq.folder / MANIFEST).read_text())
+        models = models_by_name(manifest["object_set"])
+        d = seq._load()
+        r = Renderer([models[n] for n in seq.object_names], list(d["object_ids"]), f.intrinsics, *f.image_size)
+        world = np.einsum("ij,kjl->kil", f.camera_pose, d["object_poses"][j])
+        background = r.image(r.render(world, f.camera_pose), f.camera_pose)
+    return frame_picture(f.points, f.colors, f.intrinsics, f.image_size, truth.targets, truth.presence, path,
+                         background=background)
