@@ -108,3 +108,23 @@ def test_config_accepts_contract_overrides():
     assert cfg.splits["novel"].sequences == 20 and cfg.splits["identical"].scene_type == "identical"
     assert (cfg.width, cfg.height, cfg.num_points, cfg.fps) == (640, 360, 20000, 10.0)
     assert MovingSynthDataset(cfg).splits() == ["quickstart", "val", "seen", "similar", "novel", "identical"]
+
+
+@pytest.mark.slow
+def test_identical_scene(helpers, tmp_path, monkeypatch):
+    """Copies of one object, passing within 2 cm of each other and never interpenetrating."""
+    from tz_moving_synth.collision import Collider
+    from tz_moving_synth.generate import generate_sequence
+
+    monkeypatch.setenv("TRACKING_ZOO_DATA", str(tmp_path / "data"))
+    meshes = helpers.write_meshes(tmp_path / "meshes")
+    cfg = helpers.tiny_config(meshes, scene_type="identical", frames=6, min_objects=2, max_objects=3)
+    models = helpers.models_of(meshes)
+    arrays, entry = generate_sequence(cfg, "tiny", 0, list(models.values()), with_references=False)
+    assert len(set(entry["object_names"])) == 1 and len(entry["object_names"]) >= 2
+    W = np.einsum("tij,tkjl->tkil", arrays["camera_poses"], arrays["object_poses"])
+    mesh = models[entry["object_names"][0]].mesh
+    col = Collider([mesh] * W.shape[1])
+    gaps = [col.clearance(i, j, W[t, i], W[t, j]) for t in range(len(W)) for i in range(W.shape[1]) for j in range(i + 1, W.shape[1])]
+    assert min(gaps) > 0.0
+    assert entry["min_clearance_m"] <= 0.02

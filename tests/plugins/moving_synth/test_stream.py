@@ -41,3 +41,22 @@ def test_stream_windows_keep_points_on_their_objects(helpers, tmp_path, monkeypa
             assert np.median(d) < 0.006
     second = next(it)
     assert not np.allclose(second["points"].numpy(), pts)
+
+
+def test_stream_batches_through_a_dataloader(helpers, tmp_path, monkeypatch):
+    from torch.utils.data import DataLoader
+
+    from tz_moving_synth.stream import StreamSettings, TrainingStream
+
+    monkeypatch.setenv("TRACKING_ZOO_DATA", str(tmp_path / "data"))
+    meshes = helpers.write_meshes(tmp_path / "meshes")
+    cfg = helpers.tiny_config(meshes, frames=3)
+    cfg.num_points = 500
+    stream = TrainingStream(cfg, StreamSettings(objects=str(meshes), window=3, frames=3, augment=False))
+    batch = next(iter(DataLoader(stream, batch_size=2, num_workers=0)))
+    assert batch["points"].shape == (2, 3, 500, 3)
+    assert batch["object_poses"].shape == (2, 3, 8, 4, 4)
+    assert batch["frame_index"].tolist() == [[0, 1, 2], [0, 1, 2]]  # one window per 3-frame sequence
+    assert not np.allclose(batch["points"][0].numpy(), batch["points"][1].numpy())  # two sequences
+    with pytest.raises(ValueError, match="window"):
+        TrainingStream(cfg, StreamSettings(window=4, frames=3))
