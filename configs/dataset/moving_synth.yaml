@@ -13,6 +13,8 @@ dataset:
   num_points: 20000
   num_references: 10
   reference_max_mu: 0.4
+  workspace_xy: 0.32   # crop box half-width (m, world frame)
+  workspace_z: 0.35
   splits:
     quickstart: {objects: seen, sequences: 3, frames: 12, scene_type: mixed, min_objects: 3, max_objects: 5}
     val: {objects: seen, sequences: 10, frames: 40, scene_type: mixed, min_objects: 1, max_objects: 6}

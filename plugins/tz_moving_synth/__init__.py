@@ -81,6 +81,9 @@ class Config:
     depth_noise: bool = True
     edge_dropout: float = 0.6  # chance of losing a pixel on a depth edge
     holes_per_frame: float = 3.0  # mean number of hole blobs
+    # workspace crop (world frame, table top at z = 0): |x|, |y| <= workspace_xy, -0.01 <= z <= workspace_z
+    workspace_xy: float = 0.32
+    workspace_z: float = 0.35
     # dense labels used to choose the references (tracking_zoo.objects.AnnotationSettings)
     annotation_points: int = 300
     annotation_views: int = 300

@@ -237,7 +237,9 @@ def generate_sequence(cfg, split: str, index: int, models: list, annotate_fn=Non
 def _observe(renderer: Renderer, r, camera_pose: np.ndarray, cfg, noise: NoiseSettings, rng) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Noisy, cropped, sampled cloud in its stored form: int16 points, uint8 colours, object ids."""
     depth = sensor_noise(r, renderer.rays_cam, noise, rng)
-    pts, cols, ids = make_cloud(depth, r, renderer, camera_pose, int(cfg.num_points), rng, noise.color_sigma if noise.enabled else 0.0)
+    box = np.array([[-cfg.workspace_xy, -cfg.workspace_xy, -0.01], [cfg.workspace_xy, cfg.workspace_xy, cfg.workspace_z]])
+    pts, cols, ids = make_cloud(depth, r, renderer, camera_pose, int(cfg.num_points), rng,
+                                noise.color_sigma if noise.enabled else 0.0, box)
     return quantize_points(pts), (cols * 255 + 0.5).astype(np.uint8), ids
 
 

@@ -20,7 +20,7 @@ from .camera import camera_rays
 TABLE_HALF = (0.6, 0.45)  # m, half extents of the table top
 TABLE_THICKNESS = 0.03
 LIGHT_DIR = np.array([0.3, -0.2, 1.0]) / np.linalg.norm([0.3, -0.2, 1.0])  # world frame, towards the light
-WORKSPACE = np.array([[-0.32, -0.32, -0.01], [0.32, 0.32, 0.35]])  # world-frame crop box, m
+WORKSPACE = np.array([[-0.32, -0.32, -0.01], [0.32, 0.32, 0.35]])  # default world-frame crop box, m
 
 
 @dataclass
@@ -200,8 +200,9 @@ def make_cloud(
     num_points: int,
     rng: np.random.Generator,
     color_sigma: float = 0.0,
+    workspace: np.ndarray = WORKSPACE,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Back-project the noisy depth, crop to WORKSPACE (world frame), sample ``num_points``.
+    """Back-project the noisy depth, crop to ``workspace`` ((2, 3) world-frame box), sample ``num_points``.
 
     Returns points (N, 3) float32 camera frame, colors (N, 3) float32 in [0, 1], object ids (N,)
     int64 (0 = table). Sampling is without replacement when enough points exist, else all points
@@ -211,7 +212,7 @@ def make_cloud(
     valid = np.nonzero(np.isfinite(d))[0]
     pts = renderer.rays_cam[valid] * d[valid, None]
     world = transform_points(camera_pose, pts)
-    inside = np.all((world >= WORKSPACE[0]) & (world <= WORKSPACE[1]), axis=1)
+    inside = np.all((world >= workspace[0]) & (world <= workspace[1]), axis=1)
     idx = valid[inside]
     pts = pts[inside]
     if len(idx) == 0:
