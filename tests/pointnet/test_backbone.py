@@ -44,3 +44,18 @@ def test_backbone_backpropagates() -> None:
     grads = [p.grad for p in net.parameters()]
     assert all(g is not None and np.isfinite(g.numpy()).all() for g in grads)
     assert sum(float(g.abs().sum()) for g in grads) > 0
+
+
+def test_shared_mlp_eval_folds_batch_norm_exactly() -> None:
+    from tracking_zoo.pointnet.backbone import SharedMLP
+
+    torch.manual_seed(1)
+    mlp = SharedMLP([5, 7, 3]).train()
+    for _ in range(3):  # populate running statistics
+        mlp(torch.randn(50, 5) * 2 + 1)
+    mlp.eval()
+    x = torch.randn(4, 6, 5)
+    ref = x.reshape(-1, 5)
+    for lin, bn in zip(mlp.linears, mlp.norms):
+        ref = torch.relu(bn(lin(ref)))  # bn in eval mode uses the running stats
+    torch.testing.assert_close(mlp(x), ref.reshape(4, 6, 3), atol=1e-5, rtol=1e-5)

@@ -1,0 +1,72 @@
+"""ms per frame of the graspnet detector at M = 512 / 1024 / 2048 on 20000-point clouds.
+
+    python benchmarks/bench_graspnet.py [--checkpoint PATH] [--frames 5] [--threads 2] [--device cpu]
+
+Clouds come from the moving_synth quickstart split when it is generated (else a
+synthetic table + objects cloud of 20000 points); each M runs one warm-up frame,
+then ``--frames`` timed frames. Prints a table and one JSON line.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+
+import numpy as np
+
+
+def _clouds(n: int) -> list[np.ndarray]:
+    try:
+        from tracking_zoo import registry
+
+        ds = registry.get("dataset", "moving_synth")(registry.get("dataset", "moving_synth").Config())
+        seq = ds.sequences("quickstart")[0]
+        out = [f.points for _, f in zip(range(n), seq.frames())]
+        if out and all(len(p) == 20000 for p in out):
+            return out
+    except Exception:  # noqa: BLE001 - fall back to a synthetic cloud
+        pass
+    rng = np.random.default_rng(0)
+    table = np.c_[rng.uniform(-0.3, 0.3, (14000, 2)), 0.6 + rng.normal(0, 0.002, 14000)]
+    objs = np.concatenate([rng.normal([x, y, 0.55], 0.025, (1200, 3)) for x, y in rng.uniform(-0.2, 0.2, (5, 2))])
+    return [np.concatenate([table, objs]).astype(np.float32)] * n
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--checkpoint", default=None)
+    ap.add_argument("--frames", type=int, default=5)
+    ap.add_argument("--threads", type=int, default=2)
+    ap.add_argument("--device", default="cpu")
+    ap.add_argument("--ms", type=int, nargs="*", default=[512, 1024, 2048])
+    args = ap.parse_args()
+    import torch
+
+    import tracking_zoo as tz
+    from tz_graspnet import Config, GraspNetDetector
+
+    torch.set_num_threads(args.threads)
+    clouds = _clouds(args.frames)
+    results = {}
+    for m in args.ms:
+        kw = {"num_grasps": m, "device": args.device}
+        if args.checkpoint:
+            kw["checkpoint"] = args.checkpoint
+        det = GraspNetDetector(Config(**kw))
+        frames = [tz.Frame(p, np.zeros_like(p), 0.0, np.eye(3), np.eye(4), index=i) for i, p in enumerate(clouds)]
+        det.detect(frames[0])
+        times = []
+        for f in frames:
+            t = time.perf_counter()
+            d = det.detect(f)
+            times.append((time.perf_counter() - t) * 1000)
+        assert len(d.grasps) == m
+        results[m] = {"ms_median": round(float(np.median(times)), 1), "ms_mean": round(float(np.mean(times)), 1)}
+        print(f"M={m:5d}  {results[m]['ms_median']:8.1f} ms/frame (median of {len(times)}, {len(clouds[0])} points, "
+              f"{args.threads} threads, {args.device})")
+    print(json.dumps({"bench": "graspnet", "threads": args.threads, "points": len(clouds[0]), "ms_per_frame": results}))
+
+
+if __name__ == "__main__":
+    main()
