@@ -307,13 +307,14 @@ class GraspNetSequence:
 
         ids, poses = self._poses(0)
         coll_path = self.root / "collision_label" / f"scene_{self.scene:04d}" / "collision_labels.npz"
-        coll = read_npz(coll_path, tuple(f"arr_{k}" for k in range(len(ids))))
+        order = self._collision_order(ids)
+        coll = read_npz(coll_path, tuple(f"arr_{order[int(o)]}" for o in ids))
         rng = np.random.default_rng([self.cfg.seed, self.scene, 7])
         cands, contacts = [], []
         for k, oid in enumerate(ids):
             path = self.root / "grasp_label" / f"{oid - 1:03d}_labels.npz"
             label = read_npz(path, ("points", "offsets", "scores"))
-            g = object_grasps(label, coll[f"arr_{k}"], int(oid), float(self.cfg.reference_max_mu),
+            g = object_grasps(label, coll[f"arr_{order[int(oid)]}"], int(oid), float(self.cfg.reference_max_mu),
                               int(self.cfg.max_candidates_per_object), rng, path)
             if len(g) == 0:
                 continue
@@ -331,6 +332,24 @@ class GraspNetSequence:
         refs = cands_g[pick].with_columns(track_ids=np.arange(len(pick), dtype=np.int64))
         self._cache["refs"] = (refs, contacts_obj[pick])
         return self._cache["refs"]
+
+    def _collision_order(self, ids: np.ndarray) -> dict[int, int]:
+        """Index i of ``arr_i`` in collision_labels.npz for each object id (cls index).
+
+        GraspNet orders the arrays as ``scenes/scene_XXXX/object_id_list.txt`` (0-based object ids);
+        without that file, the order of ``cls_indexes`` in the first view's meta is used.
+        """
+        listing = self.folder.parent / "object_id_list.txt"
+        if not listing.is_file():
+            return {int(o): k for k, o in enumerate(ids)}
+        try:
+            listed = [int(x) for x in listing.read_text().split()]
+        except ValueError:
+            raise DataError(f"{listing}: expected whitespace-separated integer object ids") from None
+        missing = [int(o) - 1 for o in ids if int(o) - 1 not in listed]
+        if missing:
+            raise DataError(f"{listing}: objects {missing} of the meta files are not listed")
+        return {int(o): listed.index(int(o) - 1) for o in ids}
 
     @staticmethod
     def _presence(contacts_cam: np.ndarray, view: dict) -> np.ndarray:

@@ -92,10 +92,18 @@ def write_fixture(root):
         scores[:, V - 1, :, 1] = 0.2  # approach straight down (the last template view points up)
         scores[:, V - 2, :, 1] = 1.0  # feasible only for mu = 1.0: above the 0.4 threshold
         coll = np.zeros((P, V, A, D), bool)
-        coll[:, V - 1, A // 2:, 1] = True  # half of the good ones collide
+        if k % 2 == 0:  # half of the good ones collide: the upper angles for objects 0 and 2, the lower for 1
+            coll[:, V - 1, A // 2:, 1] = True
+        else:
+            coll[:, V - 1, : A // 2, 1] = True
         np.savez(root / "grasp_label" / f"{obj:03d}_labels.npz", points=points, offsets=offsets, scores=scores)
         collisions[f"arr_{k}"] = coll
-    np.savez(root / "collision_label" / f"scene_{SCENE:04d}" / "collision_labels.npz", **collisions)
+    # GraspNet orders collision arrays as object_id_list.txt; list the objects in another order than
+    # the meta files to check that the reader follows the list
+    listed = [2, 0, 1]
+    (root / "scenes" / f"scene_{SCENE:04d}" / "object_id_list.txt").write_text("\n".join(f"{o}" for o in listed) + "\n")
+    np.savez(root / "collision_label" / f"scene_{SCENE:04d}" / "collision_labels.npz",
+             **{f"arr_{listed.index(o)}": collisions[f"arr_{OBJ_IDS.index(o)}"] for o in OBJ_IDS})
     return root
 
 
@@ -127,12 +135,14 @@ def test_round_trip(fixture_root):
     assert np.all(np.isclose(refs.scores, 1.1 - 0.2))  # only mu = 0.2 entries pass mu <= 0.4
     first = truth.frames[0]
     assert first.presence.all()
-    # each reference, in its object's frame, is a label entry: view V-1, depth index 1, a collision-free angle
+    # each reference, in its object's frame, is a label entry: view V-1, depth index 1, an angle that
+    # is collision-free for that object (so the collision arrays were matched to the right objects)
     up = np.array([0, 0, 1.0])
     for k, oid in enumerate(refs.object_ids):
         G = invert_pose(first.pose_of(oid)) @ refs.poses[k]
         assert G[:3, 0] @ -up > 0.99  # approach straight down
-        angles = np.arange(A // 2) * np.pi / A
+        free = np.arange(A // 2) if (int(oid) - 1) % 2 == 0 else np.arange(A // 2, A)
+        angles = free * np.pi / A
         from tz_graspnet1b.reader import fibonacci_views
 
         view = fibonacci_views(V)[V - 1]
