@@ -61,7 +61,7 @@ class TrainConfig:
 
     out: str = "checkpoints/gnn/gnn.pt"  # where the checkpoint goes (repo-relative or absolute)
     work_dir: str = "runs/train_gnn"  # periodic checkpoints, log, rerun recording
-    data: str = "own"  # "own" (the plugin's generator, tz_gnn/synth.py)
+    data: str = "own"  # "own" (primitives) | "own_antipodal" (library train set + antipodal detector); tz_gnn/synth.py
     steps: int = 20000
     max_hours: float = 3.0  # stop (and save) after this wall time
     lr: float = 1e-3

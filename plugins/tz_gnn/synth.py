@@ -20,9 +20,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-FORMAT_VERSION = "gnn-synth-1"
+FORMAT_VERSION = "gnn-synth-1"  # primitives + the built-in antipodal-style sampler
+FORMAT_VERSION_LIBRARY = "gnn-synth-2"  # the object library's "train" set + the antipodal detector
 IMAGE_W, IMAGE_H = 224, 168
 FOCAL = 200.0
+LIB_W, LIB_H, LIB_FOCAL = 320, 180, 228.5  # 70 deg horizontal field of view, as moving_synth
 
 
 @dataclass
@@ -76,9 +78,14 @@ def _yaw(a: float) -> np.ndarray:
     return np.array([[c, -s, 0], [s, c, 0], [0, 0, 1.0]])
 
 
-def _camera(rng: np.random.Generator) -> np.ndarray:
-    """World-from-camera (4, 4), OpenCV axes, looking at the table centre from above."""
-    dist, elev, azim = rng.uniform(0.5, 0.8), np.deg2rad(rng.uniform(45, 80)), rng.uniform(0, 2 * np.pi)
+def _camera(rng: np.random.Generator, near: bool = False) -> np.ndarray:
+    """World-from-camera (4, 4), OpenCV axes, looking at the table centre from above.
+
+    near: moving_synth's ranges (0.4-0.6 m, 50-85 deg elevation) instead of 0.5-0.8 m, 45-80 deg.
+    """
+    dist = rng.uniform(0.4, 0.6) if near else rng.uniform(0.5, 0.8)
+    elev = np.deg2rad(rng.uniform(50, 85) if near else rng.uniform(45, 80))
+    azim = rng.uniform(0, 2 * np.pi)
     eye = dist * np.array([np.cos(elev) * np.cos(azim), np.cos(elev) * np.sin(azim), np.sin(elev)])
     z = -eye + rng.normal(scale=0.03, size=3)
     z /= np.linalg.norm(z)
@@ -92,16 +99,41 @@ def _camera(rng: np.random.Generator) -> np.ndarray:
 
 
 class WindowGenerator:
-    """Makes training windows: ``window(rng) -> list[SynthFrame]`` of length L."""
+    """Makes training windows: ``window(rng) -> list[SynthFrame]`` of length L.
 
-    def __init__(self, length: int = 4, grasps: int = 256) -> None:
-        self.length, self.grasps = length, grasps
+    library=False: trimesh primitives with striped textures, grasps from the
+    built-in sampler (``_grasps``). library=True: the object library's ``train``
+    set (never used by a benchmark split), moving_synth's camera ranges and image
+    geometry, and grasps from the ``antipodal`` detector run on the observed
+    cloud (what the tracker meets at test time); each grasp's object is the one
+    of the observed point nearest to its centre (0 = table: no label).
+    """
+
+    def __init__(self, length: int = 4, grasps: int = 256, library: bool = False, detector_grasps: int = 1024) -> None:
+        self.length, self.grasps, self.library = length, grasps, library
+        self._objects = None
+        self._detector = None
+        self.detector_grasps = detector_grasps
+
+    def _library_objects(self):
+        if self._objects is None:
+            from tracking_zoo.objects.library import load_object_set
+
+            objs = load_object_set("train")
+            self._objects = [(o.mesh, np.asarray(o.vertex_colors)[np.asarray(o.mesh.faces)].mean(1)) for o in objs]
+        return self._objects
 
     def window(self, rng: np.random.Generator) -> list[SynthFrame]:
         """L frames of one random scene with random rigid motion between them."""
         n = int(rng.integers(2, 6))
-        meshes = [_random_mesh(rng) for _ in range(n)]
-        colours = [_face_colours(m, rng) for m in meshes]
+        if self.library:
+            lib = self._library_objects()
+            pick = rng.choice(len(lib), n, replace=n > len(lib))
+            meshes = [lib[i][0] for i in pick]
+            colours = [lib[i][1] for i in pick]
+        else:
+            meshes = [_random_mesh(rng) for _ in range(n)]
+            colours = [_face_colours(m, rng) for m in meshes]
         if rng.random() < 0.3:  # identical objects side by side: what the global feature is for
             k = int(rng.integers(1, n)) if n > 1 else 0
             meshes[k], colours[k] = meshes[0].copy(), colours[0]
@@ -112,10 +144,10 @@ class WindowGenerator:
         for _ in range(n):
             T = np.eye(4)
             T[:3, :3] = _yaw(rng.uniform(0, 2 * np.pi))
-            T[:2, 3] = rng.uniform(-0.15, 0.15, 2)
+            T[:2, 3] = rng.uniform(-0.12, 0.12, 2) if self.library else rng.uniform(-0.15, 0.15, 2)
             starts.append(T)
             motions.append(common if rigid else (rng.uniform(-0.2, 0.2, 2), rng.uniform(-2.0, 2.0)))
-        cam = _camera(rng)
+        cam = _camera(rng, near=self.library)
         times = np.concatenate([[0.0], np.sort(rng.uniform(0.05, 1.0, self.length - 2)), [1.0]])
         times *= rng.uniform(0.1, 1.0)
         frames = []
@@ -140,8 +172,9 @@ class WindowGenerator:
             tri_colours.append(c)
         table = np.array([[-0.6, -0.6, 0], [0.6, -0.6, 0], [0.6, 0.6, 0], [-0.6, 0.6, 0]], np.float32)
         scene.add_triangles(o3d.core.Tensor(table), o3d.core.Tensor(np.array([[0, 1, 2], [0, 2, 3]], np.uint32)))
-        u, v = np.meshgrid(np.arange(IMAGE_W) + 0.5, np.arange(IMAGE_H) + 0.5)
-        d_cam = np.stack([(u - IMAGE_W / 2) / FOCAL, (v - IMAGE_H / 2) / FOCAL, np.ones_like(u)], -1).reshape(-1, 3)
+        W, H, fl = (LIB_W, LIB_H, LIB_FOCAL) if self.library else (IMAGE_W, IMAGE_H, FOCAL)
+        u, v = np.meshgrid(np.arange(W) + 0.5, np.arange(H) + 0.5)
+        d_cam = np.stack([(u - W / 2) / fl, (v - H / 2) / fl, np.ones_like(u)], -1).reshape(-1, 3)
         d_w = d_cam @ cam[:3, :3].T
         d_w /= np.linalg.norm(d_w, axis=1, keepdims=True)
         rays = np.concatenate([np.broadcast_to(cam[:3, 3], d_w.shape), d_w], 1).astype(np.float32)
@@ -162,13 +195,39 @@ class WindowGenerator:
         checker = ((np.floor(p_w[tab, 0] / 0.05) + np.floor(p_w[tab, 1] / 0.05)) % 2)[:, None]
         cols[tab] = 0.45 + 0.1 * checker
         cols = np.clip(cols + rng.normal(scale=0.02, size=cols.shape), 0, 1)
-        R_grasp, t_grasp, obj = self._grasps(scene, p_w, nrm, gid, n_obj, cam, rng)
         inv = np.linalg.inv(cam)
         pts_c = p_w @ inv[:3, :3].T + inv[:3, 3]
-        R_c = np.einsum("ij,njk->nik", inv[:3, :3], R_grasp)
-        t_c = t_grasp @ inv[:3, :3].T + inv[:3, 3]
         obj_poses = {g + 1: inv @ T for g, T in enumerate(poses)}
+        if self.library:
+            R_c, t_c, obj = self._detect(pts_c, cols, gid, n_obj, cam, rng)
+        else:
+            R_grasp, t_grasp, obj = self._grasps(scene, p_w, nrm, gid, n_obj, cam, rng)
+            R_c = np.einsum("ij,njk->nik", inv[:3, :3], R_grasp)
+            t_c = t_grasp @ inv[:3, :3].T + inv[:3, 3]
         return SynthFrame(pts_c.astype(np.float32), cols.astype(np.float32), R_c, t_c, obj, obj_poses, cam)
+
+    def _detect(self, pts_c, cols, gid, n_obj, cam, rng):
+        """The antipodal detector's grasps (camera frame) on a 20000-point cloud; object ids 1..n."""
+        from scipy.spatial import cKDTree
+
+        from tracking_zoo.frames import Frame
+
+        if self._detector is None:
+            from tz_antipodal import AntipodalDetector
+
+            self._detector = AntipodalDetector(AntipodalDetector.Config(num_grasps=self.detector_grasps))
+        keep = rng.choice(len(pts_c), min(20000, len(pts_c)), replace=False)
+        K = np.array([[LIB_FOCAL, 0, LIB_W / 2], [0, LIB_FOCAL, LIB_H / 2], [0, 0, 1.0]])
+        frame = Frame(pts_c[keep], cols[keep], 0.0, K, cam, (LIB_W, LIB_H), 0)
+        g = self._detector.detect(frame).grasps
+        if len(g) == 0:
+            raise RuntimeError("the detector found no grasp")
+        sel = rng.choice(len(g), self.grasps, replace=len(g) < self.grasps)
+        g = g[sel]
+        _, near = cKDTree(pts_c[keep]).query(g.translations)
+        ids = gid[keep][near]
+        obj = np.where(ids < n_obj, ids + 1, 0)
+        return g.rotation_matrices.copy(), g.translations.copy(), obj
 
     def _grasps(self, scene, p_w, nrm, gid, n_obj, cam, rng):
         """Antipodal-style grasps on the visible object points (world frame); object ids 1..n."""

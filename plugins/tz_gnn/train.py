@@ -28,6 +28,10 @@ from tracking_zoo.paths import project_root
 
 from .settings import ModelConfig, TrainConfig
 
+#: train.data values: the plugin's generator with primitives + its own sampler, or with the
+#: object library's train set + the antipodal detector (see tz_gnn.synth.WindowGenerator)
+DATA_SOURCES = ("own", "own_antipodal")
+
 
 def resolve(path: str) -> Path:
     """A repo-relative path (or absolute) as an absolute Path."""
@@ -39,6 +43,8 @@ def _move(R, t, obj, poses_from, poses_to):
     """Move grasps (R (N,3,3), t (N,3), obj (N,)) with their objects from one frame to another."""
     R2, t2 = R.copy(), t.copy()
     for o in np.unique(obj):
+        if o not in poses_from or o not in poses_to:  # 0 = table / unknown: not moved, never labelled
+            continue
         T = poses_to[o] @ np.linalg.inv(poses_from[o])
         s = obj == o
         R2[s] = np.einsum("ij,njk->nik", T[:3, :3], R[s])
@@ -65,7 +71,10 @@ def make_batch(frames, mcfg: ModelConfig, tcfg: TrainConfig, rng: np.random.Gene
             out.append(np.concatenate([f.points[idx], f.colors[idx]], 1))
     f0 = frames[0]
     K = tcfg.targets
-    pick = rng.choice(len(f0.grasp_t), K, replace=len(f0.grasp_t) < K)
+    on_obj = np.nonzero(f0.grasp_obj > 0)[0]
+    if len(on_obj) == 0:
+        raise RuntimeError("no grasp on an object in the reference frame")
+    pick = on_obj[rng.choice(len(on_obj), K, replace=len(on_obj) < K)]
     tR, tt = _jitter(f0.grasp_R[pick], f0.grasp_t[pick], rng)
     tobj = f0.grasp_obj[pick]
     A_R = np.concatenate([tR, f0.grasp_R])
@@ -75,7 +84,7 @@ def make_batch(frames, mcfg: ModelConfig, tcfg: TrainConfig, rng: np.random.Gene
     for f in frames[1:]:
         mR, mt = _move(A_R, A_t, A_obj, f0.obj_poses, f.obj_poses)
         dt, dR = pairwise_grasp_distance(mt, mR, f.grasp_t, f.grasp_R)
-        same = A_obj[:, None] == f.grasp_obj[None, :]
+        same = (A_obj[:, None] == f.grasp_obj[None, :]) & (A_obj[:, None] > 0)
         labels.append(same & (dt <= CORR_LABEL_DIST) & (dR <= CORR_LABEL_ANGLE))
         admissible.append(same[:K] & (dt[:K] <= SAME_GRASP_DIST) & (dR[:K] <= SAME_GRASP_ANGLE))
         gt_R.append(mR[:K])
@@ -188,7 +197,7 @@ def train(config) -> Path:
     from .loss import contrastive_loss, transformation_loss
     from .model import GnnNet, count_parameters
     from .settings import TrackerConfig
-    from .synth import FORMAT_VERSION, WindowGenerator
+    from .synth import FORMAT_VERSION, FORMAT_VERSION_LIBRARY, WindowGenerator
 
     try:
         from tracking_zoo.config import validate_train_block
@@ -200,10 +209,10 @@ def train(config) -> Path:
     tr_block.pop("name", None)
     trk: TrackerConfig = OmegaConf.to_object(OmegaConf.merge(OmegaConf.structured(TrackerConfig), tr_block))
     mcfg = trk.model
-    if tcfg.data != "own":
+    if tcfg.data not in DATA_SOURCES:
         from tracking_zoo.errors import ConfigError
 
-        raise ConfigError(f"train.data={tcfg.data!r}: only 'own' (tz_gnn/synth.py) is implemented")
+        raise ConfigError(f"train.data={tcfg.data!r}: choose one of {', '.join(DATA_SOURCES)} (tz_gnn/synth.py)")
     if tcfg.num_threads:
         torch.set_num_threads(tcfg.num_threads)
     device = "cuda" if tcfg.device == "auto" and torch.cuda.is_available() else ("cpu" if tcfg.device == "auto" else tcfg.device)
@@ -218,6 +227,7 @@ def train(config) -> Path:
     rng = np.random.default_rng(tcfg.seed)
     step, wall_before = 0, 0.0
     history: list[dict] = []
+    phases: list[dict] = []
     last = work / "last.pt"
     if tcfg.resume and last.is_file():
         st = torch.load(last, map_location="cpu", weights_only=False)
@@ -229,11 +239,19 @@ def train(config) -> Path:
         opt.load_state_dict(st["optimizer"])
         rng.bit_generator.state = st["rng"]
         step, wall_before, history = st["step"], st["wall_s"], st.get("history", [])
+        phases = st.get("phases", [{"data": "own", "from_step": 0}])
         print(f"resumed from {last} at step {step}")
+    if not phases or phases[-1]["data"] != tcfg.data:
+        phases.append({"data": tcfg.data, "from_step": step})
     net.to(device)
-    gen = WindowGenerator(mcfg.window, tcfg.grasps_per_frame)
+    gen = WindowGenerator(mcfg.window, tcfg.grasps_per_frame, library=tcfg.data == "own_antipodal")
     vrng = np.random.default_rng(tcfg.seed + 1_000_003)
-    val = [make_batch(gen.window(vrng), mcfg, tcfg, vrng) for _ in range(tcfg.val_windows)]
+    val = []
+    while len(val) < tcfg.val_windows:
+        try:
+            val.append(make_batch(gen.window(vrng), mcfg, tcfg, vrng))
+        except RuntimeError:  # a scene where nothing graspable is visible
+            continue
     log = open(work / "train.log", "a")
     rec = None
     try:
@@ -248,13 +266,14 @@ def train(config) -> Path:
     def save_all(final_val: dict | None) -> None:
         payload = {"state_dict": {k: v.cpu() for k, v in net.state_dict().items()}, "arch": asdict(mcfg)}
         torch.save({**payload, "optimizer": opt.state_dict(), "rng": rng.bit_generator.state, "step": step,
-                    "wall_s": wall_before + time.time() - t0, "history": history}, work / "last.tmp")
+                    "wall_s": wall_before + time.time() - t0, "history": history, "phases": phases}, work / "last.tmp")
         (work / "last.tmp").replace(last)
         if final_val is not None:
             recent = history[-50:]
             manifest = {
                 "config": {"model": asdict(mcfg), "train": asdict(tcfg)},
-                "data": {"source": "tz_gnn.synth (own generator; see its docstring)", "format_version": FORMAT_VERSION},
+                "data": {"source": "tz_gnn.synth (own generator; see its docstring)", "phases": phases,
+                         "format_version": {"own": FORMAT_VERSION, "own_antipodal": FORMAT_VERSION_LIBRARY}[tcfg.data]},
                 "git_commit": git_commit(project_root()),
                 "steps": step,
                 "wall_time_s": round(wall_before + time.time() - t0, 1),
@@ -272,10 +291,9 @@ def train(config) -> Path:
     t_last = time.time()
     while step < tcfg.steps and wall_before + time.time() - t0 < tcfg.max_hours * 3600:
         try:
-            frames = gen.window(rng)
-        except RuntimeError:
+            b = make_batch(gen.window(rng), mcfg, tcfg, rng)
+        except RuntimeError:  # nothing graspable in view: draw another scene
             continue
-        b = make_batch(frames, mcfg, tcfg, rng)
         if device != "cpu":
             b = {k: (v.to(device) if hasattr(v, "to") else v) for k, v in b.items()}
         use_global = not (rng.random() < tcfg.global_dropout)
