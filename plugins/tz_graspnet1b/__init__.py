@@ -8,7 +8,8 @@ Layout read
     ``annotations/NNNN.xml``, ``camK.npy``, ``camera_poses.npy`` (256, 4, 4),
     ``cam0_wrt_table.npy``; ``models/XXX/`` meshes; ``grasp_label/XXX_labels.npz``
     (``points``, ``offsets`` = angle, depth, width, ``scores`` = friction coefficient);
-    ``collision_label/scene_XXXX/collision_labels.npz`` (``arr_i`` per object).
+    ``collision_label/scene_XXXX/collision_labels.npz`` (``arr_i`` per object, in the order of
+    ``scenes/scene_XXXX/object_id_list.txt`` when present, else of the first view's ``cls_indexes``).
 Sequences
     ``frames`` consecutive views (every ``stride``-th, from ``start``) of one scene and camera;
     scenes 100-129 are ``seen``, 130-159 ``similar``, 160-189 ``novel``.
