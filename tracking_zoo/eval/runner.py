@@ -3,7 +3,9 @@
 Per split and sequence, every frame is detected (timed; or read from the
 detection cache together with the time it took when it was computed) and
 tracked (timed separately: ``reset`` on frame 0, ``update`` after), and the
-metrics are accumulated frame by frame. Writes ``per_sequence.csv``,
+metrics are accumulated frame by frame. The first detection and the first
+``reset`` of a run are done once untimed before the timed call, so that import
+and first-call costs do not count as per-frame time. Writes ``per_sequence.csv``,
 ``recording.rrd`` and, last, ``summary.json`` (the contract's keys).
 """
 
@@ -64,8 +66,9 @@ def plugin_summary(block: DictConfig, keys: tuple[str, ...]) -> dict:
 class _SequenceRun:
     """Runs one sequence frame by frame (a generator yielding once per frame)."""
 
-    def __init__(self, seq, split: str, get_detector, tracker, cache, recorder, ecfg: EvalConfig, log) -> None:
+    def __init__(self, seq, split: str, get_detector, tracker, cache, recorder, ecfg: EvalConfig, log, warmup: dict) -> None:
         self.seq, self.split = seq, split
+        self.warmup = warmup  # shared by the run: one untimed first call of detector and tracker
         self.get_detector, self.tracker = get_detector, tracker
         self.cache, self.recorder, self.ecfg, self.log = cache, recorder, ecfg, log
         self.result: SequenceResult | None = None
@@ -87,11 +90,17 @@ class _SequenceRun:
                 dets, ms = hit[0][j], hit[1][j]
             else:
                 detector = self.get_detector()
+                if self.warmup.get("detector", True):
+                    detector.detect(frame)  # untimed: first-call costs (imports, caches) are not per frame
+                    self.warmup["detector"] = False
                 t0 = time.perf_counter()
                 dets = detector.detect(frame)
                 ms = (time.perf_counter() - t0) * 1e3
                 computed.append(dets)
             self.det_ms.append(ms)
+            if j == 0 and self.warmup.get("tracker", True):
+                self.tracker.reset(frame, dets, seq.references)  # untimed warm-up; the timed reset starts afresh
+                self.warmup["tracker"] = False
             t0 = time.perf_counter()
             if j == 0:
                 self.tracker.reset(frame, dets, seq.references)
@@ -162,6 +171,7 @@ def run_tracking(cfg: DictConfig, run_dir) -> dict:
         recorder = Recorder(run_dir.recording_path, max_points=ecfg.record_points, seed=int(cfg.seed))
     rows: list[dict] = []
     splits: dict[str, dict] = {}
+    warmup: dict[str, bool] = {}
     available = dataset.splits()
     try:
         for split in cfg.splits:
@@ -173,7 +183,7 @@ def run_tracking(cfg: DictConfig, run_dir) -> dict:
             runs = []
             for i, seq in enumerate(seqs):
                 rec = recorder if recorder is not None and (ecfg.record_sequences < 0 or i < ecfg.record_sequences) else None
-                runs.append(_SequenceRun(seq, split, get_detector, tracker, cache, rec, ecfg, run_dir.log))
+                runs.append(_SequenceRun(seq, split, get_detector, tracker, cache, rec, ecfg, run_dir.log, warmup))
             total = sum(s.num_frames for s in seqs)
             for _ in track(chain.from_iterable(r.frames() for r in runs), f"{cfg.tracker.name} on {split}", total=total):
                 pass
