@@ -247,15 +247,14 @@ def points_collide(
     depths: np.ndarray,
     heights: np.ndarray | float = GRIPPER_HEIGHT,
     approach_dist: float = APPROACH_DIST,
-    tree=None,
+    chunk: int = 2048,
 ) -> np.ndarray:
     """(M,) bool: any of ``points`` (N, 3) lies inside grasp m's gripper body (:func:`gripper_points_mask`).
 
-    Only the pairs within GRIPPER_REACH of the grasp centre are tested (a scipy cKDTree, built
-    here unless ``tree`` is given), so sparse scenes cost little.
+    Grasps with no point near their body are culled with a KD-tree; the rest are tested densely
+    per chunk (three matrix products give every point's grasp-frame coordinates), ordered
+    spatially so that each chunk only meets the points within GRIPPER_REACH of its bounding box.
     """
-    from scipy.spatial import cKDTree
-
     t = np.asarray(translations, dtype=np.float64).reshape(-1, 3)
     m = len(t)
     out = np.zeros(m, bool)
@@ -266,18 +265,36 @@ def points_collide(
     w = np.broadcast_to(np.asarray(widths, dtype=np.float64), (m,))
     d = np.broadcast_to(np.asarray(depths, dtype=np.float64), (m,))
     h = np.broadcast_to(np.asarray(heights, dtype=np.float64), (m,))
-    tree = cKDTree(pts) if tree is None else tree
-    counts = tree.query_ball_point(t, r=GRIPPER_REACH, return_length=True)
-    near = np.nonzero(counts > 0)[0]
-    for s in range(0, len(near), 4096):
-        idx = near[s : s + 4096]
-        lists = tree.query_ball_point(t[idx], r=GRIPPER_REACH)
-        lens = np.fromiter((len(x) for x in lists), dtype=np.int64, count=len(idx))
-        gi = np.repeat(idx, lens)
-        pi = np.fromiter((j for x in lists for j in x), dtype=np.int64, count=int(lens.sum()))
-        local = np.einsum("nji,nj->ni", R[gi], pts[pi] - t[gi])
-        inside = gripper_points_mask(local[:, 0], local[:, 1], local[:, 2], w[gi], d[gi], h[gi], approach_dist)
-        out[np.unique(gi[inside])] = True
+    # Cull: the body lies inside spheres centred every 2 cm along the approach axis, radius
+    # sqrt(1 cm^2 + (w/2 + F)^2 + (h/2)^2); a grasp with no point in any of them cannot collide.
+    from scipy.spatial import cKDTree
+
+    length = FINGER_LENGTH + FINGER_WIDTH + approach_dist
+    steps = np.arange(0.0, length + 0.02, 0.02)
+    radius = np.sqrt(0.01**2 + (w / 2 + FINGER_WIDTH) ** 2 + (h / 2) ** 2)
+    centres = t[:, None, :] + (d[:, None] - length + steps[None, :])[..., None] * R[:, None, :, 0]
+    dist, _ = cKDTree(pts).query(centres.reshape(-1, 3), k=1, distance_upper_bound=float(radius.max()), workers=-1)
+    maybe = np.nonzero((dist.reshape(m, -1) < radius[:, None]).any(1))[0]
+    if maybe.size == 0:
+        return out
+    cell = np.floor(t[maybe] / 0.05).astype(np.int64)
+    order = maybe[np.lexsort((cell[:, 2], cell[:, 1], cell[:, 0]))]
+    for s in range(0, len(order), chunk):
+        idx = order[s : s + chunk]
+        tc = t[idx]
+        lo, hi = tc.min(0) - GRIPPER_REACH, tc.max(0) + GRIPPER_REACH
+        near = pts[np.all((pts > lo) & (pts < hi), axis=1)]
+        if len(near) == 0:
+            continue
+        Rc = R[idx].astype(np.float32)
+        q = near.astype(np.float32)
+        off = np.einsum("gj,gjc->gc", tc.astype(np.float32), Rc)  # t in each grasp's axes
+        x = q @ Rc[:, :, 0].T - off[:, 0]
+        y = q @ Rc[:, :, 1].T - off[:, 1]
+        z = q @ Rc[:, :, 2].T - off[:, 2]
+        inside = gripper_points_mask(x, y, z, w[idx].astype(np.float32), d[idx].astype(np.float32),
+                                     h[idx].astype(np.float32), approach_dist)
+        out[idx] = inside.any(0)
     return out
 
 

@@ -12,9 +12,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..geometry import check_pose, transform_points
-from ..grasps import GraspGroup
+from ..grasps import DEPTH, HEIGHT, OBJECT_ID, ROT, SCORE, TRANS, WIDTH, GraspGroup
 from .annotation import ObjectAnnotation
-from .contacts import points_collide, table_collides
+from .contacts import boxes_below_plane, points_collide
 from .grasp_quality import object_collision_points
 from .library import ObjectModel
 
@@ -52,22 +52,60 @@ def scene_grasps(
         cloud = np.asarray(cloud, dtype=np.float64).reshape(-1, 3)
         tree = cKDTree(cloud) if len(cloud) else None
     others_pts = [transform_points(o.pose, object_collision_points(o.model.info())) for o in objects]
-    groups = []
+    centres = [p.mean(0) for p in others_pts]
+    radii = [np.linalg.norm(p - c, axis=1).max() for p, c in zip(others_pts, centres)]
+    arrays = []
     for i, obj in enumerate(objects):
-        g = obj.annotation.grasps(max_mu).transform(check_pose(obj.pose, f"pose of object {obj.object_id}"))
-        if len(g) == 0:
+        # Filter plain arrays and build one GraspGroup at the end: each GraspGroup re-validates
+        # its rotations, which dominates for the 10^5 labels of an object.
+        T = check_pose(obj.pose, f"pose of object {obj.object_id}")
+        arr = _label_array(obj.annotation, max_mu)
+        if len(arr) == 0:
             continue
-        keep = ~table_collides(camera_pose @ g.poses, g.widths, g.depths)
-        if cloud is not None:
+        R = np.einsum("ij,njk->nik", T[:3, :3], arr[:, ROT].reshape(-1, 3, 3))
+        t = arr[:, TRANS] @ T[:3, :3].T + T[:3, 3]
+        keep = np.ones(len(arr), bool)
+        if cloud is not None:  # the cheap filters first
             if tree is None:
                 keep[:] = False
             else:
-                dist, _ = tree.query(g.translations, distance_upper_bound=VISIBLE_DIST)
+                dist, _ = tree.query(t, distance_upper_bound=VISIBLE_DIST)
                 keep &= np.isfinite(dist)
-        g = g[keep]
-        rest = [p for j, p in enumerate(others_pts) if j != i]
-        if rest and len(g):
-            hit = points_collide(np.concatenate(rest), g.translations, g.rotation_matrices, g.widths, g.depths, g.heights)
-            g = g[~hit]
-        groups.append(g.with_columns(object_ids=float(obj.object_id)))
-    return GraspGroup.concat(groups)
+        Rw = np.einsum("ij,njk->nik", camera_pose[:3, :3], R[keep])
+        tw = t[keep] @ camera_pose[:3, :3].T + camera_pose[:3, 3]
+        keep[keep] = ~boxes_below_plane(Rw, tw, arr[keep, WIDTH], arr[keep, DEPTH], np.array([0.0, 0.0, 1.0, 0.0]))
+        # other objects: only those within reach of this one's grasps
+        rest = [
+            p for j, p in enumerate(others_pts)
+            if j != i and np.linalg.norm(centres[j] - centres[i]) < radii[i] + radii[j] + 0.2
+        ]
+        if rest and keep.any():
+            k = np.nonzero(keep)[0]
+            keep[k[points_collide(np.concatenate(rest), t[k], R[k], arr[k, WIDTH], arr[k, DEPTH], arr[k, HEIGHT])]] = False
+        out = arr[keep]
+        out[:, ROT] = R[keep].reshape(-1, 9)
+        out[:, TRANS] = t[keep]
+        out[:, OBJECT_ID] = obj.object_id
+        arrays.append(out)
+    if not arrays:
+        return GraspGroup.empty()
+    return GraspGroup(np.concatenate(arrays))
+
+
+def _label_array(ann: ObjectAnnotation, max_mu: float | None) -> np.ndarray:
+    """The (n, 17) graspnet rows of :meth:`ObjectAnnotation.grasps`, without building a GraspGroup."""
+    from ..conventions import GRASP_ARRAY_LEN, GRIPPER_HEIGHT
+
+    ok = (ann.scores > 0) & ~ann.collision
+    if max_mu is not None:
+        ok &= ann.scores <= max_mu + 1e-6
+    p, v, a, d = np.nonzero(ok)
+    arr = np.zeros((len(p), GRASP_ARRAY_LEN))
+    arr[:, SCORE] = 1.1 - ann.scores[ok].astype(np.float64)
+    arr[:, WIDTH] = ann.widths[ok]
+    arr[:, HEIGHT] = GRIPPER_HEIGHT
+    arr[:, DEPTH] = ann.depths[d]
+    arr[:, ROT] = ann.rotations()[v, a].reshape(-1, 9)
+    arr[:, TRANS] = ann.points[p]
+    arr[:, OBJECT_ID] = -1
+    return arr
