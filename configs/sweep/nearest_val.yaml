@@ -10,7 +10,9 @@ overrides:
   - "tracker.name=nearest"
   - "eval.record=false"
 variants:
+  cost_0.5: [tracker.max_cost=0.5]
   cost_1: [tracker.max_cost=1.0]
+  cost_1.5: [tracker.max_cost=1.5]
   cost_2: [tracker.max_cost=2.0]
   cost_3: [tracker.max_cost=3.0]
   cost_4: [tracker.max_cost=4.0]
