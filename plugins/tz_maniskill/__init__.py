@@ -52,11 +52,15 @@ class ManiSkillExecutor(tz.Executor):
         max_tcp_rot_speed_dps: float = 180.0
         max_wrist_turn_deg: float = 110.0  # beyond this from the ready orientation, take the grasp's flip
         max_object_speed_est_mps: float = 0.3
+        arm_lag_s: float = 0.1  # lag of the arm's position loop behind a moving goal (commands lead by it)
         approach_s: float = 0.3
+        settle_s: float = 0.5  # after the approach, follow at most this long for the TCP to arrive
+        settle_tol_m: float = 0.005
         close_s: float = 0.6
         lift_m: float = 0.10
         lift_s: float = 1.0
         hold_s: float = 1.0
+        max_search_s: float = 3.0  # no reachable grasp in the first frames for this long: no_grasps / out_of_reach
         max_tracking_s: float = 20.0
         lost_timeout_s: float = 4.0
         reacquire_after_s: float = 1.0

@@ -56,6 +56,8 @@ class EpisodeStats:
     out_of_reach_ticks: int = 0
     out_of_view_ticks: int = 0
     time_to_execute_s: float = float("nan")
+    close_err_m: float = float("nan")  # TCP to commanded grasp pose when the gripper closes
+    finger_gap_m: float = float("nan")  # finger opening after closing (0: closed on nothing)
     lift_m: float = 0.0
 
     def row(self) -> dict:
@@ -222,7 +224,7 @@ class Episode:
         # 1. First frame(s): detect until a reachable target appears.
         target = None
         while target is None:
-            if env.sim_time - t_start > cfg.max_tracking_s:
+            if env.sim_time - t_start > cfg.max_search_s:
                 st.reason = "no_grasps" if st.no_grasp_ticks >= st.out_of_reach_ticks else "out_of_reach"
                 return
             ob = self.observe(ready_cam)
@@ -271,7 +273,7 @@ class Episode:
                 tcp_goal, tcp_lead = tcp_seen.copy(), tcp_seen.copy()
                 if cfg.predict:
                     tcp_goal[:3, 3] += vel * (now - tracked_t)
-                    tcp_lead[:3, 3] += vel * (now - tracked_t + cfg.tick_s)
+                    tcp_lead[:3, 3] += vel * (now - tracked_t + cfg.tick_s + cfg.arm_lag_s)
                 pre = frames.retreat(tcp_goal, cfg.pregrasp_back_m)
                 why = self.reachable(gw, tcp_goal, float(tracked.widths[0]))
                 grasp_draw = (gw, float(tracked.widths[0]), float(tracked.depths[0]))
@@ -385,12 +387,29 @@ class Episode:
         goal = tcp_goal.copy()
         goal[2, 3] = max(goal[2, 3], cfg.min_tcp_height_m)
         # The pre-grasp was aimed at "now + one tick"; the approach carries on along the estimated motion.
-        if not self.move_to(goal, cfg.approach_s, follow=follow):
+        # The arm's position loop lags a moving goal; the commands lead it by arm_lag_s along the motion.
+        lead = follow * cfg.arm_lag_s
+        led = goal.copy()
+        led[:3, 3] += lead
+        if not self.move_to(led, cfg.approach_s, follow=follow):
             st.ik_failures += 1
+        goal[:3, 3] += follow * cfg.approach_s
+        # Keep following until the TCP has caught up with the (moving) grasp pose, then close.
+        t_settle = env.sim_time + cfg.settle_s
+        while env.sim_time < t_settle:
+            if frames.pose_errors(self.tcp(), goal)[1] < cfg.settle_tol_m:
+                break
+            goal[:3, 3] += follow * self.ctrl_dt
+            pose = goal.copy()
+            pose[:3, 3] += lead
+            self.set_command(pose)
+            self.env.advance(None, 1)
+        st.close_err_m = frames.pose_errors(self.tcp(), goal)[1]
         env.release()  # the objects stop when the gripper closes
         self.gripper_open = -1.0
         self.set_command(self.command)
         self.advance(cfg.close_s)
+        st.finger_gap_m = float(env.agent.robot.get_qpos()[0, -2:].sum())
         z0 = env.object_poses()[:, 2, 3].copy()
         up = self.command.copy()
         up[2, 3] += cfg.lift_m + 0.03
