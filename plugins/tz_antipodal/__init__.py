@@ -1,13 +1,18 @@
 """The ``antipodal`` detector: model-free grasps from one partial point cloud, no training.
 
 Pipeline per frame (heavy code in :mod:`tz_antipodal.detector`, imported on first use):
-find the
-dominant plane as the table (RANSAC) and keep the points above it; pair seeds with every observed
-point whose normal faces the other way along the line joining them (antipodal pairs within the
-gripper width, mu <= max_mu, the most antipodal partners per seed); build grasps closing along the pair with approaches
-from the camera's side; reject those whose gripper body (fingers, base, approach column) contains
-observed points; score = 1.1 - mu of the pair (graspnet's label convention), times a support
-factor (observed points between the fingers).
+
+1. find the dominant plane as the table (RANSAC) and keep the points above it; voxel-downsample
+   them and estimate normals (open3d), oriented towards the camera;
+2. pair seeds with every observed point whose normal faces the other way along the line joining
+   them: antipodal pairs within the gripper width, mu <= max_mu, the most antipodal partners per seed;
+3. close along the bisector of the pair's two inward normals (a partial view's normals lean towards
+   the camera on both sides alike; the bisector cancels that), approaching from the camera's side
+   and at a few tilts about the closing axis;
+4. reject grasps whose gripper body (fingers, base, approach column) contains observed points or
+   crosses the table plane;
+5. score = (1.1 - mu of the pair, graspnet's label convention) x a support factor (observed points
+   between the fingers, saturating at 10); return the best M.
 """
 
 from __future__ import annotations

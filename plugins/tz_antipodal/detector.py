@@ -116,12 +116,19 @@ def _pairs(P: np.ndarray, N: np.ndarray, seeds: np.ndarray, cfg, partners: int =
     return s_idx[uniq], j_idx[uniq], mu[uniq]
 
 
-def _grasp_frames(P: np.ndarray, s_idx, j_idx, tilts_deg, depth: float):
+def _grasp_frames(P: np.ndarray, s_idx, j_idx, tilts_deg, depth: float, N: np.ndarray | None = None):
     """Rotations (G, 3, 3), translations (G, 3), widths (G,) and pair index (G,) for every pair x tilt."""
     a, b = P[s_idx], P[j_idx]
-    y = b - a
-    width = np.linalg.norm(y, axis=1)
-    y /= width[:, None]
+    u = b - a
+    u /= np.linalg.norm(u, axis=1, keepdims=True)
+    y = u
+    if N is not None:
+        # Close along the bisector of the two inward normals: the normals of a partial view lean
+        # towards the camera by about the same angle on both sides, and the bisector cancels that.
+        bis = N[j_idx] - N[s_idx]
+        nb = np.linalg.norm(bis, axis=1, keepdims=True)
+        y = np.where(nb > 1.0, bis / np.maximum(nb, 1e-9), u)
+    width = np.abs(np.einsum("ij,ij->i", b - a, y))
     c = (a + b) / 2
     view = c / np.maximum(np.linalg.norm(c, axis=1, keepdims=True), 1e-9)  # camera at the origin
     x0 = view - np.einsum("ij,ij->i", view, y)[:, None] * y
@@ -194,7 +201,7 @@ def _search(P: np.ndarray, N: np.ndarray, plane, seeds: np.ndarray, partners: in
     s_idx, j_idx, mu = _pairs(P, N, seeds, cfg, partners)
     if s_idx.size == 0:
         return GraspGroup.empty()
-    R, t, w, pair = _grasp_frames(P, s_idx, j_idx, cfg.tilts_deg, cfg.depth)
+    R, t, w, pair = _grasp_frames(P, s_idx, j_idx, cfg.tilts_deg, cfg.depth, N)
     if len(t) == 0:
         return GraspGroup.empty()
     order = np.argsort(mu[pair], kind="stable")  # best pairs first; check only as many as needed
