@@ -34,7 +34,7 @@ def frame_picture(points: np.ndarray, colors: np.ndarray, K: np.ndarray, size: t
     """Write a PNG: points (N, 3) camera frame with colours (N, 3) in [0, 1] (z-buffered splats of
     ``splat`` px) or, when given, the image ``background`` (H, W, 3) uint8; each grasp drawn as a
     gripper in its track colour (grey when not present)."""
-    from PIL import Image, ImageDraw
+    from PIL import Image
 
     W, H = size
     if background is not None:

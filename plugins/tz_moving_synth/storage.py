@@ -246,8 +246,3 @@ def open_split(folder: Path, split: str) -> list[MovingSynthSequence]:
     if manifest["dataset"] != "moving_synth":
         raise DataError(f"{folder / MANIFEST}: dataset is '{manifest['dataset']}', not 'moving_synth'")
     return [MovingSynthSequence(folder, split, entry, manifest["objects"]) for entry in manifest["sequences"]]
-
-
-def camera_from_world(camera_pose: np.ndarray) -> np.ndarray:
-    """(4, 4) inverse of a world-from-camera pose."""
-    return invert_pose(camera_pose)

@@ -63,8 +63,6 @@ def test_labels_on_a_generated_sequence(tiny_split):
     frames = list(seq.frames())
     a, b = truth.frames[0], truth.frames[3]
     lab = frame_labels(a, b, a.targets, frames[0].points, b.targets, frames[3].points)
-    present = a.presence & b.presence
-    ids_ok = np.array([True] * len(a.targets))
     assert lab.shape == (10, 10)
     # the diagonal holds wherever the nearest observed point of both grasps is on the right object
     from tz_moving_synth.correspondence import grasp_object_ids
@@ -74,4 +72,6 @@ def test_labels_on_a_generated_sequence(tiny_split):
     ids_ok = (ida == a.targets.object_ids) & (idb == b.targets.object_ids)
     assert ids_ok.sum() >= 5
     assert np.all(np.diag(lab)[ids_ok])
-    assert present.dtype == bool
+    # two references on different objects never correspond
+    other = a.targets.object_ids[:, None] != b.targets.object_ids[None, :]
+    assert not lab[other].any()
