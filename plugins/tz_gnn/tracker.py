@@ -195,7 +195,8 @@ class GnnRuntime:
                         S[k, far] = -np.inf
             idx = S.argmax(-1)
             best = S[np.arange(K), idx]
-            found = np.nonzero(best >= self.threshold)[0]
+            self.last_best = best  # (K,) best score per target (diagnostics, threshold choice on val)
+            found = np.nonzero((best >= self.threshold) & np.isfinite(best))[0]
             self.last_t = [None] * K
             if len(found) == 0:
                 return GraspGroup.empty()

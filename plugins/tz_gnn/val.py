@@ -1,0 +1,118 @@
+"""Choosing the lost threshold on moving_synth's ``val`` split (never on a reported split).
+
+``python -m tz_gnn.val [--sequences N] [--write]`` runs the gnn tracker with no
+lost state on val sequences (detections from the experiment's detector, shared
+with ``tz run`` through the detection cache), and for every present
+target-frame records the best correspondence score and whether the pick is the
+same grasp as the ground truth (3 cm / 30 deg, over the object's symmetry). The
+threshold that minimises FN + FP over those target-frames (the MGTA terms, IDSW
+aside) is printed; ``--write`` stores it and the figures in the shipped
+checkpoint's manifest. Ground truth is used here, outside the tracker, only as
+the harness uses it: to score outputs.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+
+import numpy as np
+
+from tracking_zoo.conventions import SAME_GRASP_ANGLE, SAME_GRASP_DIST
+from tracking_zoo.geometry import grasp_distance
+
+
+def collect(cfg, sequences: int | None = None) -> tuple[np.ndarray, np.ndarray, int]:
+    """(scores (F,), correct (F,) bool, absent-count) over present target-frames of the val split."""
+    from tracking_zoo import registry
+    from tracking_zoo.config import build
+    from tracking_zoo.eval.detection_cache import DetectionCache
+
+    dataset = build("dataset", cfg.dataset)
+    dataset.prepare("val")
+    seqs = dataset.sequences("val")[:sequences]
+    cache = DetectionCache(cfg.detector, cfg.dataset, "val")
+    detector = None
+    tracker = build("tracker", cfg.tracker)
+    tracker._rt.threshold = float("-inf")
+    scores, correct, absent = [], [], 0
+    for seq in seqs:
+        frames = list(seq.frames())
+        cached = cache.load(seq.name, len(frames))
+        if cached is None:
+            detector = detector or build("detector", cfg.detector)
+            import time
+
+            dets, ms = [], []
+            for f in frames:
+                t0 = time.perf_counter()
+                dets.append(detector.detect(f))
+                ms.append(1000 * (time.perf_counter() - t0))
+            cache.save(seq.name, dets, ms)
+        else:
+            dets = cached[0]
+        truth = seq.truth()
+        refs = seq.references
+        tracker.reset(frames[0], dets[0], refs)
+        for j in range(1, len(frames)):
+            out = tracker.update(frames[j], dets[j])
+            best = tracker._rt.last_best
+            pos = {int(k): i for i, k in enumerate(out.track_ids)}
+            for k, tid in enumerate(refs.track_ids):
+                if not truth.frames[j].presence[k]:
+                    absent += 1
+                    continue
+                if int(tid) not in pos:
+                    continue
+                i = pos[int(tid)]
+                G = truth.target_poses(j, k)
+                dt, dR = grasp_distance(out.translations[i], out.rotation_matrices[i], G[:, :3, 3], G[:, :3, :3])
+                scores.append(best[k])
+                correct.append(bool(np.any((dt <= SAME_GRASP_DIST) & (dR <= SAME_GRASP_ANGLE))))
+    del registry
+    return np.asarray(scores), np.asarray(correct, bool), absent
+
+
+def choose(scores: np.ndarray, correct: np.ndarray) -> dict:
+    """The threshold minimising FN + FP over present target-frames, with the figures at it."""
+    n = len(scores)
+    best = {"threshold": float("-inf"), "errors": n + int((~correct).sum())}
+    for th in np.unique(np.concatenate([scores, [np.inf]])):
+        out = scores >= th
+        errors = int((~(out & correct)).sum() + (out & ~correct).sum())
+        if errors < best["errors"]:
+            best = {"threshold": float(th), "errors": errors}
+    out = scores >= best["threshold"]
+    best.update({
+        "target_frames": n,
+        "top1_within_gate": float(correct.mean()) if n else 0.0,
+        "mgta_proxy": 1.0 - best["errors"] / max(n, 1),
+        "coverage": float(out.mean()) if n else 0.0,
+    })
+    return best
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description="choose the gnn lost threshold on moving_synth val")
+    ap.add_argument("--config", default="configs/experiment/quickstart.yaml")
+    ap.add_argument("--sequences", type=int, default=None)
+    ap.add_argument("--write", action="store_true", help="store the result in the shipped checkpoint's manifest")
+    ap.add_argument("overrides", nargs="*")
+    args = ap.parse_args()
+    from tracking_zoo.config import compose
+
+    cfg = compose(args.config, ["splits=[val]", "tracker.name=gnn", *args.overrides])
+    scores, correct, absent = collect(cfg, args.sequences)
+    res = choose(scores, correct)
+    res["sequences"] = args.sequences
+    res["overrides"] = args.overrides
+    print(json.dumps(res))
+    if args.write:
+        from .checkpoint import update_manifest
+        from .train import resolve
+
+        update_manifest(resolve(str(cfg.tracker.checkpoint)), lost_threshold=res["threshold"], val={"moving_synth_val": res})
+
+
+if __name__ == "__main__":
+    main()
