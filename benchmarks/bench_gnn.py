@@ -3,8 +3,9 @@
 Usage: .venv/bin/python benchmarks/bench_gnn.py [--threads 2] [--frames 8] [--targets 10] [--paper-sizes]
 Frames and detections come from the plugin's own scene generator (tz_gnn.synth);
 only ``update`` is timed (the reference features are computed once in ``reset``).
-Prints one line per M and the machine's load average (the machine is shared,
-so figures under load are upper bounds).
+Prints one line per M (wall time and process CPU time; with one thread the CPU
+time is what the frame costs on an otherwise idle core) and the load average
+(the machine is shared, so wall times under load are upper bounds).
 """
 
 from __future__ import annotations
@@ -51,13 +52,16 @@ def main() -> None:
         trk = GnnTracker(TrackerConfig(checkpoint=ckpt, model=model, lost_threshold=-1e9, refine=not args.no_refine,
                                          num_threads=args.threads))
         trk.reset(frames[0], dets[0], dets[0].grasps[np.arange(args.targets)].with_columns(track_ids=np.arange(args.targets)))
-        times = []
+        times, cpu = [], []
         for f, d in zip(frames[1:], dets[1:]):
-            t0 = time.perf_counter()
+            t0, c0 = time.perf_counter(), time.process_time()
             trk.update(f, d)
             times.append(1000 * (time.perf_counter() - t0))
-        results[M] = {"median_ms": float(np.median(times)), "mean_ms": float(np.mean(times)), "frames": len(times)}
-        print(f"M={M}: median {np.median(times):.0f} ms/frame, mean {np.mean(times):.0f} ms ({len(times)} frames)", flush=True)
+            cpu.append(1000 * (time.process_time() - c0))
+        results[M] = {"median_ms": float(np.median(times)), "mean_ms": float(np.mean(times)),
+                      "median_cpu_ms": float(np.median(cpu)), "frames": len(times)}
+        print(f"M={M}: median {np.median(times):.0f} ms/frame wall, {np.median(cpu):.0f} ms CPU "
+              f"(mean wall {np.mean(times):.0f} ms, {len(times)} frames)", flush=True)
     print(json.dumps({"threads": args.threads, "loadavg": os.getloadavg(), "paper_sizes": args.paper_sizes,
                       "refine": not args.no_refine, "results": results}))
 

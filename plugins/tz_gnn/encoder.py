@@ -17,20 +17,32 @@ from torch import nn
 def farthest_point_sample(xyz: torch.Tensor, n: int) -> torch.Tensor:
     """Indices (B, n) of farthest-point samples of xyz (B, N, 3), starting at index 0 (deterministic).
 
-    The loop runs in numpy: per step it is a few microseconds, where the same
-    torch ops cost ~10x more in dispatch overhead on a CPU.
+    The order of the returned samples is unspecified (the set is what matters
+    downstream). On the CPU open3d's C++ implementation is ~10x faster than a
+    Python loop; its points are mapped back to indices with a KD-tree.
     """
     B, N, _ = xyz.shape
     n = min(n, N)
-    x = xyz.detach().cpu().numpy()
+    x = xyz.detach().cpu().numpy().astype(np.float64)
+    try:
+        import open3d as o3d
+        from scipy.spatial import cKDTree
+    except ImportError:  # pragma: no cover - open3d is a dependency of the plugin
+        o3d = None
+    if o3d is not None:
+        out = []
+        for b in range(B):
+            pc = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(x[b]))
+            pts = np.asarray(pc.farthest_point_down_sample(n, 0).points)
+            out.append(cKDTree(x[b]).query(pts)[1])
+        return torch.as_tensor(np.stack(out), dtype=torch.long, device=xyz.device)
     idx = np.zeros((B, n), dtype=np.int64)
-    dist = np.full((B, N), np.inf, dtype=np.float32)
+    dist = np.full((B, N), np.inf)
     cur = np.zeros(B, dtype=np.int64)
     ar = np.arange(B)
     for i in range(n):
         idx[:, i] = cur
-        d = ((x - x[ar, cur][:, None, :]) ** 2).sum(-1)
-        np.minimum(dist, d, out=dist)
+        np.minimum(dist, ((x - x[ar, cur][:, None, :]) ** 2).sum(-1), out=dist)
         cur = dist.argmax(-1)
     return torch.as_tensor(idx, device=xyz.device)
 
