@@ -289,56 +289,59 @@ def train(config) -> Path:
     t0 = time.time()
     val_res: dict = {}
     t_last = time.time()
-    while step < tcfg.steps and wall_before + time.time() - t0 < tcfg.max_hours * 3600:
-        try:
-            b = make_batch(gen.window(rng), mcfg, tcfg, rng)
-        except RuntimeError:  # nothing graspable in view: draw another scene
-            continue
-        if device != "cpu":
-            b = {k: (v.to(device) if hasattr(v, "to") else v) for k, v in b.items()}
-        use_global = not (rng.random() < tcfg.global_dropout)
-        do_ref = step >= tcfg.refine_after
-        o = forward_window(net, b, use_global, refine=do_ref)
-        loss_c = contrastive_loss(o["S"], b["labels"], tau=tcfg.tau)
-        loss_rt = torch.zeros((), device=device)
-        if do_ref:
-            mask = (o["pick_t"] - b["gt_t"]).norm(dim=-1) < tcfg.refine_gate
-            loss_rt = transformation_loss(o["ref_R"], o["ref_t"], b["gt_R"], b["gt_t"], mask)
-        loss = loss_c + tcfg.beta * loss_rt
-        opt.zero_grad()
-        loss.backward()
-        torch.nn.utils.clip_grad_norm_(net.parameters(), 1.0)
-        opt.step()
-        step += 1
-        history.append({"step": step, "loss": float(loss.detach()), "loss_c": float(loss_c.detach()),
-                        "loss_rt": float(loss_rt.detach())})
-        if len(history) > 2000:
-            history = history[-2000:]
-        if rec is not None:
-            rec.set_time("step", sequence=step)
-            for k in ("loss", "loss_c", "loss_rt"):
-                rec.log(f"train/{k}", rr.Scalars(history[-1][k]))
-        if step % tcfg.log_every == 0:
-            recent = history[-tcfg.log_every :]
-            dt = (time.time() - t_last) / tcfg.log_every
-            t_last = time.time()
-            line = (f"step {step} loss {np.mean([h['loss'] for h in recent]):.4f} "
-                    f"c {np.mean([h['loss_c'] for h in recent]):.4f} rt {np.mean([h['loss_rt'] for h in recent]):.4f} "
-                    f"{dt:.2f} s/step wall {(wall_before + time.time() - t0) / 60:.1f} min")
-            print(line, flush=True)
-            log.write(line + "\n")
-            log.flush()
-        if step % tcfg.val_every == 0:
-            val_res = evaluate(net, [{k: (v.to(device) if hasattr(v, "to") else v) for k, v in vb.items()} for vb in val], tcfg)
-            line = "val " + json.dumps({"step": step, **val_res})
-            print(line, flush=True)
-            log.write(line + "\n")
-            log.flush()
+    try:  # Ctrl-C stops early and still evaluates and ships what was reached
+        while step < tcfg.steps and wall_before + time.time() - t0 < tcfg.max_hours * 3600:
+            try:
+                b = make_batch(gen.window(rng), mcfg, tcfg, rng)
+            except RuntimeError:  # nothing graspable in view: draw another scene
+                continue
+            if device != "cpu":
+                b = {k: (v.to(device) if hasattr(v, "to") else v) for k, v in b.items()}
+            use_global = not (rng.random() < tcfg.global_dropout)
+            do_ref = step >= tcfg.refine_after
+            o = forward_window(net, b, use_global, refine=do_ref)
+            loss_c = contrastive_loss(o["S"], b["labels"], tau=tcfg.tau)
+            loss_rt = torch.zeros((), device=device)
+            if do_ref:
+                mask = (o["pick_t"] - b["gt_t"]).norm(dim=-1) < tcfg.refine_gate
+                loss_rt = transformation_loss(o["ref_R"], o["ref_t"], b["gt_R"], b["gt_t"], mask)
+            loss = loss_c + tcfg.beta * loss_rt
+            opt.zero_grad()
+            loss.backward()
+            torch.nn.utils.clip_grad_norm_(net.parameters(), 1.0)
+            opt.step()
+            step += 1
+            history.append({"step": step, "loss": float(loss.detach()), "loss_c": float(loss_c.detach()),
+                            "loss_rt": float(loss_rt.detach())})
+            if len(history) > 2000:
+                history = history[-2000:]
             if rec is not None:
-                rec.log("val/top1_within_gate", rr.Scalars(val_res["top1_within_gate"]))
-            save_all(val_res)
-        elif step % tcfg.save_every == 0:
-            save_all(None)
+                rec.set_time("step", sequence=step)
+                for k in ("loss", "loss_c", "loss_rt"):
+                    rec.log(f"train/{k}", rr.Scalars(history[-1][k]))
+            if step % tcfg.log_every == 0:
+                recent = history[-tcfg.log_every :]
+                dt = (time.time() - t_last) / tcfg.log_every
+                t_last = time.time()
+                line = (f"step {step} loss {np.mean([h['loss'] for h in recent]):.4f} "
+                        f"c {np.mean([h['loss_c'] for h in recent]):.4f} rt {np.mean([h['loss_rt'] for h in recent]):.4f} "
+                        f"{dt:.2f} s/step wall {(wall_before + time.time() - t0) / 60:.1f} min")
+                print(line, flush=True)
+                log.write(line + "\n")
+                log.flush()
+            if step % tcfg.val_every == 0:
+                val_res = evaluate(net, [{k: (v.to(device) if hasattr(v, "to") else v) for k, v in vb.items()} for vb in val], tcfg)
+                line = "val " + json.dumps({"step": step, **val_res})
+                print(line, flush=True)
+                log.write(line + "\n")
+                log.flush()
+                if rec is not None:
+                    rec.log("val/top1_within_gate", rr.Scalars(val_res["top1_within_gate"]))
+                save_all(val_res)
+            elif step % tcfg.save_every == 0:
+                save_all(None)
+    except KeyboardInterrupt:
+        print(f"interrupted at step {step}; evaluating and saving", flush=True)
     val_res = evaluate(net, [{k: (v.to(device) if hasattr(v, "to") else v) for k, v in vb.items()} for vb in val], tcfg)
     print("val " + json.dumps({"step": step, **val_res}), flush=True)
     save_all(val_res)
