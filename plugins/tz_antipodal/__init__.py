@@ -7,8 +7,10 @@ Pipeline per frame (heavy code in :mod:`tz_antipodal.detector`, imported on firs
 2. pair seeds with every observed point whose normal faces the other way along the line joining
    them: antipodal pairs within the gripper width, mu <= max_mu, the most antipodal partners per seed;
 3. close along the bisector of the pair's two inward normals (a partial view's normals lean towards
-   the camera on both sides alike; the bisector cancels that), approaching from the camera's side
-   and at a few tilts about the closing axis;
+   the camera on both sides alike; the bisector cancels that); on a round section (both contacts
+   about equally far from where the two normal lines meet) move the closing line to that centre and
+   open to its diameter, since the seen contacts lie in front of the widest section; approach from
+   the camera's side and at a few tilts about the closing axis;
 4. reject grasps whose gripper body (fingers, base, approach column) contains observed points or
    crosses the table plane;
 5. score = (1.1 - mu of the pair, graspnet's label convention) x a support factor (observed points

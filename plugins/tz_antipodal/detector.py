@@ -20,6 +20,8 @@ TABLE_DIST = 0.004
 FULL_SUPPORT = 10
 #: Grasps checked for collision per batch (bounds the (points x grasps) arrays).
 BATCH = 1024
+#: Relative tolerance of the round-section test (equal contact distances to a common centre).
+ROUND_TOL = 0.2
 
 
 def check_config(cfg) -> None:
@@ -130,6 +132,27 @@ def _grasp_frames(P: np.ndarray, s_idx, j_idx, tilts_deg, depth: float, N: np.nd
         y = np.where(nb > 1.0, bis / np.maximum(nb, 1e-9), u)
     width = np.abs(np.einsum("ij,ij->i", b - a, y))
     c = (a + b) / 2
+    if N is not None:
+        # On a curved surface the seen contacts lie in front of the widest section: move the closing
+        # line to where the two inward normal lines pass closest (the local centre of curvature),
+        # and open it to the section seen from there.
+        na, nb_ = -N[s_idx], -N[j_idx]
+        w0 = a - b
+        aa, bb, cc = np.einsum("ij,ij->i", na, na), np.einsum("ij,ij->i", na, nb_), np.einsum("ij,ij->i", nb_, nb_)
+        dd, ee = np.einsum("ij,ij->i", na, w0), np.einsum("ij,ij->i", nb_, w0)
+        den = aa * cc - bb**2
+        curved = den > 0.05  # normals at least ~13 deg apart from parallel
+        sa = np.where(curved, (bb * ee - cc * dd) / np.where(curved, den, 1.0), 0.0)
+        sb = np.where(curved, (aa * ee - bb * dd) / np.where(curved, den, 1.0), 0.0)
+        centre = ((a + sa[:, None] * na) + (b + sb[:, None] * nb_)) / 2
+        ra, rb = np.linalg.norm(a - centre, axis=1), np.linalg.norm(b - centre, axis=1)
+        radius = np.maximum(ra, rb)
+        gap = np.linalg.norm((a + sa[:, None] * na) - (b + sb[:, None] * nb_), axis=1)
+        # a round section: both contacts about equally far from a well-defined centre
+        round_ = (np.abs(ra - rb) < ROUND_TOL * radius) & (gap < ROUND_TOL * radius)
+        ok = curved & round_ & (sa > 0) & (sb > 0) & (2 * radius + WIDTH_MARGIN <= MAX_GRASP_WIDTH)
+        c = np.where(ok[:, None], centre, c)
+        width = np.where(ok, 2 * radius, width)
     view = c / np.maximum(np.linalg.norm(c, axis=1, keepdims=True), 1e-9)  # camera at the origin
     x0 = view - np.einsum("ij,ij->i", view, y)[:, None] * y
     norm = np.linalg.norm(x0, axis=1)
