@@ -17,5 +17,5 @@ executor:
   exec_rot_deg: 15.0       #   and rotation < 15 deg, together
   lift_m: 0.10             # success: the target object 10 cm up,
   hold_s: 1.0              #   held for 1 s
-  max_tracking_s: 20.0     # timeout of the tracking phase (simulated seconds)
+  max_tracking_s: 15.0     # timeout of the tracking phase (simulated seconds)
   record: true             # per-episode rerun recordings under recordings/

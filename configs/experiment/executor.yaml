@@ -5,4 +5,5 @@ include: [../tracker/gnn.yaml, ../executor/maniskill.yaml]
 experiment: executor
 mode: executor
 seed: 0
-detector: {name: antipodal, num_grasps: 1024}
+# Deeper fingers (3 cm, within graspnet's 1-4 cm depths) hold the Panda's grasps better than the 2 cm default.
+detector: {name: antipodal, num_grasps: 1024, depth: 0.03}

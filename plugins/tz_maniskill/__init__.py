@@ -61,7 +61,7 @@ class ManiSkillExecutor(tz.Executor):
         lift_s: float = 1.0
         hold_s: float = 1.0
         max_search_s: float = 3.0  # no reachable grasp in the first frames for this long: no_grasps / out_of_reach
-        max_tracking_s: float = 20.0
+        max_tracking_s: float = 15.0
         lost_timeout_s: float = 4.0
         reacquire_after_s: float = 1.0
         reacquire_radius_m: float = 0.05

@@ -24,7 +24,7 @@ def gripper_lines(pose: np.ndarray, width: float, depth: float) -> list[np.ndarr
 class EpisodeRecorder:
     """Writes one ``.rrd`` per episode; every method is a no-op when ``path`` is None."""
 
-    def __init__(self, path: Path | None, episode: str, image_every: int = 5, max_points: int = 3000) -> None:
+    def __init__(self, path: Path | None, episode: str, image_every: int = 5, max_points: int = 1500) -> None:
         self.rec = None
         self.image_every = max(1, int(image_every))
         self.max_points = max_points
