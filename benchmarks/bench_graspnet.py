@@ -4,13 +4,15 @@
 
 Clouds come from the moving_synth quickstart split when it is generated (else a
 synthetic table + objects cloud of 20000 points); each M runs one warm-up frame,
-then ``--frames`` timed frames. Prints a table and one JSON line.
+then ``--frames`` timed frames. Prints wall and CPU (process) ms per frame, the
+load average (on a shared machine wall time grows with contention) and one JSON line.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import os
 import time
 
 import numpy as np
@@ -56,16 +58,20 @@ def main() -> None:
         det = GraspNetDetector(Config(**kw))
         frames = [tz.Frame(p, np.zeros_like(p), 0.0, np.eye(3), np.eye(4), index=i) for i, p in enumerate(clouds)]
         det.detect(frames[0])
-        times = []
+        times, cpu = [], []
         for f in frames:
-            t = time.perf_counter()
+            t, c = time.perf_counter(), time.process_time()
             d = det.detect(f)
             times.append((time.perf_counter() - t) * 1000)
+            cpu.append((time.process_time() - c) * 1000)
         assert len(d.grasps) == m
-        results[m] = {"ms_median": round(float(np.median(times)), 1), "ms_mean": round(float(np.mean(times)), 1)}
-        print(f"M={m:5d}  {results[m]['ms_median']:8.1f} ms/frame (median of {len(times)}, {len(clouds[0])} points, "
-              f"{args.threads} threads, {args.device})")
-    print(json.dumps({"bench": "graspnet", "threads": args.threads, "points": len(clouds[0]), "ms_per_frame": results}))
+        results[m] = {"ms_median": round(float(np.median(times)), 1), "ms_mean": round(float(np.mean(times)), 1),
+                      "cpu_ms_median": round(float(np.median(cpu)), 1)}
+        print(f"M={m:5d}  {results[m]['ms_median']:8.1f} ms/frame wall, {results[m]['cpu_ms_median']:8.1f} ms CPU "
+              f"(median of {len(times)}, {len(clouds[0])} points, {args.threads} threads, {args.device})")
+    load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
+    print(f"load average at the end: {load:.1f} on {os.cpu_count()} CPUs (wall times scale with contention)")
+    print(json.dumps({"bench": "graspnet", "threads": args.threads, "points": len(clouds[0]), "load_avg": load, "ms_per_frame": results}))
 
 
 if __name__ == "__main__":

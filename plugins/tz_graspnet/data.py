@@ -196,6 +196,31 @@ def table_collision(t: ObjectTable, pose_cam: np.ndarray, camera_pose: np.ndarra
     return lowest < 0.0
 
 
+def table_collision_at(t: ObjectTable, pose_cam: np.ndarray, camera_pose: np.ndarray, cells: tuple,
+                       cell_widths: np.ndarray | None = None) -> np.ndarray:
+    """:func:`table_collision` at some cells only: ``cells`` = (p, v, a, d) index arrays (L,) -> (L,) bool.
+
+    Training only needs the feasible cells (a few percent of the lattice). ``cell_widths``
+    (L,) = ``t.widths[cells]`` may be passed precomputed.
+    """
+    p, v, a, d = cells
+    world = camera_pose @ pose_cam
+    Rw, tw = world[:3, :3].astype(np.float32), world[:3, 3].astype(np.float32)
+    u = np.einsum("j,vajk->vak", Rw[2], t.rotations)[v, a]  # (L, 3): world z in each grasp frame
+    cz = (t.points @ Rw[2] + tw[2])[p]
+    w = (t.widths[p, v, a, d] if cell_widths is None else cell_widths) / 2
+    dep = t.depths[d]
+    ux, uy, uz = u[:, 0], u[:, 1], u[:, 2]
+    # lowest point of each box = sum over axes of min(lo * u, hi * u)
+    ax = np.minimum((dep - FINGER_LENGTH) * ux, dep * ux)
+    ay_left = np.minimum((-w - FINGER_WIDTH) * uy, -w * uy)
+    ay_right = np.minimum(w * uy, (w + FINGER_WIDTH) * uy)
+    bx = np.minimum((dep - FINGER_LENGTH - FINGER_WIDTH) * ux, (dep - FINGER_LENGTH) * ux)
+    by = -np.abs(uy) * (w + FINGER_WIDTH)
+    lowest = np.minimum(ax + np.minimum(ay_left, ay_right), bx + by)
+    return lowest - np.abs(uz) * (GRIPPER_HEIGHT / 2) + cz < 0.0
+
+
 class TrainingSet:
     """Samples of the cached training set: ``sample(split, i, rng)`` -> (points (n, 3), SceneLabels)."""
 
@@ -207,6 +232,7 @@ class TrainingSet:
         if self.manifest.get("format_version", 0) > DATA_FORMAT_VERSION:
             raise DataError(f"graspnet training set {folder} has format {self.manifest['format_version']}, newer than {DATA_FORMAT_VERSION}")
         self._tables: dict[str, ObjectTable] = {}
+        self._cells: dict[str, tuple] = {}
         self.files = {s: sorted((folder / "scenes").glob(f"{s}_*.npz")) for s in ("train", "val")}
         if not self.files["train"]:
             raise DataError(f"graspnet training set {folder} has no training scenes")
@@ -215,6 +241,8 @@ class TrainingSet:
         """The labels of one object (loaded once)."""
         if name not in self._tables:
             self._tables[name] = load_table(self.folder / "labels" / f"{name}.npz")
+            cells = np.nonzero(self._tables[name].mu > 0)
+            self._cells[name] = (cells, self._tables[name].widths[cells])
         return self._tables[name]
 
     def frames(self, split: str) -> list[tuple[Path, int]]:
@@ -252,7 +280,11 @@ class TrainingSet:
             keep = np.isfinite(near)
             if not keep.any():
                 continue
-            mu = np.where(table_collision(t, pose, cam), 0.0, t.mu)[keep]
+            cells, cell_widths = self._cells[name]
+            mu = t.mu.copy()
+            hit = table_collision_at(t, pose, cam, cells, cell_widths)
+            mu[tuple(c[hit] for c in cells)] = 0.0
+            mu = mu[keep]
             objects.append(numpy_labels_to_torch(t.points[keep], pose, mu, t.widths[keep], t.tolerance[keep]))
         labels = SceneLabels(torch.from_numpy((cloud_ids > 0).astype(np.int64)), objects)
         info = {"object_ids": ids, "object_names": names, "object_poses": poses, "camera_pose": cam,

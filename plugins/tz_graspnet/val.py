@@ -19,7 +19,7 @@ from tracking_zoo.conventions import FRICTION_COEFFS
 from tracking_zoo.geometry import invert_pose
 from tracking_zoo.grasps import GraspGroup
 
-from .data import ObjectTable, table_collision
+from .data import ObjectTable, table_collision_at
 from .views import grasp_views
 
 TOP_K = 50
@@ -54,8 +54,8 @@ def label_mu(grasps: GraspGroup, tables: list[ObjectTable], poses: list[np.ndarr
         a = np.argmax(cosy, 1)
         ang_ok = np.arccos(np.clip(cosy[np.arange(m), a], -1, 1)) < ANGLE_GATE
         d = np.argmin(np.abs(grasps.depths[:, None] - t.depths[None]), 1)
-        collide = table_collision(t, pose, camera_pose)
-        mu = np.where(collide, 0.0, t.mu)[p, v, a, d]
+        collide = table_collision_at(t, pose, camera_pose, (p, v, a, d))
+        mu = np.where(collide, 0.0, t.mu[p, v, a, d])
         wide_enough = grasps.widths + 1e-3 >= t.widths[p, v, a, d]
         score = np.where((mu > 0) & view_ok & ang_ok & wide_enough, mu, -1.0)
         best = np.where(closer, score, best)

@@ -62,6 +62,8 @@ def test_table_collision_matches_sampled_gripper() -> None:
                     world = (pts @ t.rotations[v, a].T + t.points[p]) @ obj[:3, :3].T + obj[:3, 3]
                     assert got[p, v, a, d] == (world[:, 2].min() < 0), (p, v, a, d)
     assert 0.05 < got.mean() < 0.95
+    cells = np.nonzero(t.mu > 0)
+    np.testing.assert_array_equal(D.table_collision_at(t, obj, cam, cells), got[cells])
 
 
 def test_tolerance_labels() -> None:
