@@ -10,4 +10,8 @@ Submodules (imported explicitly; they pull in trimesh / open3d):
 * :mod:`.scene_labels` -- per-object labels moved into a scene and filtered.
 * :mod:`.grasp_quality` -- scoring arbitrary predicted grasps against object meshes.
 * :mod:`.detector_eval` -- the ``detector_eval`` experiment (AP at mu 0.4 / 0.8).
+* :mod:`.render` -- a minimal ray-cast depth camera for table scenes (benchmarks, tests).
+
+Benchmarks: ``benchmarks/bench_annotation.py`` (labelling time and label statistics per object)
+and ``benchmarks/bench_antipodal.py`` (the analytic detector's ms/frame).
 """
