@@ -47,8 +47,29 @@ def _device(spec: str) -> torch.device:
     return torch.device(spec)
 
 
+_INFOS: dict[str, object] = {}
+
+
+def _object_info(objects: str, name: str):
+    """ObjectInfo of a named object of an object set (loaded once)."""
+    if not _INFOS:
+        from tracking_zoo.objects.library import load_object_set
+
+        _INFOS.update({m.name: m.info() for m in load_object_set(objects)})
+    return _INFOS[name]
+
+
 def validate(net: GraspNet, data: TrainingSet, tc: TrainConfig, device: torch.device, max_frames: int = 40) -> dict:
-    """Val AP (proxy) of ``net`` on up to ``max_frames`` val frames, through the detector's own pipeline."""
+    """Val AP of ``net`` on up to ``max_frames`` val frames, through the detector's own pipeline.
+
+    Grasps are judged on the meshes by the project's detector evaluation
+    (:func:`tracking_zoo.objects.detector_eval.frame_precision`: NMS, top 10 per object,
+    contacts, antipodal test, collisions); without it, by the label lookup of :mod:`.val`.
+    """
+    try:
+        from tracking_zoo.objects.detector_eval import frame_precision
+    except ImportError:
+        frame_precision = None
     frames = data.frames("val")[:max_frames]
     if not frames:
         return {"ap": float("nan"), "ap_mu04": float("nan"), "ap_mu08": float("nan"), "frames": 0}
@@ -62,13 +83,20 @@ def validate(net: GraspNet, data: TrainingSet, tc: TrainConfig, device: torch.de
     for path, j in frames:
         _, _, info = data.sample(path, j, rng)
         grasps, _, _ = runtime.detect_points(info["full_points"])
-        grasps = grasps[grasps.scores > -1].nms()[:50]
-        objs = [(data.table(n), p) for oid, n, p in zip(info["object_ids"], info["object_names"], info["object_poses"])]
-        mus = label_mu(grasps, [o[0] for o in objs], [o[1] for o in objs], info["camera_pose"])
-        tables.append(precision_table(mus))
+        grasps = grasps[grasps.scores > -1]
+        ids = [int(i) for i in info["object_ids"]]
+        if frame_precision is not None:
+            objects = {i: _object_info(tc.objects, n) for i, n in zip(ids, info["object_names"])}
+            poses = {i: p for i, p in zip(ids, info["object_poses"])}
+            tables.append(frame_precision(grasps, objects, poses, info["camera_pose"]))
+        else:
+            grasps = grasps.nms()[:50]
+            mus = label_mu(grasps, [data.table(n) for n in info["object_names"]], list(info["object_poses"]), info["camera_pose"])
+            tables.append(precision_table(mus))
     net.train(was_training)
     out = average_precision(tables)
     out["frames"] = len(frames)
+    out["method"] = "meshes (tracking_zoo.objects.detector_eval)" if frame_precision is not None else "label lookup proxy"
     return out
 
 
