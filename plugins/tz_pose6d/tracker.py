@@ -28,6 +28,17 @@ def _cloud(points: np.ndarray, colors: np.ndarray | None = None, normals: np.nda
     return pcd
 
 
+def _rigid(T: np.ndarray) -> np.ndarray:
+    """T (..., 4, 4) with its rotation projected back onto SO(3): composed registrations
+    drift off orthonormality by ~1e-4 over a sequence, which GraspGroup refuses."""
+    from scipy.spatial.transform import Rotation
+
+    out = np.array(T, dtype=np.float64, copy=True)
+    out[..., :3, :3] = Rotation.from_matrix(out[..., :3, :3].reshape(-1, 3, 3)).as_matrix().reshape(out[..., :3, :3].shape)
+    out[..., 3, :] = (0.0, 0.0, 0.0, 1.0)
+    return out
+
+
 def _plane_in_camera(plane_world: np.ndarray, camera_pose: np.ndarray) -> np.ndarray:
     """A world plane (n, d) with n.p + d = 0 expressed in a camera frame (world-from-camera pose)."""
     n_w, d_w = plane_world[:3], plane_world[3]
@@ -233,6 +244,7 @@ class PoseTracking:
                 tr.prev_pose = tr.pose  # no velocity while lost
                 continue
             tr.lost = False
+            T = _rigid(T)
             tr.prev_pose, tr.pose = tr.pose, T
             if fit >= self.cfg.min_fitness:
                 self._maybe_add_keyframe(tr, scene, T)
@@ -242,4 +254,4 @@ class PoseTracking:
         if not rows:
             return tz.GraspGroup.empty()
         order = np.argsort(rows)
-        return self.targets[np.asarray(rows)[order]].with_poses(np.asarray(poses)[order])
+        return self.targets[np.asarray(rows)[order]].with_poses(_rigid(np.asarray(poses)[order]))
