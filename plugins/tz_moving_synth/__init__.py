@@ -75,7 +75,7 @@ class Config:
     lift_prob: float = 0.3  # share of moving objects that are lifted off the table at times
     still_prob: float = 0.2  # chance that an object of a scene with 2+ objects stays still
     min_moving_share: float = 0.7  # of the reference grasps
-    camera_motion_prob: float = 0.4
+    camera_motion_prob: float = 0.4  # chance that the camera drifts during a sequence
     max_camera_speed: float = 0.08  # m/s
     # sensor
     depth_noise: bool = True
