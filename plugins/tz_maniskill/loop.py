@@ -253,6 +253,7 @@ class Episode:
         was_on_target = target_obj >= 0
         tracked, tracked_t, vel = target, env.sim_time, np.zeros(3)
         last_grasp = target  # the last tracked grasp, where re-acquisition looks
+        interval = cfg.tick_s  # simulated time between perceptions (measured mode: the last latency)
         last_seen = env.sim_time
         lost_since = None
         ik_fail_since = None
@@ -273,7 +274,7 @@ class Episode:
                 tcp_goal, tcp_lead = tcp_seen.copy(), tcp_seen.copy()
                 if cfg.predict:
                     tcp_goal[:3, 3] += vel * (now - tracked_t)
-                    tcp_lead[:3, 3] += vel * (now - tracked_t + cfg.tick_s + cfg.arm_lag_s)
+                    tcp_lead[:3, 3] += vel * (now - tracked_t + interval + cfg.arm_lag_s)
                 pre = frames.retreat(tcp_goal, cfg.pregrasp_back_m)
                 why = self.reachable(gw, tcp_goal, float(tracked.widths[0]))
                 grasp_draw = (gw, float(tracked.widths[0]), float(tracked.depths[0]))
@@ -301,17 +302,17 @@ class Episode:
                           "align" if tracked is not None else "lost")
             self.k += 1
             st.ticks += 1
-            command = self.limited(goal, cfg.tick_s)
-            if cfg.tick_mode == "fixed":
-                ok = self.set_command(command)
-                if not ok:
-                    st.ik_failures += 1
-                    ik_fail_since = now if ik_fail_since is None else ik_fail_since
-                    if now - ik_fail_since > cfg.fault_timeout_s:
-                        st.reason = "ik_failure"
-                        return
-                else:
-                    ik_fail_since = None
+            # The command from the last perception acts until the next one is done: one tick, or
+            # (measured mode) the time the next detect + track takes.
+            command = self.limited(goal, interval)
+            if not self.set_command(command):
+                st.ik_failures += 1
+                ik_fail_since = now if ik_fail_since is None else ik_fail_since
+                if now - ik_fail_since > cfg.fault_timeout_s:
+                    st.reason = "ik_failure"
+                    return
+            else:
+                ik_fail_since = None
             # Perception of this tick.
             latency = 0.0
             new = None
@@ -345,13 +346,9 @@ class Episode:
                 if was_on_target and target_obj >= 0 and under != target_obj:
                     st.object_switches += 1
                 was_on_target = under == target_obj
-            # Advance simulated time by the tick (or by the measured latency, the old command running).
-            if cfg.tick_mode == "measured":
-                self.advance(latency)
-                if not self.set_command(command):
-                    st.ik_failures += 1
-            else:
-                self.advance(cfg.tick_s)
+            # Simulated time runs on by the tick, or (measured mode) by the perception's measured latency.
+            interval = cfg.tick_s if cfg.tick_mode == "fixed" else max(self.ctrl_dt, math.ceil(latency / self.ctrl_dt) * self.ctrl_dt)
+            self.advance(interval)
             t_obs = now
             if new is not None:
                 if tracked is not None and t_obs > tracked_t:
