@@ -36,7 +36,7 @@ def pred_decode(out: dict, depth_step: float = 0.01) -> tuple[np.ndarray, np.nda
     rot = viewpoint_to_matrix(approach, angle.reshape(-1)).reshape(b, ns, 9)
     arr = torch.zeros(b, ns, GRASP_ARRAY_LEN, dtype=torch.float64)
     arr[..., 0] = (s * tol / MAX_TOLERANCE).double().cpu()
-    arr[..., 1] = width.double().cpu()
+    arr[..., 1] = width.double().cpu().clamp(0.0, MAX_GRASP_WIDTH)  # again in float64: 0.1f > 0.1
     arr[..., 2] = GRIPPER_HEIGHT
     arr[..., 3] = depth.double().cpu()
     arr[..., 4:13] = rot.double().cpu()

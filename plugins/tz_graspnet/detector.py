@@ -89,8 +89,10 @@ class GraspNetRuntime:
         global_feature = out["global_feature"][0].float().cpu().numpy()
         grasps = tz.GraspGroup(arr)
         reject = ~objectness if cfg.remove_background else np.zeros(len(grasps), bool)
-        if cfg.collision_thresh > 0:
-            reject |= collision_mask(points, grasps, cfg.collision_voxel, cfg.approach_dist, cfg.collision_thresh)
+        if cfg.collision_thresh > 0:  # only grasps still in the running are tested (about half the seeds)
+            alive = np.nonzero(~reject)[0]
+            hit = collision_mask(points, grasps[alive], cfg.collision_voxel, cfg.approach_dist, cfg.collision_thresh)
+            reject[alive[hit]] = True
         if cfg.drop_rejected:
             keep = np.nonzero(~reject)[0]
         else:
