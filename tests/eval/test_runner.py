@@ -89,3 +89,15 @@ def test_all_lost_tracker_summary_is_valid_json(experiment, tmp_path):
     assert s["mgta"] == 0.0 and s["coverage"] == 0.0 and s["tp"] == 0
     assert s["trans_err_cm"] is None and s["rot_err_deg"] is None  # no output ever: no error to average
     json.loads((tmp_path / "l" / "summary.json").read_text(), parse_constant=lambda c: pytest.fail(f"{c} in JSON"))
+
+
+def test_cache_key_follows_config_split_and_data():
+    from tracking_zoo.eval.detection_cache import cache_key
+
+    det = {"name": "d", "num_grasps": 8}
+    data = {"name": "ds", "splits": {"a": {"n": 1}, "b": {"n": 2}}}
+    key = cache_key(det, data, "a", "a-123")
+    assert key == cache_key(det, {"name": "ds", "splits": {"a": {"n": 1}, "b": {"n": 5}}}, "a", "a-123")  # other split
+    assert key != cache_key(det, {"name": "ds", "splits": {"a": {"n": 3}, "b": {"n": 2}}}, "a", "a-123")
+    assert key != cache_key({"name": "d", "num_grasps": 16}, data, "a", "a-123")
+    assert key != cache_key(det, data, "a", "a-456")  # regenerated data

@@ -15,6 +15,7 @@ import math
 import time
 from collections.abc import Iterator
 from itertools import chain
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -177,9 +178,10 @@ def run_tracking(cfg: DictConfig, run_dir) -> dict:
         for split in cfg.splits:
             if split not in available:
                 raise ConfigError(f"dataset '{cfg.dataset.name}' has no split '{split}'; it has: {', '.join(available)}")
-            dataset.prepare(split)
+            data_dir = dataset.prepare(split)
             seqs = dataset.sequences(split)
-            cache = DetectionCache(cfg.detector, cfg.dataset, split) if ecfg.detection_cache else None
+            data_id = Path(data_dir).name if data_dir is not None else ""
+            cache = DetectionCache(cfg.detector, cfg.dataset, split, data_id=data_id) if ecfg.detection_cache else None
             runs = []
             for i, seq in enumerate(seqs):
                 rec = recorder if recorder is not None and (ecfg.record_sequences < 0 or i < ecfg.record_sequences) else None
