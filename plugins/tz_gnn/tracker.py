@@ -71,6 +71,8 @@ class GnnRuntime:
         from .train import resolve
 
         self.cfg = cfg
+        if cfg.match_to not in ("reference", "previous"):
+            raise ConfigError(f"tracker.match_to={cfg.match_to!r}: choose 'reference' or 'previous'")
         if cfg.num_threads:
             torch.set_num_threads(cfg.num_threads)
         if cfg.device == "auto":
@@ -167,6 +169,8 @@ class GnnRuntime:
                 parts.append(self._feats(scene, crop, det[keep], ds, dg))
             self.ref = torch.cat(parts, 1)  # (1, K + C, D), fixed for the sequence
             self.ref_targets = ft[0]
+            self.prev_feats = [None] * len(targets)  # (D,) features of each target's last pick
+            self.prev_context = None  # (1, C, D) the previous frame's detections
 
     def update(self, frame: Frame, detections: Detections) -> GraspGroup:
         """One grasp per target that is not lost, with its track id."""
@@ -187,7 +191,7 @@ class GnnRuntime:
             ds, dg = self._det_inputs(detections, keep)
             fd = self._feats(scene, crop, det, ds, dg)
             K = len(self.targets)
-            S = self.net.match(self.ref, fd)[0, :K].cpu().numpy()  # (K, M)
+            S = self.net.match(self._query(), fd)[0, :K].cpu().numpy()  # (K, M)
             if self.cfg.max_jump > 0:  # optional gate around each target's last tracked position
                 for k in range(K):
                     if self.last_t[k] is not None:
@@ -208,8 +212,29 @@ class GnnRuntime:
                 R, t = self._refine(frame, scene, crop, found, fd[0, idx[found]], R, t, pick_seeds, dg)
             for j, k in enumerate(found):
                 self.last_t[k] = t[j]
+            if self.cfg.match_to == "previous":
+                self.prev_feats = [None] * K
+                for j, k in enumerate(found):
+                    self.prev_feats[k] = fd[0, idx[k]]
+                self.prev_context = fd[:, : self.cfg.context_grasps]
             out = picked.with_poses(_poses(R, t)).with_columns(scores=best[found], object_ids=-1, track_ids=self.ids[found])
             return out
+
+    def _query(self):
+        """The side the detections are matched against: (1, K + C, D).
+
+        match_to=reference: the targets' reference features + the reference frame's
+        context, fixed for the sequence. match_to=previous: each target tracked in
+        the previous frame is represented by its pick there (a lost one by its
+        reference features, for re-acquisition), the context is the previous frame's.
+        """
+        import torch
+
+        if self.cfg.match_to != "previous" or self.prev_context is None:
+            return self.ref
+        K = len(self.targets)
+        rows = [self.ref[0, k] if f is None else f for k, f in enumerate(self.prev_feats)]
+        return torch.cat([torch.stack(rows)[None], self.prev_context], 1)[:, : K + self.prev_context.shape[1]]
 
     def _refine(self, frame, scene, crop, found, cur_feats, R, t, pick_seeds, dg):
         """Refine the current picks of targets ``found`` with their memory; update the pools.

@@ -35,7 +35,7 @@ def collect(cfg, sequences: int | None = None) -> tuple[np.ndarray, np.ndarray, 
     detector = None
     tracker = build("tracker", cfg.tracker)
     tracker._rt.threshold = float("-inf")
-    scores, correct, absent = [], [], 0
+    scores, correct, absent, recall = [], [], 0, []
     for seq in seqs:
         frames = list(seq.frames())
         cached = cache.load(seq.name, len(frames))
@@ -66,10 +66,17 @@ def collect(cfg, sequences: int | None = None) -> tuple[np.ndarray, np.ndarray, 
                     continue
                 i = pos[int(tid)]
                 G = truth.target_poses(j, k)
+                g = dets[j].grasps
+                adm = False
+                for s in range(len(G)):
+                    dts, dRs = grasp_distance(g.translations, g.rotation_matrices, G[s, :3, 3], G[s, :3, :3])
+                    adm = adm or bool(np.any((dts <= SAME_GRASP_DIST) & (dRs <= SAME_GRASP_ANGLE)))
+                recall.append(adm)
                 dt, dR = grasp_distance(out.translations[i], out.rotation_matrices[i], G[:, :3, 3], G[:, :3, :3])
                 scores.append(best[k])
                 correct.append(bool(np.any((dt <= SAME_GRASP_DIST) & (dR <= SAME_GRASP_ANGLE))))
     del registry
+    collect.detector_recall = float(np.mean(recall)) if recall else 0.0
     return np.asarray(scores), np.asarray(correct, bool), absent
 
 
@@ -105,6 +112,11 @@ def main() -> None:
     scores, correct, absent = collect(cfg, args.sequences)
     res = choose(scores, correct)
     res["sequences"] = args.sequences
+    res["detector_recall"] = collect.detector_recall
+    order = np.argsort(-scores)
+    for q in (0.1, 0.3):
+        top = order[: max(1, int(q * len(order)))]
+        res[f"precision_top{int(q * 100)}"] = float(correct[top].mean()) if len(top) else 0.0
     res["overrides"] = args.overrides
     print(json.dumps(res))
     if args.write:

@@ -1,6 +1,7 @@
 from dataclasses import asdict
 
 import numpy as np
+import torch
 import pytest
 
 from tracking_zoo.grasps import GraspGroup
@@ -76,3 +77,24 @@ def test_max_jump_gate_loses_then_reacquires_without_gate(tmp_path, tiny, window
     trk.reset(frames[0], dets[0], _targets(dets[0]))
     assert len(trk.update(frames[1], dets[1])) == 0
     assert len(trk.update(frames[2], dets[2])) == 5  # after a lost frame the gate is open
+
+
+def test_match_to_previous_uses_the_last_picks_and_falls_back_to_the_reference(tmp_path, tiny, window):
+    frames, dets = as_frames(window)
+    trk = _tiny_tracker(tmp_path, tiny, match_to="previous", refine=False)
+    trk.reset(frames[0], dets[0], _targets(dets[0]))
+    rt = trk._rt
+    assert rt._query() is rt.ref  # nothing tracked yet: the reference side
+    trk.update(frames[1], dets[1])
+    q = rt._query()
+    assert q.shape[2] == rt.ref.shape[2] and not torch.equal(q[0, :5], rt.ref[0, :5])
+    rt.prev_feats[0] = None  # a lost target is looked for by its reference features
+    assert torch.equal(rt._query()[0, 0], rt.ref[0, 0])
+    assert len(trk.update(frames[2], dets[2])) == 5
+
+
+def test_bad_match_to_is_a_config_error(tmp_path, tiny):
+    from tracking_zoo.errors import ConfigError
+
+    with pytest.raises(ConfigError, match="match_to"):
+        _tiny_tracker(tmp_path, tiny, match_to="nearest")
