@@ -71,6 +71,7 @@ class MovingGraspEnv(BaseEnv):
             builder = self.scene.create_actor_builder()
             for part in spec["collisions"]:
                 builder.add_convex_collision_from_file(part, material=material, density=self.object_density)
+            # Vertex colours of the .glb are ignored by the minimal shader: objects render grey (see README).
             builder.add_visual_from_file(spec["visual"])
             builder.initial_pose = sapien.Pose(p=[0.3 * i, 1.0, 0.1])
             actor = builder.build(name=spec["name"])
