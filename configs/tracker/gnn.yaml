@@ -14,6 +14,7 @@ tracker:
   context_grasps: 256
   drop_from_below: true
   memory_size: 16
+  camera_compensation: true           # work in the reference camera's frame (Frame.camera_pose; helps a moving camera)
   match_to: reference                  # reference | previous (match to each target's pick in the previous frame)
   max_jump: 0.0                        # m; > 0: gate around the last tracked position (an addition; 0 = off)
   num_threads: 1                       # torch threads (process-wide); 0 = torch's default

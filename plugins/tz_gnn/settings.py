@@ -48,6 +48,7 @@ class TrackerConfig:
     context_grasps: int = 256  # reference-frame detections that join the targets as attention context
     drop_from_below: bool = True  # drop detections approaching from below (world z up)
     memory_size: int = 16  # bounded memory pool per target
+    camera_compensation: bool = True  # work in the reference camera's frame (uses Frame.camera_pose)
     match_to: str = "reference"  # "reference" (official pre-processing) | "previous" (paper 4.2: the previous frame's pick)
     max_jump: float = 0.0  # m; > 0 gates candidates around the last tracked position (not in the paper; 0 = off)
     # torch threads (0 = torch's default). 1 by default: on a shared 2-core machine two intra-op

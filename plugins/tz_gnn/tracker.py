@@ -98,16 +98,30 @@ class GnnRuntime:
         self.L = cfg.model.window
 
     # -- helpers -------------------------------------------------------------
-    def _clouds(self, frame: Frame):
+    def _clouds(self, frame: Frame, T: np.ndarray | None = None):
+        """Encoder and crop clouds (1, N, 6) [xyz, rgb], optionally moved by T (4, 4)."""
         import torch
 
         rng = np.random.default_rng(1000 + frame.index)  # deterministic subsampling per frame
         m = self.cfg.model
+        pts = frame.points if T is None else (frame.points @ T[:3, :3].T + T[:3, 3]).astype(np.float32)
         out = []
         for n in (m.encoder_points, m.crop_points):
-            idx = rng.choice(len(frame.points), n, replace=len(frame.points) < n)
-            out.append(torch.as_tensor(np.concatenate([frame.points[idx], frame.colors[idx]], 1), device=self.device)[None])
+            idx = rng.choice(len(pts), n, replace=len(pts) < n)
+            out.append(torch.as_tensor(np.concatenate([pts[idx], frame.colors[idx]], 1), device=self.device)[None])
         return out
+
+    def _to_reference_camera(self, frame: Frame) -> np.ndarray | None:
+        """T (4, 4) from this frame's camera to the reference frame's camera (None when identical or off).
+
+        Frame.camera_pose is an observation (the robot knows where its camera is);
+        working in the reference camera's frame makes a moving camera look like
+        the fixed one the network was trained with.
+        """
+        if not self.cfg.camera_compensation:
+            return None
+        T = np.linalg.inv(self.cam0) @ frame.camera_pose
+        return None if np.allclose(T, np.eye(4), atol=1e-9) else T
 
     def _tensor(self, a: np.ndarray):
         import torch
@@ -143,6 +157,7 @@ class GnnRuntime:
         import torch
 
         self._started = True
+        self.cam0 = np.asarray(frame.camera_pose, dtype=np.float64)
         with torch.inference_mode():
             self.targets = targets
             self.ids = targets.track_ids.copy()
@@ -185,8 +200,11 @@ class GnnRuntime:
         if len(keep) == 0:
             return GraspGroup.empty()
         det = det[keep]
+        T = self._to_reference_camera(frame)
+        if T is not None:
+            det = det.transform(T)
         with torch.inference_mode():
-            enc, crop = self._clouds(frame)
+            enc, crop = self._clouds(frame, T)
             scene = self.net.features.encode(enc[..., :3], enc[..., 3:])
             ds, dg = self._det_inputs(detections, keep)
             fd = self._feats(scene, crop, det, ds, dg)
@@ -218,7 +236,7 @@ class GnnRuntime:
                     self.prev_feats[k] = fd[0, idx[k]]
                 self.prev_context = fd[:, : self.cfg.context_grasps]
             out = picked.with_poses(_poses(R, t)).with_columns(scores=best[found], object_ids=-1, track_ids=self.ids[found])
-            return out
+            return out if T is None else out.transform(np.linalg.inv(T))
 
     def _query(self):
         """The side the detections are matched against: (1, K + C, D).

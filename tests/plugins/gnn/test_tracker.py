@@ -98,3 +98,30 @@ def test_bad_match_to_is_a_config_error(tmp_path, tiny):
 
     with pytest.raises(ConfigError, match="match_to"):
         _tiny_tracker(tmp_path, tiny, match_to="nearest")
+
+
+def test_a_moved_camera_is_brought_back_to_the_reference_camera(tmp_path, tiny, window):
+    from scipy.spatial.transform import Rotation
+
+    from tracking_zoo import Frame
+    from tracking_zoo.geometry import make_pose
+
+    frames, dets = as_frames(window)
+    trk = _tiny_tracker(tmp_path, tiny)
+    trk.reset(frames[0], dets[0], _targets(dets[0]))
+    rt = trk._rt
+    f = frames[1]
+    assert rt._to_reference_camera(f) is None  # same camera as the reference frame
+    # the same observation from a camera moved by D (points and grasps re-expressed in it)
+    D = make_pose(Rotation.from_euler("xyz", [0.1, -0.2, 0.3]).as_matrix(), [0.05, -0.02, 0.03])
+    Dinv = np.linalg.inv(D)
+    moved = Frame(f.points @ Dinv[:3, :3].T + Dinv[:3, 3], f.colors, f.timestamp, f.intrinsics,
+                  f.camera_pose @ D, f.image_size, f.index)
+    T = rt._to_reference_camera(moved)
+    assert np.allclose(T, D, atol=1e-9)
+    for a, b in zip(rt._clouds(f), rt._clouds(moved, T)):
+        assert torch.allclose(a, b, atol=1e-5)
+    back = dets[1].grasps.transform(Dinv).transform(T)
+    assert np.allclose(back.translations, dets[1].grasps.translations, atol=1e-9)
+    out = trk.update(moved, type(dets[1])(dets[1].grasps.transform(Dinv)))
+    assert len(out) == 5  # outputs come back in the moved camera's frame, as valid grasps
