@@ -21,6 +21,8 @@ import numpy as np
 from tracking_zoo.conventions import SAME_GRASP_ANGLE, SAME_GRASP_DIST
 from tracking_zoo.geometry import grasp_distance
 
+NEVER = 1e9  # a lost threshold no correspondence score reaches (val found no profitable one)
+
 
 def collect(cfg, sequences: int | None = None) -> tuple[np.ndarray, np.ndarray, int]:
     """(scores (F,), correct (F,) bool, absent-count) over present target-frames of the val split."""
@@ -118,12 +120,15 @@ def main() -> None:
         top = order[: max(1, int(q * len(order)))]
         res[f"precision_top{int(q * 100)}"] = float(correct[top].mean()) if len(top) else 0.0
     res["overrides"] = args.overrides
-    print(json.dumps(res))
     if args.write:
         from .checkpoint import update_manifest
         from .train import resolve
 
-        update_manifest(resolve(str(cfg.tracker.checkpoint)), lost_threshold=res["threshold"], val={"moving_synth_val": res})
+        # JSON has no infinity: "never output" is stored as a threshold no score reaches
+        th = res["threshold"] if np.isfinite(res["threshold"]) else NEVER
+        res["threshold"] = th
+        update_manifest(resolve(str(cfg.tracker.checkpoint)), lost_threshold=th, val={"moving_synth_val": res})
+    print(json.dumps({k: (v if not isinstance(v, float) or np.isfinite(v) else str(v)) for k, v in res.items()}))
 
 
 if __name__ == "__main__":
