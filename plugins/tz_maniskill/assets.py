@@ -21,6 +21,8 @@ from tracking_zoo.errors import DataError
 from tracking_zoo.paths import data_root
 
 FORMAT_VERSION = 1
+#: Colours a texture is quantised to (one render material each; SAPIEN's minimal shader ignores vertex colours).
+TEXTURE_COLOURS = 8
 
 
 @dataclass(frozen=True)
@@ -28,12 +30,15 @@ class SimObject:
     """One object ready for the simulator.
 
     name: unique in the set; visual: path of a mesh with vertex colours; collisions: convex
-    part files; color: (3,) mean RGB in [0, 1] (the render material); height: (m) resting height.
+    part files; visual_parts / part_colors: the surface split by quantised texture colour (one
+    render material each); color: (3,) mean RGB in [0, 1]; height: (m) resting height.
     """
 
     name: str
     visual: str
     collisions: tuple[str, ...]
+    visual_parts: tuple[str, ...]
+    part_colors: tuple[tuple[float, float, float], ...]
     color: tuple[float, float, float]
     height: float
     half_extent_xy: float
@@ -153,12 +158,43 @@ def prepare(model, coacd_threshold: float = 0.05, root: Path | None = None) -> S
         info = json.loads(manifest.read_text())
     except (OSError, ValueError) as exc:
         raise DataError(f"corrupt asset cache {manifest}: {exc}; delete the folder to rebuild it") from None
+    if "visual_parts" not in info:  # added to folders written before the colour split existed
+        info["visual_parts"] = _colour_parts(mesh, colors, folder)
+        tmp_manifest = folder / f".MANIFEST.{os.getpid()}.tmp"
+        tmp_manifest.write_text(json.dumps(info))
+        os.replace(tmp_manifest, manifest)
     lo, hi = np.asarray(mesh.bounds)
     return SimObject(
         name=model.name,
         visual=str(folder / "visual.glb"),
         collisions=tuple(str(folder / p) for p in info["parts"]),
+        visual_parts=tuple(str(folder / p["file"]) for p in info["visual_parts"]),
+        part_colors=tuple(tuple(float(c) for c in p["color"]) for p in info["visual_parts"]),
         color=tuple(float(c) for c in colors.mean(axis=0)),
         height=float(hi[2] - lo[2]),
         half_extent_xy=float(np.max(np.abs(np.asarray(mesh.vertices)[:, :2]))),
     )
+
+
+def _colour_parts(mesh, colors: np.ndarray, folder: Path) -> list[dict]:
+    """Split the surface by face colour quantised to TEXTURE_COLOURS (k-means); writes visual_NN.obj."""
+    import trimesh
+    from scipy.cluster.vq import kmeans2
+
+    face_rgb = np.asarray(colors, dtype=np.float64)[np.asarray(mesh.faces)].mean(axis=1)
+    k = int(min(TEXTURE_COLOURS, len(np.unique(np.round(face_rgb, 3), axis=0))))
+    if k <= 1:
+        centres, labels = face_rgb.mean(axis=0, keepdims=True), np.zeros(len(face_rgb), int)
+    else:
+        centres, labels = kmeans2(face_rgb, k, seed=0, minit="++")
+    out = []
+    for j in range(len(centres)):
+        faces = np.nonzero(labels == j)[0]
+        if faces.size == 0:
+            continue
+        part = trimesh.Trimesh(mesh.vertices, np.asarray(mesh.faces)[faces], process=False)
+        part.remove_unreferenced_vertices()
+        name = f"visual_{j:02d}.obj"
+        part.export(folder / name)
+        out.append({"file": name, "color": [float(c) for c in np.clip(centres[j], 0, 1)]})
+    return out

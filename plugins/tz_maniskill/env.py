@@ -71,8 +71,9 @@ class MovingGraspEnv(BaseEnv):
             builder = self.scene.create_actor_builder()
             for part in spec["collisions"]:
                 builder.add_convex_collision_from_file(part, material=material, density=self.object_density)
-            # Vertex colours of the .glb are ignored by the minimal shader: objects render grey (see README).
-            builder.add_visual_from_file(spec["visual"])
+            # The minimal shader ignores vertex colours: one material per quantised texture colour.
+            for part, rgb in zip(spec["visual_parts"], spec["part_colors"]):
+                builder.add_visual_from_file(part, material=sapien.render.RenderMaterial(base_color=[*rgb, 1.0]))
             builder.initial_pose = sapien.Pose(p=[0.3 * i, 1.0, 0.1])
             actor = builder.build(name=spec["name"])
             shapes = actor._bodies[0].collision_shapes
