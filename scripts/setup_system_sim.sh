@@ -4,6 +4,17 @@
 # Debian 12 (bookworm): from bookworm-backports. Debian 13 (trixie) and later: from the main suite.
 set -euo pipefail
 
+# Nothing to do when a new enough lavapipe and the Vulkan loader are already installed.
+mesa_ok() {
+    local v
+    v="$(dpkg-query -W -f='${Version}' mesa-vulkan-drivers 2>/dev/null)" || return 1
+    dpkg -s libvulkan1 >/dev/null 2>&1 || return 1
+    dpkg --compare-versions "$v" ge 24.3
+}
+if mesa_ok; then
+    exit 0
+fi
+
 if [ -r /etc/debian_version ]; then
     major="$(cut -d. -f1 /etc/debian_version)"
 else
