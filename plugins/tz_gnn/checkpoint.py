@@ -12,11 +12,11 @@ from __future__ import annotations
 import hashlib
 import io
 import json
-import os
 import subprocess
 from pathlib import Path
 from typing import Any
 
+from tracking_zoo.atomic import atomic_write_bytes
 from tracking_zoo.errors import CheckpointError
 
 FORMAT = "tz-gnn-checkpoint"
@@ -42,16 +42,6 @@ def git_commit(root: Path) -> str:
         return "unknown"
 
 
-def _atomic_write(path: Path, data: bytes) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.tmp{os.getpid()}")
-    with open(tmp, "wb") as f:
-        f.write(data)
-        f.flush()
-        os.fsync(f.fileno())
-    os.replace(tmp, path)
-
-
 def save_checkpoint(path: Path, payload: dict[str, Any], manifest: dict[str, Any], manifest_path: Path | None = None) -> dict:
     """Write ``payload`` (torch-serialisable: ``state_dict``, ``arch`` ...) and its manifest.
 
@@ -63,7 +53,7 @@ def save_checkpoint(path: Path, payload: dict[str, Any], manifest: dict[str, Any
     buf = io.BytesIO()
     torch.save(payload, buf)
     data = buf.getvalue()
-    _atomic_write(path, data)
+    atomic_write_bytes(path, data)
     full = {
         "format": FORMAT,
         "format_version": FORMAT_VERSION,
@@ -72,7 +62,7 @@ def save_checkpoint(path: Path, payload: dict[str, Any], manifest: dict[str, Any
         "sha256": hashlib.sha256(data).hexdigest(),
         **manifest,
     }
-    _atomic_write(manifest_path or path.with_name(MANIFEST), (json.dumps(full, indent=2) + "\n").encode())
+    atomic_write_bytes(manifest_path or path.with_name(MANIFEST), (json.dumps(full, indent=2) + "\n").encode())
     return full
 
 
@@ -137,5 +127,5 @@ def update_manifest(path: Path, **fields: Any) -> dict:
             manifest[key] = {**manifest[key], **value}
         else:
             manifest[key] = value
-    _atomic_write(path.with_name(MANIFEST), (json.dumps(manifest, indent=2) + "\n").encode())
+    atomic_write_bytes(path.with_name(MANIFEST), (json.dumps(manifest, indent=2) + "\n").encode())
     return manifest

@@ -3,7 +3,7 @@ import json
 import pytest
 from omegaconf import OmegaConf
 
-from tracking_zoo import runs
+from tracking_zoo import atomic
 from tracking_zoo.runs import RunDir
 
 
@@ -20,7 +20,7 @@ def test_interrupted_summary_write_leaves_no_summary(tmp_path, monkeypatch):
     def crash(*args, **kwargs):
         raise KeyboardInterrupt
 
-    monkeypatch.setattr(runs.os, "fsync", crash)
+    monkeypatch.setattr(atomic.os, "fsync", crash)
     with pytest.raises(KeyboardInterrupt):
         run.write_summary({"splits": {}})
     assert not run.is_complete()

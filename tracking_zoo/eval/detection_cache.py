@@ -17,14 +17,13 @@ from __future__ import annotations
 
 import hashlib
 import json
-import os
-import tempfile
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from ..atomic import atomic_path, atomic_write_text
 from ..grasps import GraspGroup
 from ..interfaces import Detections
 from ..paths import data_root
@@ -102,7 +101,7 @@ class DetectionCache:
         self.folder.mkdir(parents=True, exist_ok=True)
         manifest = self.folder / "MANIFEST.json"
         if not manifest.is_file():
-            _atomic(manifest, lambda fh: fh.write(json.dumps(self._manifest, indent=2, default=str).encode()))
+            atomic_write_text(manifest, json.dumps(self._manifest, indent=2, default=str))
         arrays: dict[str, np.ndarray] = {
             "format_version": np.array(FORMAT_VERSION),
             "num_frames": np.array(len(detections)),
@@ -115,16 +114,6 @@ class DetectionCache:
             if d.global_feature is not None:
                 arrays[f"global_{j}"] = np.asarray(d.global_feature)
         path = self.path(sequence)
-        _atomic(path, lambda fh: np.savez(fh, **arrays))
+        with atomic_path(path, suffix=".npz") as tmp:
+            np.savez(tmp, **arrays)
         return path
-
-
-def _atomic(path: Path, write) -> None:
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "wb") as fh:
-            write(fh)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise

@@ -72,30 +72,14 @@ def summarize(experiment: str, cfg: DictConfig, rows: Sequence[Mapping[str, Any]
 
 def merge_recordings(run_path: Path, rows: Sequence[Mapping[str, Any]], out: Path) -> Path | None:
     """Merge the per-episode recordings into ``out``, each under ``/episode_NNN`` (temp + rename)."""
-    import os
+    from .recording import prefixed_chunks, write_chunks
 
-    import rerun as rr
-    from rerun.chunk import RrdReader
-
-    files = [(f"episode_{int(r['episode']):03d}", run_path / str(r["recording"])) for r in rows if r.get("recording")]
-    files = [(name, p) for name, p in files if p.is_file()]
+    files = {f"episode_{int(r['episode']):03d}": run_path / str(r["recording"]) for r in rows if r.get("recording")}
+    files = {name: p for name, p in files.items() if p.is_file()}
     if not files:
         return None
-    rec = rr.RecordingStream("tracking_zoo_executor", recording_id=f"executor-{run_path.name}")
-    tmp = out.with_name(f".{out.name}.tmp")
-    rec.save(str(tmp))
-    for name, path in files:
-        reader = RrdReader(str(path))
-        stores = reader.recordings()
-        if not stores:
-            continue
-        for chunk in reader.stream(store=stores[0]):
-            if not chunk.entity_path.startswith("/__"):
-                rec.send_chunks(chunk.with_entity_path(f"/{name}{chunk.entity_path}"))
-    rec.flush()
-    rec.disconnect()
-    os.replace(tmp, out)
-    return out
+    chunks = (chunk for _, _, chunk in prefixed_chunks(files))
+    return write_chunks(chunks, out, "tracking_zoo_executor", f"executor-{run_path.name}")
 
 
 def run_executor(cfg: DictConfig, run_dir: Any) -> dict:

@@ -12,11 +12,13 @@ Grasps are drawn as gripper outlines (line strips).
 
 from __future__ import annotations
 
+from collections.abc import Iterable, Iterator
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from ..atomic import atomic_path
 from ..conventions import FINGER_LENGTH
 from ..grasps import GraspGroup
 
@@ -97,21 +99,14 @@ def entity_paths(path: Path) -> list[str]:
     return sorted({c.entity_path for c in reader.stream(store=recs[0])})
 
 
-def compare(recordings: dict[str, Path], out: Path, application_id: str = "tracking_zoo_compare") -> Path:
-    """Merge runs' recordings into one, each under ``/<name>``, with a blueprint that shows
-    the first recorded sequence of every run side by side and the metrics below.
+def prefixed_chunks(recordings: dict[str, Path]) -> Iterator[tuple[str, str, Any]]:
+    """Chunks of the first recording in each ``.rrd``, re-prefixed under ``/<name>``.
 
-    ``recordings``: {variant name: recording.rrd}; missing files are skipped.
+    Yields (name, original entity path, re-prefixed chunk); recording
+    properties (``/__...``) and missing files are skipped.
     """
-    import os
-
-    import rerun as rr
-    import rerun.blueprint as rrb
     from rerun.chunk import RrdReader
 
-    views, origins = [], {}
-    rec = rr.RecordingStream(application_id, recording_id=f"{application_id}-{out.parent.name}")
-    chunks: list[Any] = []
     for name, path in recordings.items():
         if not Path(path).is_file():
             continue
@@ -120,21 +115,39 @@ def compare(recordings: dict[str, Path], out: Path, application_id: str = "track
         if not stores:
             continue
         for chunk in reader.stream(store=stores[0]):
-            ep = chunk.entity_path
-            if ep.startswith("/__"):
-                continue  # recording properties of the source run
-            chunks.append(chunk.with_entity_path(f"/{name}{ep}"))
-            if name not in origins and ep.endswith("/cloud"):
-                origins[name] = f"/{name}{ep[: -len('/cloud')]}"
-    for name, origin in origins.items():
-        views.append(rrb.Spatial3DView(origin=origin, name=name))
+            if not chunk.entity_path.startswith("/__"):
+                yield name, chunk.entity_path, chunk.with_entity_path(f"/{name}{chunk.entity_path}")
+
+
+def write_chunks(chunks: Iterable[Any], out: Path, application_id: str, recording_id: str, blueprint: Any = None) -> Path:
+    """Write chunks as one recording to ``out`` (temp + rename), with an optional default blueprint."""
+    import rerun as rr
+
+    rec = rr.RecordingStream(application_id, recording_id=recording_id)
+    with atomic_path(out, suffix=".rrd") as tmp:
+        rec.save(str(tmp), default_blueprint=blueprint)
+        for chunk in chunks:
+            rec.send_chunks(chunk)
+        rec.flush()
+        rec.disconnect()
+    return out
+
+
+def compare(recordings: dict[str, Path], out: Path, application_id: str = "tracking_zoo_compare") -> Path:
+    """Merge runs' recordings into one, each under ``/<name>``, with a blueprint that shows
+    the first recorded sequence of every run side by side and the metrics below.
+
+    ``recordings``: {variant name: recording.rrd}; missing files are skipped.
+    """
+    import rerun.blueprint as rrb
+
+    origins: dict[str, str] = {}
+    chunks: list[Any] = []
+    for name, ep, chunk in prefixed_chunks(recordings):
+        chunks.append(chunk)
+        if name not in origins and ep.endswith("/cloud"):
+            origins[name] = f"/{name}{ep[: -len('/cloud')]}"
+    views = [rrb.Spatial3DView(origin=origin, name=name) for name, origin in origins.items()]
     metrics = rrb.TimeSeriesView(origin="/", contents=[f"/{n}/metrics/**" for n in recordings], name="metrics")
     blueprint = rrb.Blueprint(rrb.Vertical(rrb.Horizontal(*views) if views else rrb.Spatial3DView(origin="/"), metrics))
-    tmp = out.with_name(f".{out.name}.tmp")
-    rec.save(str(tmp), default_blueprint=blueprint)
-    for chunk in chunks:
-        rec.send_chunks(chunk)
-    rec.flush()
-    rec.disconnect()
-    os.replace(tmp, out)
-    return out
+    return write_chunks(chunks, out, application_id, f"{application_id}-{out.parent.name}", blueprint)

@@ -15,14 +15,13 @@ Labels are cached under ``$TRACKING_ZOO_DATA/objects/annotations/<mesh-hash>-<se
 from __future__ import annotations
 
 import hashlib
-import os
-import tempfile
 import time
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
 import numpy as np
 
+from ..atomic import atomic_path
 from ..conventions import FRICTION_COEFFS, GRIPPER_HEIGHT, MAX_GRASP_WIDTH
 from ..grasps import GraspGroup
 from ..paths import data_root
@@ -265,12 +264,9 @@ def cache_path(obj: ObjectModel, settings: AnnotationSettings) -> Path:
 
 
 def _save(path: Path, ann: ObjectAnnotation) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
     coeffs = np.asarray(FRICTION_COEFFS, dtype=np.float32)
     score_idx = np.where(ann.scores > 0, np.searchsorted(coeffs, ann.scores - 1e-6), -1).astype(np.int8)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=path.stem, suffix=".tmp.npz")
-    os.close(fd)
-    try:
+    with atomic_path(path, suffix=".npz") as tmp:
         np.savez_compressed(
             tmp,
             points=ann.points, views=ann.views, angles=ann.angles, depths=ann.depths,
@@ -279,10 +275,6 @@ def _save(path: Path, ann: ObjectAnnotation) -> None:
             collision=np.packbits(ann.collision.reshape(-1)),
             seconds=np.float64(ann.seconds),
         )
-        os.replace(tmp, path)
-    finally:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
 
 
 def _load(path: Path) -> ObjectAnnotation | None:
