@@ -197,7 +197,7 @@ class Episode:
     # -- the episode -------------------------------------------------------------------------
     def run(self) -> EpisodeStats:
         """Run to an outcome; faults set ``stats.reason``."""
-        cfg, st = self.cfg, self.stats
+        st = self.stats
         try:
             self._run()
         except TrackingZooError as exc:
