@@ -1,4 +1,4 @@
-"""Atomic file writes: write beside the target under a temporary name, then rename.
+"""Safe file writes and checksums: write beside the target under a temporary name, then rename.
 
 A reader never sees a half-written file, and an interrupted write leaves
 nothing behind. Every writer of results, caches and checkpoints uses this.
@@ -43,3 +43,14 @@ def atomic_write_bytes(path: str | Path, data: bytes) -> None:
 def atomic_write_text(path: str | Path, text: str) -> None:
     """Write UTF-8 ``text`` to ``path`` atomically."""
     atomic_write_bytes(path, text.encode("utf-8"))
+
+
+def sha256_file(path: str | Path) -> str:
+    """Hex sha256 of a file's bytes (read in 1 MiB blocks)."""
+    import hashlib
+
+    h = hashlib.sha256()
+    with open(path, "rb") as fh:
+        for block in iter(lambda: fh.read(1 << 20), b""):
+            h.update(block)
+    return h.hexdigest()

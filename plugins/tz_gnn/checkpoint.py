@@ -12,34 +12,15 @@ from __future__ import annotations
 import hashlib
 import io
 import json
-import subprocess
 from pathlib import Path
 from typing import Any
 
-from tracking_zoo.atomic import atomic_write_bytes
+from tracking_zoo.atomic import atomic_write_bytes, sha256_file
 from tracking_zoo.errors import CheckpointError
 
 FORMAT = "tz-gnn-checkpoint"
 FORMAT_VERSION = 1
 MANIFEST = "manifest.json"
-
-
-def sha256_file(path: Path) -> str:
-    """Hex sha256 of a file."""
-    h = hashlib.sha256()
-    with open(path, "rb") as f:
-        for block in iter(lambda: f.read(1 << 20), b""):
-            h.update(block)
-    return h.hexdigest()
-
-
-def git_commit(root: Path) -> str:
-    """HEAD commit of the checkout holding ``root`` ('unknown' outside git)."""
-    try:
-        out = subprocess.run(["git", "-C", str(root), "rev-parse", "HEAD"], capture_output=True, text=True, timeout=10)
-        return out.stdout.strip() or "unknown"
-    except (OSError, subprocess.SubprocessError):
-        return "unknown"
 
 
 def save_checkpoint(path: Path, payload: dict[str, Any], manifest: dict[str, Any], manifest_path: Path | None = None) -> dict:

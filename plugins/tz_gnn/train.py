@@ -193,7 +193,9 @@ def train(config) -> Path:
     import torch
     from omegaconf import OmegaConf
 
-    from .checkpoint import git_commit, save_checkpoint
+    from tracking_zoo.runs import git_commit
+
+    from .checkpoint import save_checkpoint
     from .loss import contrastive_loss, transformation_loss
     from .model import GnnNet, count_parameters
     from .settings import TrackerConfig
@@ -274,7 +276,7 @@ def train(config) -> Path:
                 "config": {"model": asdict(mcfg), "train": asdict(tcfg)},
                 "data": {"source": "tz_gnn.synth (own generator; see its docstring)", "phases": phases,
                          "format_version": {"own": FORMAT_VERSION, "own_antipodal": FORMAT_VERSION_LIBRARY}[tcfg.data]},
-                "git_commit": git_commit(project_root()),
+                "git_commit": git_commit(),
                 "steps": step,
                 "wall_time_s": round(wall_before + time.time() - t0, 1),
                 "device": device,

@@ -10,29 +10,17 @@ file's sha256, which :func:`load` checks before unpickling anything.
 from __future__ import annotations
 
 import dataclasses
-import hashlib
 import json
-import os
-import subprocess
-import tempfile
 from pathlib import Path
 from typing import Any
 
+from tracking_zoo.atomic import atomic_path, atomic_write_text, sha256_file
 from tracking_zoo.errors import CheckpointError
 
 from . import ARCHITECTURE_KEYS, NetConfig
 
 FORMAT = "tz-graspnet-checkpoint"
 VERSION = 1
-
-
-def sha256_of(path: Path) -> str:
-    """Hex sha256 of a file."""
-    h = hashlib.sha256()
-    with open(path, "rb") as f:
-        for block in iter(lambda: f.read(1 << 20), b""):
-            h.update(block)
-    return h.hexdigest()
 
 
 def manifest_path(ckpt: Path) -> Path:
@@ -45,27 +33,6 @@ def manifest_path(ckpt: Path) -> Path:
         except (OSError, ValueError):
             pass
     return ckpt.with_suffix(".json")
-
-
-def git_commit(root: Path) -> str:
-    """The checkout's HEAD commit, or "unknown"."""
-    try:
-        return subprocess.run(["git", "-C", str(root), "rev-parse", "HEAD"], capture_output=True, text=True,
-                              check=True, timeout=10).stdout.strip()
-    except (OSError, subprocess.SubprocessError):
-        return "unknown"
-
-
-def _atomic_write(path: Path, write) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    os.close(fd)
-    try:
-        write(Path(tmp))
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
 
 
 def save(path: Path, state_dict: dict, net: NetConfig, manifest: dict[str, Any], shared_manifest: bool = False,
@@ -81,12 +48,13 @@ def save(path: Path, state_dict: dict, net: NetConfig, manifest: dict[str, Any],
     path = Path(path)
     blob = {"format": FORMAT, "version": VERSION, "net": dataclasses.asdict(net), "state_dict": state_dict}
     blob.update(extra or {})
-    _atomic_write(path, lambda tmp: torch.save(blob, tmp))
+    with atomic_path(path) as tmp:
+        torch.save(blob, tmp)
     info = dict(manifest)
-    info.update(file=path.name, sha256=sha256_of(path), bytes=path.stat().st_size, format=FORMAT, version=VERSION,
+    info.update(file=path.name, sha256=sha256_file(path), bytes=path.stat().st_size, format=FORMAT, version=VERSION,
                 net=dataclasses.asdict(net))
     mpath = path.parent / "manifest.json" if shared_manifest else path.with_suffix(".json")
-    _atomic_write(mpath, lambda tmp: tmp.write_text(json.dumps(info, indent=2) + "\n"))
+    atomic_write_text(mpath, json.dumps(info, indent=2) + "\n")
     return mpath
 
 
@@ -110,7 +78,7 @@ def load(path: Path, expected: NetConfig | None = None) -> tuple[dict, NetConfig
     except (OSError, ValueError) as exc:
         raise CheckpointError(f"manifest {mpath} of checkpoint {path} is unreadable: {exc}") from None
     want = manifest.get("sha256")
-    got = sha256_of(path)
+    got = sha256_file(path)
     if want != got:
         size = path.stat().st_size
         hint = f" (file has {size} bytes, manifest says {manifest.get('bytes')}: truncated?)" if size != manifest.get("bytes") else ""

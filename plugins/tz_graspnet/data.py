@@ -25,14 +25,13 @@ labels at 0 with this lattice's ~7 points per 1 cm ball.)
 from __future__ import annotations
 
 import json
-import os
-import tempfile
 import time
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
+from tracking_zoo.atomic import atomic_path
 from tracking_zoo.conventions import FINGER_LENGTH, FINGER_WIDTH, FRICTION_COEFFS, GRIPPER_HEIGHT
 from tracking_zoo.errors import DataError
 from tracking_zoo.paths import data_root
@@ -99,16 +98,8 @@ def object_table(ann) -> ObjectTable:
 
 
 def _save_npz(path: Path, **arrays) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, suffix=".npz.tmp")
-    os.close(fd)
-    try:
-        with open(tmp, "wb") as f:
-            np.savez_compressed(f, **arrays)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    with atomic_path(path, suffix=".npz") as tmp:
+        np.savez_compressed(tmp, **arrays)
 
 
 def _mu_codes(mu: np.ndarray) -> np.ndarray:

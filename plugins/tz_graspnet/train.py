@@ -23,8 +23,9 @@ from omegaconf import DictConfig, OmegaConf
 from tracking_zoo.config import validate_train_block
 from tracking_zoo.paths import project_root
 from tracking_zoo.progress import status
+from tracking_zoo.runs import git_commit
 
-from . import Config, NetConfig, TrainConfig
+from . import Config, TrainConfig
 from . import checkpoint as ckpt_io
 from .data import DATA_FORMAT_VERSION, TrainingSet, build_training_set, data_folder, describe
 from .detector import GraspNetRuntime
@@ -150,7 +151,7 @@ def train(config: DictConfig) -> Path:
     def manifest(extra: dict) -> dict:
         return {
             "plugin": "graspnet", "training_config": train_cfg_dict, "data_format_version": DATA_FORMAT_VERSION,
-            "data": describe(folder), "git_commit": ckpt_io.git_commit(project_root()), "device": str(device),
+            "data": describe(folder), "git_commit": git_commit(), "device": str(device),
             "steps": state["step"], "wall_time_s": round(state["elapsed_s"], 1),
             "final_losses": state["history"][-1] if state["history"] else {}, **extra,
         }

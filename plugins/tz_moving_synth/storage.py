@@ -16,6 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
+from tracking_zoo.atomic import sha256_file
 from tracking_zoo.errors import DataError
 from tracking_zoo.frames import Frame, FrameTruth, ObjectInfo, SequenceTruth, Symmetry
 from tracking_zoo.geometry import invert_pose
@@ -56,15 +57,6 @@ def write_npz(path: Path, arrays: dict[str, np.ndarray]) -> str:
     data = buf.getvalue()
     path.write_bytes(data)
     return hashlib.sha256(data).hexdigest()
-
-
-def sha256_file(path: Path) -> str:
-    """Hex sha256 of a file."""
-    h = hashlib.sha256()
-    with open(path, "rb") as fh:
-        for block in iter(lambda: fh.read(1 << 20), b""):
-            h.update(block)
-    return h.hexdigest()
 
 
 def read_npz(path: Path, keys: dict[str, type], sha256: str | None = None) -> dict[str, np.ndarray]:

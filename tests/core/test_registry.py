@@ -1,4 +1,3 @@
-from dataclasses import dataclass
 from importlib import metadata
 
 import pytest

@@ -8,6 +8,7 @@ from pathlib import Path
 import pytest
 import torch
 
+from tracking_zoo.atomic import sha256_file
 from tracking_zoo.errors import CheckpointError
 from tz_graspnet import NetConfig
 from tz_graspnet import checkpoint as ck
@@ -28,7 +29,7 @@ def _saved(tmp_path: Path) -> tuple[Path, GraspNet]:
 def test_round_trip_and_manifest(tmp_path: Path) -> None:
     path, net = _saved(tmp_path)
     manifest = json.loads((tmp_path / "manifest.json").read_text())
-    assert manifest["file"] == "g.pt" and manifest["sha256"] == ck.sha256_of(path) and manifest["steps"] == 3
+    assert manifest["file"] == "g.pt" and manifest["sha256"] == sha256_file(path) and manifest["steps"] == 3
     blob, cfg, m = ck.load(path, expected=_tiny())
     assert cfg == _tiny() and m["val"]["ap"] == 0.1
     other = GraspNet(cfg)
