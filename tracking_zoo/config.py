@@ -127,6 +127,7 @@ def apply_overrides(cfg: DictConfig, overrides: list[str], origins: dict[str, st
             current = OmegaConf.select(cfg, key)
             if current != value:
                 cfg[parts[0]] = _plugin_defaults(parts[0], value, origins)
+            origins[key] = COMMAND_LINE
             continue
         try:
             parsed = OmegaConf.from_dotlist([f"{key}={value}"])

@@ -64,8 +64,9 @@ def test_bad_value_type(experiment):
 
 
 def test_unknown_plugin_name_is_a_config_error(experiment):
-    with pytest.raises(ConfigError, match="Did you mean 'fake_hold'"):
+    with pytest.raises(ConfigError, match="Did you mean 'fake_hold'") as info:
         compose(experiment, ["tracker.name=fake_hld"])
+    assert "from the command line" in str(info.value)
 
 
 def test_changing_name_restarts_the_block(tmp_path, fake_plugins, register_plugin):
