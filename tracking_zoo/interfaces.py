@@ -2,7 +2,7 @@
 
 Every plugin class has a class attribute ``name`` (its registry name), a nested
 dataclass ``Config`` (its schema and defaults, validated before anything heavy
-starts) and ``__init__(self, cfg: Config)``. Heavy imports (torch, open3d,
+starts) and ``__init__(self, cfg: Config | None = None)`` (None: the defaults). Heavy imports (torch, open3d,
 sapien) belong inside methods or ``__init__``, never at module level, so that
 ``tz plugins`` stays fast.
 """
@@ -40,8 +40,9 @@ class Plugin(ABC):
     name: ClassVar[str]
     Config: ClassVar[type]
 
-    def __init__(self, cfg: Any) -> None:
-        self.cfg = cfg
+    def __init__(self, cfg: Any = None) -> None:
+        """Keep ``cfg`` (an instance of ``Config``); None means the defaults, ``Config()``."""
+        self.cfg = self.Config() if cfg is None else cfg
 
 
 class Detector(Plugin):

@@ -56,9 +56,6 @@ class GraspNet1BDataset(tz.Dataset):
     name = "graspnet1b"
     Config = Config
 
-    def __init__(self, cfg: Config | None = None) -> None:
-        super().__init__(cfg if cfg is not None else Config())
-
     def splits(self) -> list[str]:
         """Configured split names."""
         return list(self.cfg.splits)

@@ -96,9 +96,6 @@ class MovingSynthDataset(tz.Dataset):
     name = "moving_synth"
     Config = Config
 
-    def __init__(self, cfg: Config | None = None) -> None:
-        super().__init__(cfg if cfg is not None else Config())
-
     def splits(self) -> list[str]:
         """Names of the configured splits."""
         return list(self.cfg.splits)
