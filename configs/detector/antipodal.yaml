@@ -10,4 +10,5 @@ detector:
   depth: 0.02             # finger depth beyond the grasp centre (m)
   tilts_deg: [0.0, -30.0, 30.0]  # approach tilts about the closing axis (0 = from the camera's side)
   table_min_share: 0.2    # the dominant plane is the table when it holds this share of points
+  side_normals: true      # also pair round sections by their side-on normals (partial views)
   seed: 0

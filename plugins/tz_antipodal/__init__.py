@@ -52,6 +52,9 @@ class AntipodalDetector(tz.Detector):
         tilts_deg: list[float] = field(default_factory=lambda: [0.0, -30.0, 30.0])
         #: drop the dominant plane (the table) from the seeds when it holds this share of points
         table_min_share: float = 0.2
+        #: also test pairs with their normals turned side-on (line-of-sight part removed), which
+        #: finds round sections whose widest part the camera does not see
+        side_normals: bool = True
         #: random seed for seed sampling (frames are processed deterministically)
         seed: int = 0
 

@@ -22,6 +22,8 @@ FULL_SUPPORT = 10
 BATCH = 1024
 #: Relative tolerance of the round-section test (equal contact distances to a common centre).
 ROUND_TOL = 0.2
+#: Smallest sideways share of a normal (sine of its angle to the line of sight) for the side-on test.
+MIN_SIDE = 0.3
 
 
 def check_config(cfg) -> None:
@@ -79,7 +81,7 @@ def _cloud_with_normals(pts: np.ndarray, cfg) -> tuple[np.ndarray, np.ndarray]:
     return np.asarray(pcd.points), np.asarray(pcd.normals)
 
 
-def _pairs(P: np.ndarray, N: np.ndarray, seeds: np.ndarray, cfg, partners: int = 4):
+def _pairs(P: np.ndarray, N: np.ndarray, seeds: np.ndarray, cfg, partners: int = 4, side_normals: bool = False):
     """Antipodal pairs (seed idx, partner idx, mu): every seed against every point, keeping each
     seed's ``partners`` best partners with mu <= max_mu and a contact distance that fits the gripper.
 
@@ -91,6 +93,16 @@ def _pairs(P: np.ndarray, N: np.ndarray, seeds: np.ndarray, cfg, partners: int =
     P32, N32 = P.astype(np.float32), N.astype(np.float32)
     sq = np.einsum("ij,ij->i", P32, P32)
     np_ = np.einsum("ij,ij->i", N32, P32)  # n_j . p_j
+    Q = None
+    if side_normals:
+        # A partial view sees the upper part of a round section, whose normals lean towards the
+        # camera; the unseen contacts at its widest part face sideways. Their side-on normals:
+        # the seen normals without their component along the line of sight (camera at the origin).
+        v = P32 / np.maximum(np.linalg.norm(P32, axis=1, keepdims=True), 1e-9)
+        Q = N32 - np.einsum("ij,ij->i", N32, v)[:, None] * v
+        qn = np.linalg.norm(Q, axis=1)
+        Q32 = (Q / np.maximum(qn, 1e-9)[:, None]).astype(np.float32)
+        qp = np.einsum("ij,ij->i", Q32, P32)
     lo2, hi2 = (2 * cfg.voxel_size) ** 2, (MAX_GRASP_WIDTH - WIDTH_MARGIN) ** 2
     for s in range(0, len(seeds), 512):
         sd = seeds[s : s + 512]
@@ -100,6 +112,12 @@ def _pairs(P: np.ndarray, N: np.ndarray, seeds: np.ndarray, cfg, partners: int =
         a2 = np_[None, :] - P32[sd] @ N32.T
         dist = np.sqrt(np.maximum(d2, 1e-12))
         cmin = np.minimum(-a1, a2) / dist  # cos of the larger angle to the joining line
+        if Q is not None:
+            # The same test with the normals' components along the line of sight removed.
+            b1 = Q32[sd] @ P32.T - qp[sd][:, None]
+            b2 = qp[None, :] - P32[sd] @ Q32.T
+            seen = (qn[sd][:, None] >= MIN_SIDE) & (qn[None, :] >= MIN_SIDE)
+            cmin = np.where(seen, np.maximum(cmin, np.minimum(-b1, b2) / dist), cmin)
         ok = (cmin >= cos_max) & (d2 > lo2) & (d2 <= hi2)
         cmin = np.where(ok, cmin, -1.0)
         k = min(partners, cmin.shape[1])
@@ -171,6 +189,17 @@ def _grasp_frames(P: np.ndarray, s_idx, j_idx, tilts_deg, depth: float, N: np.nd
     return np.concatenate(Rs), np.concatenate(ts), np.concatenate(ws), np.concatenate(pair)
 
 
+def _rank_within(groups: np.ndarray, values: np.ndarray) -> np.ndarray:
+    """(G,) rank of each value inside its group (0 = smallest), for group labels (G,) and values (G,)."""
+    order = np.lexsort((values, groups))
+    g = groups[order]
+    start = np.r_[0, np.nonzero(g[1:] != g[:-1])[0] + 1]
+    first = np.repeat(start, np.diff(np.r_[start, len(g)]))
+    rank = np.empty(len(g), np.int64)
+    rank[order] = np.arange(len(g)) - first
+    return rank
+
+
 def _body_and_support(P: np.ndarray, R: np.ndarray, t: np.ndarray, w: np.ndarray, depth: float):
     """(G,) bool collision with points P (n, 3) and (G,) int support counts, dense per batch."""
     G = len(t)
@@ -221,13 +250,16 @@ def _detect(pts: np.ndarray, cfg) -> GraspGroup:
 
 def _search(P: np.ndarray, N: np.ndarray, plane, seeds: np.ndarray, partners: int, cfg) -> GraspGroup:
     """Pairs -> grasps -> collision filter (best pairs first, until M are kept) -> the best M by score."""
-    s_idx, j_idx, mu = _pairs(P, N, seeds, cfg, partners)
+    s_idx, j_idx, mu = _pairs(P, N, seeds, cfg, partners, bool(cfg.side_normals))
     if s_idx.size == 0:
         return GraspGroup.empty()
     R, t, w, pair = _grasp_frames(P, s_idx, j_idx, cfg.tilts_deg, cfg.depth, N)
     if len(t) == 0:
         return GraspGroup.empty()
-    order = np.argsort(mu[pair], kind="stable")  # best pairs first; check only as many as needed
+    # Spread over the surface: every seed's best candidate comes before any seed's second best
+    # (ranked by mu inside each rank), so a few very antipodal regions cannot fill all M slots.
+    rank = _rank_within(s_idx[pair], mu[pair])
+    order = np.lexsort((mu[pair], rank))  # check only as many as needed, in this order
     R, t, w, pair = R[order], t[order], w[order], pair[order]
     kept: list[np.ndarray] = []
     supports: list[np.ndarray] = []

@@ -74,3 +74,25 @@ def test_no_valid_grasps_gives_an_empty_group():
 def test_bad_config_is_a_config_error():
     with pytest.raises(ConfigError, match="num_grasps"):
         _det(num_grasps=0)
+
+
+def test_side_on_normals_find_a_lying_capsule_seen_from_above():
+    """The camera sees only the top of a lying capsule, whose normals lean towards it; the
+    side-on test still pairs the two flanks and closes across the capsule's axis."""
+    from tracking_zoo.geometry import invert_pose, make_pose
+    from tracking_zoo.objects.library import make_procedural
+    from tracking_zoo.objects.render import look_at, render_cloud
+
+    from objects.scenes import SIZE
+
+    capsule = make_procedural("capsule", {"r": 0.02, "length": 0.08}, "cap_s", texture_seed=3)  # axis along x
+    lying = make_pose(np.eye(3), [0.0, 0.0, 0.02])
+    cam = look_at(np.array([0.0, -0.05, 0.45]), np.array([0.0, 0.0, 0.0]))
+    pts, _, _ = render_cloud([capsule], [lying], cam, K, size=SIZE, num_points=6000)
+    plain = _det(num_grasps=100000, side_normals=False).detect_points(pts)
+    side = _det(num_grasps=100000, side_normals=True).detect_points(pts)
+    assert len(side) > 2 * len(plain)
+    axis_cam = (invert_pose(cam) @ lying)[:3, :3] @ np.array([1.0, 0.0, 0.0])
+    closing = side.rotation_matrices[:, :, 1]
+    assert np.median(np.abs(closing @ axis_cam)) < 0.3  # closing across the axis, not along it
+    assert np.all(side.widths <= 0.1)
