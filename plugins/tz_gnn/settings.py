@@ -64,6 +64,10 @@ class TrainConfig:
     out: str = "checkpoints/gnn/gnn.pt"  # where the checkpoint goes (repo-relative or absolute)
     work_dir: str = "runs/train_gnn"  # periodic checkpoints, log, rerun recording
     data: str = "own"  # "own" (primitives) | "own_antipodal" (library train set + antipodal detector); tz_gnn/synth.py
+    #                    | "moving_synth" (its training stream + antipodal detector; tz_gnn/stream_windows.py)
+    # moving_synth: scale of the stream's augmentation (1 = the paper's ranges). 0 by default: fresh
+    # sequences already vary, and augmenting forces a detection per window (3x the data cost on a CPU)
+    augment: float = 0.0
     steps: int = 20000
     max_hours: float = 3.0  # stop (and save) after this wall time
     lr: float = 1e-3

@@ -29,8 +29,33 @@ from tracking_zoo.paths import project_root
 from .settings import ModelConfig, TrainConfig
 
 #: train.data values: the plugin's generator with primitives + its own sampler, or with the
-#: object library's train set + the antipodal detector (see tz_gnn.synth.WindowGenerator)
-DATA_SOURCES = ("own", "own_antipodal")
+#: object library's train set + the antipodal detector (see tz_gnn.synth.WindowGenerator), or
+#: the moving_synth training stream + the antipodal detector (tz_gnn.stream_windows)
+DATA_SOURCES = ("own", "own_antipodal", "moving_synth")
+DATA_DESCRIPTIONS = {
+    "own": "tz_gnn.synth (own generator: primitives, own sampler)",
+    "own_antipodal": "tz_gnn.synth (own generator: library train set, antipodal detector)",
+    "moving_synth": "tz_moving_synth.stream (train objects) + antipodal detector, via tz_gnn.stream_windows",
+}
+
+
+def window_source(tcfg: TrainConfig, mcfg: ModelConfig, seed: int):
+    """An object with ``window(rng) -> list[SynthFrame]`` for ``train.data``."""
+    if tcfg.data == "moving_synth":
+        from .stream_windows import StreamWindows
+
+        return StreamWindows(mcfg.window, tcfg.grasps_per_frame, seed=seed, augment=tcfg.augment)
+    from .synth import WindowGenerator
+
+    return WindowGenerator(mcfg.window, tcfg.grasps_per_frame, library=tcfg.data == "own_antipodal")
+
+
+def data_format_version(data: str) -> str:
+    """The format version of a ``train.data`` source (recorded in the manifest)."""
+    from .stream_windows import FORMAT_VERSION as STREAM
+    from .synth import FORMAT_VERSION, FORMAT_VERSION_LIBRARY
+
+    return {"own": FORMAT_VERSION, "own_antipodal": FORMAT_VERSION_LIBRARY, "moving_synth": STREAM}[data]
 
 
 def resolve(path: str) -> Path:
@@ -199,7 +224,6 @@ def train(config) -> Path:
     from .loss import contrastive_loss, transformation_loss
     from .model import GnnNet, count_parameters
     from .settings import TrackerConfig
-    from .synth import FORMAT_VERSION, FORMAT_VERSION_LIBRARY, WindowGenerator
 
     try:
         from tracking_zoo.config import validate_train_block
@@ -246,12 +270,13 @@ def train(config) -> Path:
     if not phases or phases[-1]["data"] != tcfg.data:
         phases.append({"data": tcfg.data, "from_step": step})
     net.to(device)
-    gen = WindowGenerator(mcfg.window, tcfg.grasps_per_frame, library=tcfg.data == "own_antipodal")
+    gen = window_source(tcfg, mcfg, tcfg.seed)
+    vgen = window_source(tcfg, mcfg, tcfg.seed + 1_000_003)  # another stream of scenes
     vrng = np.random.default_rng(tcfg.seed + 1_000_003)
     val = []
     while len(val) < tcfg.val_windows:
         try:
-            val.append(make_batch(gen.window(vrng), mcfg, tcfg, vrng))
+            val.append(make_batch(vgen.window(vrng), mcfg, tcfg, vrng))
         except RuntimeError:  # a scene where nothing graspable is visible
             continue
     log = open(work / "train.log", "a")
@@ -274,8 +299,8 @@ def train(config) -> Path:
             recent = history[-50:]
             manifest = {
                 "config": {"model": asdict(mcfg), "train": asdict(tcfg)},
-                "data": {"source": "tz_gnn.synth (own generator; see its docstring)", "phases": phases,
-                         "format_version": {"own": FORMAT_VERSION, "own_antipodal": FORMAT_VERSION_LIBRARY}[tcfg.data]},
+                "data": {"source": DATA_DESCRIPTIONS[tcfg.data], "phases": phases,
+                         "format_version": data_format_version(tcfg.data)},
                 "git_commit": git_commit(),
                 "steps": step,
                 "wall_time_s": round(wall_before + time.time() - t0, 1),
