@@ -5,14 +5,18 @@ Pipeline per frame (heavy code in :mod:`tz_antipodal.detector`, imported on firs
 1. find the dominant plane as the table (RANSAC) and keep the points above it; voxel-downsample
    them and estimate normals (open3d), oriented towards the camera;
 2. pair seeds with every observed point whose normal faces the other way along the line joining
-   them: antipodal pairs within the gripper width, mu <= max_mu, the most antipodal partners per seed;
+   them: antipodal pairs within the gripper width, mu <= max_mu, the most antipodal partners per seed.
+   With ``side_normals`` the test is also made with the normals' line-of-sight parts removed: a
+   camera above a lying cylinder sees only its top, whose normals lean towards the camera and fail
+   the plain test, while the unseen contacts at its widest section face sideways;
 3. close along the bisector of the pair's two inward normals (a partial view's normals lean towards
    the camera on both sides alike; the bisector cancels that); on a round section (both contacts
    about equally far from where the two normal lines meet) move the closing line to that centre and
    open to its diameter, since the seen contacts lie in front of the widest section; approach from
    the camera's side and at a few tilts about the closing axis;
 4. reject grasps whose gripper body (fingers, base, approach column) contains observed points or
-   crosses the table plane;
+   crosses the table plane, checking every seed's best candidate before any seed's second (so
+   that a few very antipodal regions cannot take all M places);
 5. score = (1.1 - mu of the pair, graspnet's label convention) x a support factor (observed points
    between the fingers, saturating at 10); return the best M.
 """
