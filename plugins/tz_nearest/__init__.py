@@ -41,7 +41,7 @@ class NearestTracker(tz.Tracker):
     class Config:
         #: declare a target lost when its nearest detection costs more than this
         #: (cost = dt / 3 cm + dR / 30 deg; 2.0 = both at the "same grasp" limit).
-        max_cost: float = 1.5
+        max_cost: float = 1.0
 
     def reset(self, frame: tz.Frame, detections: tz.Detections, targets: tz.GraspGroup) -> None:
         """Remember the targets as the previous outputs."""
