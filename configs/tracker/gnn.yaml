@@ -17,6 +17,8 @@ tracker:
   camera_compensation: true           # work in the reference camera's frame (Frame.camera_pose; helps a moving camera)
   match_to: reference                  # reference | previous (match to each target's pick in the previous frame)
   max_jump: 0.0                        # m; > 0: gate around the last tracked position (an addition; 0 = off)
+  pick: argmax                         # argmax | nearest: of the detections within pick_margin of the best score, the one nearest the last output (an addition)
+  pick_margin: 0.1
   num_threads: 1                       # torch threads (process-wide); 0 = torch's default
   model:
     part_dim: 64

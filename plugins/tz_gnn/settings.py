@@ -50,6 +50,10 @@ class TrackerConfig:
     memory_size: int = 16  # bounded memory pool per target
     camera_compensation: bool = True  # work in the reference camera's frame (uses Frame.camera_pose)
     match_to: str = "reference"  # "reference" (official pre-processing) | "previous" (paper 4.2: the previous frame's pick)
+    # "argmax": the best-scoring detection | "nearest": among the detections scoring within
+    # pick_margin of the best, the one nearest the target's last output (not in the paper)
+    pick: str = "argmax"
+    pick_margin: float = 0.1
     max_jump: float = 0.0  # m; > 0 gates candidates around the last tracked position (not in the paper; 0 = off)
     # torch threads (0 = torch's default). 1 by default: on a shared 2-core machine two intra-op
     # threads contend badly (measured 7x slower under load); this sets torch's process-wide value.
@@ -68,6 +72,7 @@ class TrainConfig:
     # moving_synth: scale of the stream's augmentation (1 = the paper's ranges). 0 by default: fresh
     # sequences already vary, and augmenting forces a detection per window (3x the data cost on a CPU)
     augment: float = 0.0
+    stream_frames: int = 40  # moving_synth: frames per generated sequence (the benchmark's length); gaps reach it
     steps: int = 20000
     max_hours: float = 3.0  # stop (and save) after this wall time
     lr: float = 1e-3

@@ -1,7 +1,7 @@
 """Training windows from the ``moving_synth`` training stream, with the ``antipodal`` detector's grasps.
 
-``train.data=moving_synth``: every window is L consecutive frames (10 fps) of a
-sequence generated on the fly from the object library's ``train`` set (never a
+``train.data=moving_synth``: every window is a reference frame and L-1 later
+frames (at random gaps) of a sequence generated on the fly from the object library's ``train`` set (never a
 benchmark object) by :mod:`tz_moving_synth.stream`, optionally with its
 augmentation (``train.augment``), and the detector's grasps on each observed
 cloud: the data the tracker meets at test time. A grasp's object is the one
@@ -16,7 +16,7 @@ import numpy as np
 
 from .synth import SynthFrame
 
-FORMAT_VERSION = "gnn-moving-synth-1"
+FORMAT_VERSION = "gnn-moving-synth-2"  # 2: a reference frame + later frames at random gaps
 
 
 class StreamWindows:
@@ -24,7 +24,7 @@ class StreamWindows:
 
     seed: which stream of sequences (val windows use another seed than training);
     augment: scale of the stream's augmentation (1 = the paper's ranges, 0 = none); frames: length
-    of each generated sequence (windows are cut from it).
+    of each generated sequence (windows are drawn from it, so gaps reach frames - 1).
     """
 
     def __init__(self, length: int = 4, grasps: int = 256, detector_grasps: int = 1024, seed: int = 0,
@@ -50,8 +50,10 @@ class StreamWindows:
     def _cut(self, index: int, rng: np.random.Generator) -> list[list[SynthFrame]]:
         """All windows of one generated sequence, in a random order.
 
-        Without augmentation each frame is detected once and the windows start at every frame
-        (they overlap); with it, every window is augmented on its own and detected again.
+        Without augmentation each frame is detected once and frames/2 windows are drawn, each a
+        reference frame and L-1 later frames at random gaps (up to the whole sequence: the gaps the
+        tracker meets between a reference and the current frame); with it, consecutive windows are
+        augmented one by one and detected again.
         """
         import dataclasses
 
@@ -68,7 +70,11 @@ class StreamWindows:
                        for start in range(0, s.frames - L + 1, max(1, L - 1))]
         else:
             whole = self._frames(make_window(arrays, 0, dataclasses.replace(s, window=s.frames), rng), arrays, rng)
-            windows = [whole[start:start + L] for start in range(0, s.frames - L + 1)]
+            windows = []
+            for _ in range(max(1, s.frames // 2)):  # a reference frame and L-1 later frames at random gaps
+                start = int(rng.integers(0, s.frames - L + 1))
+                later = np.sort(rng.choice(np.arange(start + 1, s.frames), L - 1, replace=False))
+                windows.append([whole[start]] + [whole[i] for i in later])
         return [windows[i] for i in rng.permutation(len(windows))]
 
     def _frames(self, w: dict, arrays: dict, rng: np.random.Generator) -> list[SynthFrame]:

@@ -73,6 +73,8 @@ class GnnRuntime:
         self.cfg = cfg
         if cfg.match_to not in ("reference", "previous"):
             raise ConfigError(f"tracker.match_to={cfg.match_to!r}: choose 'reference' or 'previous'")
+        if cfg.pick not in ("argmax", "nearest"):
+            raise ConfigError(f"tracker.pick={cfg.pick!r}: choose 'argmax' or 'nearest'")
         if cfg.num_threads:
             torch.set_num_threads(cfg.num_threads)
         if cfg.device == "auto":
@@ -163,6 +165,7 @@ class GnnRuntime:
             self.ids = targets.track_ids.copy()
             self.pools = [_Pool(self.cfg.memory_size) for _ in range(len(targets))]
             self.last_t = list(targets.translations)
+            self.last_R = list(targets.rotation_matrices)
             if len(targets) == 0:
                 self.ref = None
                 return
@@ -219,17 +222,25 @@ class GnnRuntime:
             best = S[np.arange(K), idx]
             self.last_best = best  # (K,) best score per target (diagnostics, threshold choice on val)
             found = np.nonzero((best >= self.threshold) & np.isfinite(best))[0]
+            last_R, last_t = self.last_R, self.last_t
             self.last_t = [None] * K
             if len(found) == 0:
                 return GraspGroup.empty()
             picked = det[idx[found]]
             R = picked.rotation_matrices.copy()
             t = picked.translations.copy()
+            if self.cfg.pick == "nearest":
+                sel = self._nearest_picks(S[found], found, det, idx[found], last_R, last_t)
+                idx[found] = sel
+                picked = det[sel]
+                R, t = picked.rotation_matrices.copy(), picked.translations.copy()
             if self.cfg.refine:
                 pick_seeds = None if ds is None else ds[:, torch.as_tensor(idx[found], device=self.device)]
                 R, t = self._refine(frame, scene, crop, found, fd[0, idx[found]], R, t, pick_seeds, dg)
+            self.last_R = [None] * K
             for j, k in enumerate(found):
                 self.last_t[k] = t[j]
+                self.last_R[k] = R[j]
             if self.cfg.match_to == "previous":
                 self.prev_feats = [None] * K
                 for j, k in enumerate(found):
@@ -237,6 +248,23 @@ class GnnRuntime:
                 self.prev_context = fd[:, : self.cfg.context_grasps]
             out = picked.with_poses(_poses(R, t)).with_columns(scores=best[found], object_ids=-1, track_ids=self.ids[found])
             return out if T is None else out.transform(np.linalg.inv(T))
+
+    def _nearest_picks(self, S: np.ndarray, found: np.ndarray, det: GraspGroup, best: np.ndarray,
+                       last_R: list, last_t: list) -> np.ndarray:
+        """Per row of S (F, M): among the detections scoring within ``pick_margin`` of the row's best,
+        the one nearest (dt / 3 cm + dR / 30 deg) to the target's last output; the best where the
+        target has no last output (lost, or the first frame after the reference: its reference pose)."""
+        from tracking_zoo.geometry import pairwise_grasp_distance
+        from tracking_zoo.conventions import SAME_GRASP_ANGLE, SAME_GRASP_DIST
+
+        out = best.copy()
+        for f, k in enumerate(found):
+            if last_R[k] is None or last_t[k] is None:
+                continue
+            cand = np.nonzero(S[f] >= S[f, best[f]] - self.cfg.pick_margin)[0]
+            dt, dR = pairwise_grasp_distance(last_t[k][None], last_R[k][None], det.translations[cand], det.rotation_matrices[cand])
+            out[f] = cand[int(np.argmin(dt[0] / SAME_GRASP_DIST + dR[0] / SAME_GRASP_ANGLE))]
+        return out
 
     def _query(self):
         """The side the detections are matched against: (1, K + C, D).

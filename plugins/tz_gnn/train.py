@@ -44,7 +44,7 @@ def window_source(tcfg: TrainConfig, mcfg: ModelConfig, seed: int):
     if tcfg.data == "moving_synth":
         from .stream_windows import StreamWindows
 
-        return StreamWindows(mcfg.window, tcfg.grasps_per_frame, seed=seed, augment=tcfg.augment)
+        return StreamWindows(mcfg.window, tcfg.grasps_per_frame, seed=seed, augment=tcfg.augment, frames=tcfg.stream_frames)
     from .synth import WindowGenerator
 
     return WindowGenerator(mcfg.window, tcfg.grasps_per_frame, library=tcfg.data == "own_antipodal")

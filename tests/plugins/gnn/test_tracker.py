@@ -125,3 +125,26 @@ def test_a_moved_camera_is_brought_back_to_the_reference_camera(tmp_path, tiny, 
     assert np.allclose(back.translations, dets[1].grasps.translations, atol=1e-9)
     out = trk.update(moved, type(dets[1])(dets[1].grasps.transform(Dinv)))
     assert len(out) == 5  # outputs come back in the moved camera's frame, as valid grasps
+
+
+def test_pick_nearest_takes_the_closest_of_the_well_scoring_detections(tmp_path, tiny, window):
+    from tracking_zoo.geometry import pairwise_grasp_distance
+
+    frames, dets = as_frames(window)
+    plain_kw = dict(refine=False, drop_from_below=False, camera_compensation=False)  # every detection, as given
+    wide = _tiny_tracker(tmp_path, tiny, pick="nearest", pick_margin=1e9, **plain_kw)  # every detection qualifies
+    targets = _targets(dets[0])
+    wide.reset(frames[0], dets[0], targets)
+    out = wide.update(frames[1], dets[1])
+    g = dets[1].grasps
+    dt, dR = pairwise_grasp_distance(targets.translations, targets.rotation_matrices, g.translations, g.rotation_matrices)
+    nearest = g[(dt / 0.03 + dR / np.deg2rad(30)).argmin(1)]
+    assert np.allclose(out.translations, nearest.translations)  # with an open margin: the nearest-neighbour pick
+    same_weights = dict(checkpoint=str(tmp_path / "gnn.pt"), model=tiny, num_threads=1, **plain_kw)
+    narrow = GnnTracker(TrackerConfig(pick="nearest", pick_margin=0.0, **same_weights))
+    plain = GnnTracker(TrackerConfig(**same_weights))
+    for trk in (narrow, plain):
+        trk.reset(frames[0], dets[0], targets)
+    assert np.allclose(narrow.update(frames[1], dets[1]).translations, plain.update(frames[1], dets[1]).translations)
+    with pytest.raises(Exception, match="pick"):
+        _tiny_tracker(tmp_path, tiny, pick="mean")
