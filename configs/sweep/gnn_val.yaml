@@ -13,8 +13,8 @@ overrides:
   - "eval.record=false"
 variants:
   ref_checkpoint: [tracker.match_to=reference, tracker.lost_threshold=null]
+  ref_never: [tracker.match_to=reference, tracker.lost_threshold=-1000000000.0]
+  ref_1_0: [tracker.match_to=reference, tracker.lost_threshold=1.0]
+  ref_1_2: [tracker.match_to=reference, tracker.lost_threshold=1.2]
   prev_checkpoint: [tracker.match_to=previous, tracker.lost_threshold=null]
-  prev_never: [tracker.match_to=previous, tracker.lost_threshold=-1000000000.0]
-  prev_0_2: [tracker.match_to=previous, tracker.lost_threshold=0.2]
-  prev_0_4: [tracker.match_to=previous, tracker.lost_threshold=0.4]
-  prev_0_6: [tracker.match_to=previous, tracker.lost_threshold=0.6]
+  prev_nearest_checkpoint: [tracker.match_to=previous, tracker.pick=nearest, tracker.pick_margin=0.3, tracker.lost_threshold=null]

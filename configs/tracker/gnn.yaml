@@ -10,7 +10,11 @@ tracker:
   refine: true                         # false: correspondence only
   global_features: true
   detector_features: false             # use Detections.seed_features/global_feature when offered
-  lost_threshold: null                 # null: the checkpoint's value (chosen on val)
+  # Chosen on val (tz sweep configs/sweep/gnn_val.yaml, shipped step-2400 checkpoint): val MGTA
+  # -0.10 at the checkpoint's own 0.90 (coverage 0.23), -0.01 at 1.0 (0.03), -0.00 at 1.2
+  # (0.002), -0.66 never lost; match_to=previous -0.23. The scores are not yet a useful
+  # confidence, so the val-best setting keeps the tracker lost almost always.
+  lost_threshold: 1.2                  # null: the checkpoint's value (chosen on its own val windows)
   context_grasps: 256
   drop_from_below: true
   memory_size: 16
