@@ -3,7 +3,11 @@ include: [../tracker/gnn.yaml]
 train:
   out: checkpoints/gnn/gnn.pt
   work_dir: runs/train_gnn
-  data: own               # the plugin's own window generator (tz_gnn/synth.py)
+  data: moving_synth      # its training stream + antipodal grasps (tz_gnn/stream_windows.py); own | own_antipodal: tz_gnn/synth.py
+  augment: 0.0            # moving_synth: scale of the stream's augmentation (1 = the paper's ranges)
+  stream_frames: 40       # moving_synth: frames per generated sequence; window gaps reach it
+  # The shipped checkpoint: 1000 steps on `own`, 350 on `own_antipodal`, 1050 on `moving_synth`
+  # (its manifest.json lists the phases).
   steps: 20000
   max_hours: 3.0          # stops and saves after this wall time
   lr: 0.001
@@ -15,8 +19,8 @@ train:
   global_dropout: 0.25
   refine_after: 300
   refine_gate: 0.05
-  val_windows: 40
-  val_every: 500
+  val_windows: 20
+  val_every: 150
   save_every: 200
   log_every: 20
   seed: 0
