@@ -86,7 +86,9 @@ def _pairs(P: np.ndarray, N: np.ndarray, seeds: np.ndarray, cfg, partners: int =
     seed's ``partners`` best partners with mu <= max_mu and a contact distance that fits the gripper.
 
     Outward normals of a pair must face away from each other along the line joining them; mu is
-    the tangent of the larger of the two angles (the two-contact antipodal test).
+    the tangent of the larger of the two angles (the two-contact antipodal test). With
+    ``side_normals`` a pair also passes on its side-on normals (line-of-sight part removed, both
+    at least MIN_SIDE long), and mu is the smaller of the two tests'.
     """
     cos_max = np.cos(np.arctan(cfg.max_mu))
     out_s, out_j, out_mu = [], [], []

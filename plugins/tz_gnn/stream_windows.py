@@ -1,8 +1,9 @@
 """Training windows from the ``moving_synth`` training stream, with the ``antipodal`` detector's grasps.
 
 ``train.data=moving_synth``: every window is a reference frame and L-1 later
-frames (at random gaps) of a sequence generated on the fly from the object library's ``train`` set (never a
-benchmark object) by :mod:`tz_moving_synth.stream`, optionally with its
+frames (at random gaps) of a sequence generated on the fly from the object
+library's ``train`` set (never a benchmark object) by
+:mod:`tz_moving_synth.stream`, optionally with its
 augmentation (``train.augment``), and the detector's grasps on each observed
 cloud: the data the tracker meets at test time. A grasp's object is the one
 the contract's object-switch rule gives (the majority object among the observed
