@@ -114,6 +114,12 @@ def pairwise_grasp_distance(
     return dt, dR
 
 
+def pairwise_grasp_cost(t1: np.ndarray, R1: np.ndarray, t2: np.ndarray, R2: np.ndarray) -> np.ndarray:
+    """All-pairs matching cost dt / 3 cm + dR / 30 deg (the contract's): (N,3),(N,3,3) x (M,3),(M,3,3) -> (N, M)."""
+    dt, dR = pairwise_grasp_distance(t1, R1, t2, R2)
+    return dt / SAME_GRASP_DIST + dR / SAME_GRASP_ANGLE
+
+
 def nms_indices(
     scores: np.ndarray,
     t: np.ndarray,

@@ -33,12 +33,13 @@ class StreamWindows:
         from tz_moving_synth import Config
         from tz_moving_synth.stream import StreamSettings, TrainingStream
 
-        self.length, self.grasps, self.augment = length, grasps, augment
+        self.grasps, self.augment = grasps, augment
         s = StreamSettings(objects="train", window=length, frames=max(frames, length), seed=seed, augment=augment > 0,
                            max_object_shift=0.2 * augment, max_object_rot_deg=30.0 * augment,
                            max_scene_rot_deg=30.0 * augment)
         self.stream = TrainingStream(Config(), s)
         self._queue: list[list[SynthFrame]] = []
+        self._models: list | None = None  # the object set, loaded once
         self._detector = None
         self._detector_grasps = detector_grasps
 
@@ -63,8 +64,9 @@ class StreamWindows:
         from tz_moving_synth.stream import make_window
 
         s = self.stream.settings
-        models = list(models_by_name(s.objects).values())
-        arrays, _ = generate_sequence(self.stream.cfg, "stream", index, models, with_references=False)
+        if self._models is None:
+            self._models = list(models_by_name(s.objects).values())
+        arrays, _ = generate_sequence(self.stream.cfg, "stream", index, self._models, with_references=False)
         L = s.window
         if self.augment > 0:
             windows = [self._frames(make_window(arrays, start, s, rng), arrays, rng)

@@ -164,8 +164,8 @@ class GnnRuntime:
             self.targets = targets
             self.ids = targets.track_ids.copy()
             self.pools = [_Pool(self.cfg.memory_size) for _ in range(len(targets))]
-            self.last_t = list(targets.translations)
-            self.last_R = list(targets.rotation_matrices)
+            # each target's last output (R (3, 3), t (3,)), None while lost; the reference to begin with
+            self.last_pose = list(zip(targets.rotation_matrices, targets.translations))
             if len(targets) == 0:
                 self.ref = None
                 return
@@ -215,32 +215,29 @@ class GnnRuntime:
             S = self.net.match(self._query(), fd)[0, :K].cpu().numpy()  # (K, M)
             if self.cfg.max_jump > 0:  # optional gate around each target's last tracked position
                 for k in range(K):
-                    if self.last_t[k] is not None:
-                        far = np.linalg.norm(det.translations - self.last_t[k], axis=1) > self.cfg.max_jump
+                    if self.last_pose[k] is not None:
+                        far = np.linalg.norm(det.translations - self.last_pose[k][1], axis=1) > self.cfg.max_jump
                         S[k, far] = -np.inf
             idx = S.argmax(-1)
             best = S[np.arange(K), idx]
             self.last_best = best  # (K,) best score per target (diagnostics, threshold choice on val)
             found = np.nonzero((best >= self.threshold) & np.isfinite(best))[0]
-            last_R, last_t = self.last_R, self.last_t
-            self.last_t = [None] * K
+            last_pose, self.last_pose = self.last_pose, [None] * K
             if len(found) == 0:
                 return GraspGroup.empty()
             picked = det[idx[found]]
             R = picked.rotation_matrices.copy()
             t = picked.translations.copy()
             if self.cfg.pick == "nearest":
-                sel = self._nearest_picks(S[found], found, det, idx[found], last_R, last_t)
+                sel = self._nearest_picks(S[found], found, det, idx[found], last_pose)
                 idx[found] = sel
                 picked = det[sel]
                 R, t = picked.rotation_matrices.copy(), picked.translations.copy()
             if self.cfg.refine:
                 pick_seeds = None if ds is None else ds[:, torch.as_tensor(idx[found], device=self.device)]
                 R, t = self._refine(frame, scene, crop, found, fd[0, idx[found]], R, t, pick_seeds, dg)
-            self.last_R = [None] * K
             for j, k in enumerate(found):
-                self.last_t[k] = t[j]
-                self.last_R[k] = R[j]
+                self.last_pose[k] = (R[j], t[j])
             if self.cfg.match_to == "previous":
                 self.prev_feats = [None] * K
                 for j, k in enumerate(found):
@@ -250,20 +247,20 @@ class GnnRuntime:
             return out if T is None else out.transform(np.linalg.inv(T))
 
     def _nearest_picks(self, S: np.ndarray, found: np.ndarray, det: GraspGroup, best: np.ndarray,
-                       last_R: list, last_t: list) -> np.ndarray:
+                       last_pose: list) -> np.ndarray:
         """Per row of S (F, M): among the detections scoring within ``pick_margin`` of the row's best,
         the one nearest (dt / 3 cm + dR / 30 deg) to the target's last output; the best where the
         target has no last output (lost, or the first frame after the reference: its reference pose)."""
-        from tracking_zoo.geometry import pairwise_grasp_distance
-        from tracking_zoo.conventions import SAME_GRASP_ANGLE, SAME_GRASP_DIST
+        from tracking_zoo.geometry import pairwise_grasp_cost
 
         out = best.copy()
         for f, k in enumerate(found):
-            if last_R[k] is None or last_t[k] is None:
+            if last_pose[k] is None:
                 continue
+            R, t = last_pose[k]
             cand = np.nonzero(S[f] >= S[f, best[f]] - self.cfg.pick_margin)[0]
-            dt, dR = pairwise_grasp_distance(last_t[k][None], last_R[k][None], det.translations[cand], det.rotation_matrices[cand])
-            out[f] = cand[int(np.argmin(dt[0] / SAME_GRASP_DIST + dR[0] / SAME_GRASP_ANGLE))]
+            cost = pairwise_grasp_cost(t[None], R[None], det.translations[cand], det.rotation_matrices[cand])[0]
+            out[f] = cand[int(np.argmin(cost))]
         return out
 
     def _query(self):

@@ -31,12 +31,12 @@ from .settings import ModelConfig, TrainConfig
 #: train.data values: the plugin's generator with primitives + its own sampler, or with the
 #: object library's train set + the antipodal detector (see tz_gnn.synth.WindowGenerator), or
 #: the moving_synth training stream + the antipodal detector (tz_gnn.stream_windows)
-DATA_SOURCES = ("own", "own_antipodal", "moving_synth")
 DATA_DESCRIPTIONS = {
     "own": "tz_gnn.synth (own generator: primitives, own sampler)",
     "own_antipodal": "tz_gnn.synth (own generator: library train set, antipodal detector)",
     "moving_synth": "tz_moving_synth.stream (train objects) + antipodal detector, via tz_gnn.stream_windows",
 }
+DATA_SOURCES = tuple(DATA_DESCRIPTIONS)
 
 
 def window_source(tcfg: TrainConfig, mcfg: ModelConfig, seed: int):
@@ -238,7 +238,7 @@ def train(config) -> Path:
     if tcfg.data not in DATA_SOURCES:
         from tracking_zoo.errors import ConfigError
 
-        raise ConfigError(f"train.data={tcfg.data!r}: choose one of {', '.join(DATA_SOURCES)} (tz_gnn/synth.py)")
+        raise ConfigError(f"train.data={tcfg.data!r}: choose one of {', '.join(DATA_SOURCES)}")
     if tcfg.num_threads:
         torch.set_num_threads(tcfg.num_threads)
     device = "cuda" if tcfg.device == "auto" and torch.cuda.is_available() else ("cpu" if tcfg.device == "auto" else tcfg.device)

@@ -7,8 +7,7 @@ from dataclasses import dataclass
 import numpy as np
 
 import tracking_zoo as tz
-from tracking_zoo.conventions import SAME_GRASP_ANGLE, SAME_GRASP_DIST
-from tracking_zoo.geometry import pairwise_grasp_distance
+from tracking_zoo.geometry import pairwise_grasp_cost
 
 
 class NearestTracker(tz.Tracker):
@@ -52,10 +51,9 @@ class NearestTracker(tz.Tracker):
         det = detections.grasps
         if len(det) == 0 or len(self._prev) == 0:
             return tz.GraspGroup.empty()
-        dt, dR = pairwise_grasp_distance(
+        cost = pairwise_grasp_cost(
             self._prev.translations, self._prev.rotation_matrices, det.translations, det.rotation_matrices
-        )
-        cost = dt / SAME_GRASP_DIST + dR / SAME_GRASP_ANGLE  # (K, M)
+        )  # (K, M)
         best = np.argmin(cost, axis=1)
         ok = cost[np.arange(len(best)), best] <= self.cfg.max_cost
         picked = det[best].with_columns(track_ids=self._prev.track_ids)

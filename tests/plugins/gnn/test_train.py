@@ -25,7 +25,7 @@ def test_trains_writes_checkpoint_and_resumes(tmp_path, tiny):
 
 
 def test_moving_synth_windows_give_detections_with_labels(tiny):
-    """train.data=moving_synth: consecutive frames of a generated training sequence, antipodal
+    """train.data=moving_synth: a reference frame and later frames of a generated training sequence, antipodal
     grasps on each, object labels from the closing region, and positives in every batch row set."""
     import numpy as np
 
