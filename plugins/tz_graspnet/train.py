@@ -101,6 +101,26 @@ def validate(net: GraspNet, data: TrainingSet, tc: TrainConfig, device: torch.de
     return out
 
 
+def _val_set(data: TrainingSet, max_frames: int) -> list[str]:
+    """The val frames a validation uses, as 'scene:frame' names (to notice a changed val set on resume)."""
+    return [f"{p.stem}:{j}" for p, j in data.frames("val")[:max_frames]]
+
+
+def _rebaseline(state: dict, shipped: Path, data: TrainingSet, tc: TrainConfig, device: torch.device,
+                val_set: list[str]) -> None:
+    """The val set changed since the best AP was measured: measure the shipped weights on the new one,
+    so that later validations are compared with the same frames (and patience starts again)."""
+    blob, _, _ = ckpt_io.load(shipped, expected=tc.net)
+    best = GraspNet(tc.net).to(device)
+    ckpt_io.load_into(best, blob, str(shipped))
+    v = validate(best, data, tc, device, tc.val_frames)
+    v.update(step=state["best_step"], rebaselined_at_step=state["step"])
+    status(f"val set changed ({len(state.get('val_set') or [])} -> {len(val_set)} frames): shipped weights "
+           f"(step {state['best_step']}) re-measured: AP {v['ap']:.4f}")
+    state["val"].append(v)
+    state["best_ap"], state["bad_vals"] = v["ap"], 0
+
+
 def _rerun(path: Path):
     try:
         import rerun as rr
@@ -137,6 +157,10 @@ def train(config: DictConfig) -> Path:
         opt.load_state_dict(blob["optimizer"])
         state.update(blob["train_state"])
         status(f"resuming from {last} at step {state['step']}")
+    val_set = _val_set(data, tc.val_frames)
+    if state.get("val_set") != val_set and (out / SHIPPED).exists() and state["best_step"] >= 0:
+        _rebaseline(state, out / SHIPPED, data, tc, device, val_set)
+    state["val_set"] = val_set
     status(f"graspnet: {count_parameters(net)} parameters, {len(train_frames)} training frames, device {device}")
     rec = _rerun(folder / "logs" / f"train-{time.strftime('%Y%m%d-%H%M%S')}.rrd") if tc.rerun else None
 
