@@ -9,6 +9,7 @@ tracker:
   device: cpu                          # cpu | cuda | auto
   refine: true                         # false: correspondence only
   global_features: true
+  pose_code: true                      # false: features without the 12-d pose code (needs a checkpoint trained with pose_dropout)
   detector_features: false             # use Detections.seed_features/global_feature when offered
   # Chosen on val (tz sweep configs/sweep/gnn_val.yaml, shipped step-2400 checkpoint): val MGTA
   # -0.10 at the checkpoint's own 0.90 (coverage 0.23), -0.01 at 1.0 (0.03), -0.00 at 1.2

@@ -17,6 +17,7 @@ train:
   tau: 0.1
   beta: 1.0
   global_dropout: 0.25
+  pose_dropout: 0.0       # share of windows trained without the pose code (for tracker.pose_code=false)
   refine_after: 300
   refine_gate: 0.05
   val_windows: 20

@@ -116,12 +116,14 @@ class GraspFeatureNet(nn.Module):
         use_global: bool | torch.Tensor = True,
         det_seeds: torch.Tensor | None = None,
         det_glob: torch.Tensor | None = None,
+        use_pose: bool = True,
     ) -> torch.Tensor:
         """Grasp features (B, M, model_dim).
 
         scene: this frame's SceneCode (None when det_seeds/det_glob are given);
         use_global: False, or a (B,) float mask, zeroes the global part (ablation).
         det_seeds (B, M, Cd) / det_glob (B, Cd): a detector's features instead of the encoder's.
+        use_pose: False leaves out the 12-d pose code (features without the grasp's absolute pose).
         """
         B, M = t.shape[:2]
         if det_seeds is not None:
@@ -140,4 +142,4 @@ class GraspFeatureNet(nn.Module):
         g = (g * v).max(dim=2).values  # ReLU outputs are >= 0, so zeroed empty slots never win
         c = (self.colour(col - 0.5) * v).sum(2) / v.sum(2).clamp(min=1.0)
         x = torch.cat([glob[:, None, :].expand(-1, M, -1), seed, g, c], -1)
-        return self.reduce(x + self.pose(pose_vector(R, t)))
+        return self.reduce(x + self.pose(pose_vector(R, t)) if use_pose else x)

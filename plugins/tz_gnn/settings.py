@@ -43,6 +43,7 @@ class TrackerConfig:
     device: str = "cpu"  # "cpu", "cuda" or "auto"
     refine: bool = True  # False: correspondence only
     global_features: bool = True
+    pose_code: bool = True  # False: grasp features without the 12-d pose code (a checkpoint trained with pose_dropout)
     detector_features: bool = False  # use Detections.seed_features/global_feature when offered
     lost_threshold: Optional[float] = None  # best score below this -> target lost; None = the checkpoint's (val-chosen)
     context_grasps: int = 256  # reference-frame detections that join the targets as attention context
@@ -82,6 +83,7 @@ class TrainConfig:
     tau: float = 0.1
     beta: float = 1.0
     global_dropout: float = 0.25  # share of windows trained without global features (for the ablation)
+    pose_dropout: float = 0.0  # share of windows trained without the pose code (for tracker.pose_code=false)
     refine_after: int = 300  # steps of correspondence only before the refinement loss joins
     refine_gate: float = 0.05  # m; a pick farther than this from the truth gets no refinement loss
     val_windows: int = 40

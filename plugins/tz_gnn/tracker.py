@@ -132,7 +132,8 @@ class GnnRuntime:
 
     def _feats(self, scene, crop, grasps: GraspGroup, det_seeds=None, det_glob=None):
         R, t = self._tensor(grasps.rotation_matrices), self._tensor(grasps.translations)
-        return self.net.features(scene, crop[..., :3], crop[..., 3:], R, t, self.cfg.global_features, det_seeds, det_glob)
+        return self.net.features(scene, crop[..., :3], crop[..., 3:], R, t, self.cfg.global_features, det_seeds, det_glob,
+                                 self.cfg.pose_code)
 
     def _det_inputs(self, detections: Detections, keep: np.ndarray | None = None):
         """Detector feature tensors when the config asks for them (and they are offered)."""

@@ -131,16 +131,16 @@ def make_batch(frames, mcfg: ModelConfig, tcfg: TrainConfig, rng: np.random.Gene
     }
 
 
-def forward_window(net, b: dict, use_global: bool = True, refine: bool = True) -> dict:
+def forward_window(net, b: dict, use_global: bool = True, refine: bool = True, use_pose: bool = True) -> dict:
     """Run the net on one window batch; returns S (L-1, K+M, M), picks (L-1, K) and refined poses."""
     import torch
 
     K, L = b["K"], b["L"]
     scene = net.features.encode(b["enc"][..., :3], b["enc"][..., 3:])
     crop_xyz, crop_rgb = b["crop"][..., :3], b["crop"][..., 3:]
-    fg = net.features(scene, crop_xyz, crop_rgb, b["R"], b["t"], use_global)  # (L, M, D)
+    fg = net.features(scene, crop_xyz, crop_rgb, b["R"], b["t"], use_global, use_pose=use_pose)  # (L, M, D)
     scene0 = type(scene)(scene.seed_xyz[:1], scene.seeds[:1], scene.glob[:1])
-    ft = net.features(scene0, crop_xyz[:1], crop_rgb[:1], b["tR"], b["tt"], use_global)  # (1, K, D)
+    ft = net.features(scene0, crop_xyz[:1], crop_rgb[:1], b["tR"], b["tt"], use_global, use_pose=use_pose)  # (1, K, D)
     A = torch.cat([ft, fg[:1]], 1).expand(L - 1, -1, -1)
     S = net.match(A, fg[1:])
     out = {"S": S}
@@ -156,7 +156,7 @@ def forward_window(net, b: dict, use_global: bool = True, refine: bool = True) -
     return out
 
 
-def evaluate(net, batches: list[dict], tcfg: TrainConfig) -> dict:
+def evaluate(net, batches: list[dict], tcfg: TrainConfig, use_pose: bool = True) -> dict:
     """Val figures on fixed windows: top-1 within the contract gate, errors before/after refinement,
     and the lost threshold that maximises an MGTA-like proxy (1 - (FN + FP) / GT)."""
     import torch
@@ -169,7 +169,7 @@ def evaluate(net, batches: list[dict], tcfg: TrainConfig) -> dict:
     net.eval()
     with torch.inference_mode():
         for b in batches:
-            o = forward_window(net, b)
+            o = forward_window(net, b, use_pose=use_pose)
             losses.append(float(contrastive_loss(o["S"], b["labels"], tau=tcfg.tau)))
             K = b["K"]
             adm = b["admissible"]  # (L-1, K, M)
@@ -210,6 +210,14 @@ def evaluate(net, batches: list[dict], tcfg: TrainConfig) -> dict:
         if v:
             x = torch.cat(v)
             res[f"{k}_mean"] = float(x.mean() * (100 if k.endswith("_t") else 180 / math.pi))
+    return res
+
+
+def validate(net, batches: list[dict], tcfg: TrainConfig) -> dict:
+    """:func:`evaluate`, plus the same figures without the pose code under ``nopose`` when training drops it."""
+    res = evaluate(net, batches, tcfg)
+    if tcfg.pose_dropout > 0:
+        res["nopose"] = evaluate(net, batches, tcfg, use_pose=False)
     return res
 
 
@@ -326,7 +334,8 @@ def train(config) -> Path:
                 b = {k: (v.to(device) if hasattr(v, "to") else v) for k, v in b.items()}
             use_global = not (rng.random() < tcfg.global_dropout)
             do_ref = step >= tcfg.refine_after
-            o = forward_window(net, b, use_global, refine=do_ref)
+            use_pose = not (rng.random() < tcfg.pose_dropout)
+            o = forward_window(net, b, use_global, refine=do_ref, use_pose=use_pose)
             loss_c = contrastive_loss(o["S"], b["labels"], tau=tcfg.tau)
             loss_rt = torch.zeros((), device=device)
             if do_ref:
@@ -357,7 +366,7 @@ def train(config) -> Path:
                 log.write(line + "\n")
                 log.flush()
             if step % tcfg.val_every == 0:
-                val_res = evaluate(net, [{k: (v.to(device) if hasattr(v, "to") else v) for k, v in vb.items()} for vb in val], tcfg)
+                val_res = validate(net, [{k: (v.to(device) if hasattr(v, "to") else v) for k, v in vb.items()} for vb in val], tcfg)
                 line = "val " + json.dumps({"step": step, **val_res})
                 print(line, flush=True)
                 log.write(line + "\n")
@@ -369,7 +378,7 @@ def train(config) -> Path:
                 save_all(None)
     except KeyboardInterrupt:
         print(f"interrupted at step {step}; evaluating and saving", flush=True)
-    val_res = evaluate(net, [{k: (v.to(device) if hasattr(v, "to") else v) for k, v in vb.items()} for vb in val], tcfg)
+    val_res = validate(net, [{k: (v.to(device) if hasattr(v, "to") else v) for k, v in vb.items()} for vb in val], tcfg)
     print("val " + json.dumps({"step": step, **val_res}), flush=True)
     save_all(val_res)
     log.close()

@@ -148,3 +148,18 @@ def test_pick_nearest_takes_the_closest_of_the_well_scoring_detections(tmp_path,
     assert np.allclose(narrow.update(frames[1], dets[1]).translations, plain.update(frames[1], dets[1]).translations)
     with pytest.raises(Exception, match="pick"):
         _tiny_tracker(tmp_path, tiny, pick="mean")
+
+
+@pytest.mark.parametrize("pose_code", [True, False])
+def test_pose_code_switch_reaches_the_features(tmp_path, tiny, window, pose_code):
+    frames, dets = as_frames(window)
+    trk = _tiny_tracker(tmp_path, tiny, pose_code=pose_code)
+    rt = trk._rt
+    enc, crop = rt._clouds(frames[0])
+    with torch.inference_mode():
+        scene = rt.net.features.encode(enc[..., :3], enc[..., 3:])
+        before = rt._feats(scene, crop, dets[0].grasps[:8])
+        for p in rt.net.features.pose.parameters():
+            p.add_(0.5)  # a different pose code
+        after = rt._feats(scene, crop, dets[0].grasps[:8])
+    assert torch.equal(before, after) != pose_code
