@@ -1,6 +1,9 @@
 """ms per frame of the graspnet detector at M = 512 / 1024 / 2048 on 20000-point clouds.
 
-    python benchmarks/bench_graspnet.py [--checkpoint PATH] [--frames 5] [--threads 2] [--device cpu]
+    python benchmarks/bench_graspnet.py [--checkpoint PATH] [--frames 5] [--threads 2] [--device cpu] [key=value ...]
+
+The detector is configs/detector/graspnet.yaml (the default configuration) with the
+key=value overrides (e.g. ``crop_nsample=16``); M and the device come from the options.
 
 Clouds come from the moving_synth quickstart split when it is generated (else a
 synthetic table + objects cloud of 20000 points); each M runs one warm-up frame,
@@ -41,8 +44,16 @@ def main() -> None:
     ap.add_argument("--frames", type=int, default=5)
     ap.add_argument("--threads", type=int, default=2)
     ap.add_argument("--device", default="cpu")
-    ap.add_argument("--ms", type=int, nargs="*", default=[512, 1024, 2048])
+    ap.add_argument("--ms", type=int, nargs="+", default=[512, 1024, 2048])
+    ap.add_argument("overrides", nargs="*", help="detector keys, key=value")
     args = ap.parse_args()
+    from omegaconf import OmegaConf
+
+    from tracking_zoo.paths import project_root
+
+    block = OmegaConf.load(project_root() / "configs/detector/graspnet.yaml").detector
+    block = OmegaConf.to_container(OmegaConf.merge(block, OmegaConf.from_dotlist(args.overrides)))
+    block.pop("name", None)
     import torch
 
     import tracking_zoo as tz
@@ -52,7 +63,7 @@ def main() -> None:
     clouds = _clouds(args.frames)
     results = {}
     for m in args.ms:
-        kw = {"num_grasps": m, "device": args.device}
+        kw = {**block, "num_grasps": m, "device": args.device}
         if args.checkpoint:
             kw["checkpoint"] = args.checkpoint
         det = GraspNetDetector(Config(**kw))
