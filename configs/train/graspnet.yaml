@@ -6,19 +6,22 @@ train:
   out: checkpoints/graspnet
   data: graspnet_train/v1
   objects: train
-  train_scenes: 120
-  val_scenes: 8
-  frames_per_scene: 4
+  # The shipped checkpoint's last phase ran with these values (earlier phases: 150 scenes, 6 val
+  # scenes, val_every 100; manifest.json lists them). A resumed run whose val frames differ
+  # re-measures the shipped weights on them first.
+  train_scenes: 400
+  val_scenes: 30
+  frames_per_scene: 3
   max_steps: 20000
-  max_hours: 2.5
+  max_hours: 3.0
   batch_size: 2
   lr: 0.001
-  lr_decay_steps: [8000, 12000, 16000]
+  lr_decay_steps: [2600, 3300]
   num_points: 8000
-  val_every: 250
-  val_frames: 32
+  val_every: 200
+  val_frames: 60
   save_every: 50
-  patience: 6
+  patience: 8
   device: auto
   threads: 1
   seed: 0

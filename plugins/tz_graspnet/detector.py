@@ -71,7 +71,8 @@ class GraspNetRuntime:
         rng = np.random.default_rng(self.cfg.seed)
         cloud = np.asarray(points, np.float32)[sample_indices(len(points), self.cfg.num_points, rng)]
         xyz = torch.from_numpy(cloud)[None].to(self.device)
-        out = self.net(xyz, npoints=self.npoints, crop_nsample=self.cfg.crop_nsample)
+        # background seeds are rejected anyway: their crops are skipped (about half the seeds)
+        out = self.net(xyz, npoints=self.npoints, crop_nsample=self.cfg.crop_nsample, objects_only=self.cfg.remove_background)
         return out, cloud
 
     def detect(self, frame: tz.Frame) -> tz.Detections:

@@ -138,7 +138,10 @@ class GraspNet(nn.Module):
         labels: list | None = None,
         npoints: list[int] | None = None,
         crop_nsample: int | None = None,
+        objects_only: bool = False,
     ) -> dict[str, torch.Tensor]:
+        """End points; ``objects_only`` (inference) crops only the seeds the objectness head calls
+        objects (in any batch item): the others get zero crop features and operation outputs."""
         out = self.backbone(xyz, None, npoints)
         out = self.approach(out["fp2_features"], out)
         if labels is not None:
@@ -149,10 +152,26 @@ class GraspNet(nn.Module):
             centres = out["batch_grasp_point"]
         else:
             rot, centres = out["grasp_top_view_rot"], out["fp2_xyz"]
-        feats = self.crop(centres, xyz, rot.detach(), crop_nsample)
+        keep = None
+        if objects_only and labels is None:
+            keep = torch.nonzero((out["objectness_score"].argmax(dim=1) == 1).any(dim=0)).squeeze(1)
+            if len(keep) == centres.shape[1]:
+                keep = None
+        if keep is None:
+            feats = self.crop(centres, xyz, rot.detach(), crop_nsample)
+            out["crop_features"] = feats
+            out = self.operation(feats, out)
+            return self.tolerance(feats, out)
+        part = self.crop(centres[:, keep], xyz, rot[:, keep].detach(), crop_nsample)  # (B, K, D, C)
+        sub = self.tolerance(part, self.operation(part, {}))
+        b, ns = centres.shape[:2]
+        feats = part.new_zeros(b, ns, *part.shape[2:])
+        feats[:, keep] = part
         out["crop_features"] = feats
-        out = self.operation(feats, out)
-        out = self.tolerance(feats, out)
+        for key, v in sub.items():  # (B, A, K, D) -> (B, A, Ns, D), zeros elsewhere
+            full = v.new_zeros(v.shape[0], v.shape[1], ns, v.shape[3])
+            full[:, :, keep] = v
+            out[key] = full
         return out
 
 

@@ -117,3 +117,23 @@ def test_pred_decode_picks_argmax_angle_and_depth() -> None:
     np.testing.assert_allclose(g[13:16], [0, 0, 0.5], atol=1e-7)
     assert g[16] == -1
     assert obj[0].tolist() == [True, False, True]
+
+
+def test_objects_only_crops_give_the_same_object_seed_outputs() -> None:
+    torch.manual_seed(1)
+    net = GraspNet(_cfg()).eval()
+    xyz = torch.rand(1, 600, 3) * 0.3
+
+    def half_objects(_module, _inputs, out):  # seeds with x > 0.15 are "objects"
+        x = out["fp2_xyz"][..., 0]
+        out["objectness_score"] = torch.stack([0.15 - x, x - 0.15], dim=1)
+
+    net.approach.register_forward_hook(half_objects)
+    with torch.no_grad():
+        full = net(xyz)
+        part = net(xyz, objects_only=True)
+    obj = (full["objectness_score"].argmax(1) == 1)[0]
+    assert 0 < int(obj.sum()) < obj.numel()  # a random net calls some seeds objects, not all
+    for key in ("grasp_score_pred", "grasp_angle_cls_pred", "grasp_width_pred", "grasp_tolerance_pred"):
+        torch.testing.assert_close(part[key][0][:, obj], full[key][0][:, obj])
+        assert torch.count_nonzero(part[key][0][:, ~obj]) == 0
