@@ -50,12 +50,11 @@ def main() -> None:
             dets = hit[0]
         f0, t0 = frames[0], truth.frames[0]
         rt.reset(f0, dets[0], seq.references)
+        # the context the tracker keeps (its reference side is the targets, then these)
         ref = dets[0].grasps[np.nonzero(~rt._from_below(f0, dets[0].grasps))[0]][: rt.cfg.context_grasps]
+        ref_feats = rt.ref[:, len(seq.references):]
         under = object_under(f0.points, t0.point_object_ids, ref)
         pose0 = {int(i): p for i, p in zip(t0.object_ids, t0.object_poses)}
-        with torch.inference_mode():
-            enc, crop = rt._clouds(f0)
-            ref_feats = rt._feats(rt.net.features.encode(enc[..., :3], enc[..., 3:]), crop, ref)
         for g in gaps:
             if g >= len(frames):
                 continue

@@ -49,9 +49,10 @@ def main() -> None:
     args = ap.parse_args()
     from omegaconf import OmegaConf
 
+    from tracking_zoo.config import load_file
     from tracking_zoo.paths import project_root
 
-    block = OmegaConf.load(project_root() / "configs/detector/graspnet.yaml").detector
+    block = load_file(project_root() / "configs/detector/graspnet.yaml").detector
     block = OmegaConf.to_container(OmegaConf.merge(block, OmegaConf.from_dotlist(args.overrides)))
     block.pop("name", None)
     import torch

@@ -226,14 +226,11 @@ class GnnRuntime:
             last_pose, self.last_pose = self.last_pose, [None] * K
             if len(found) == 0:
                 return GraspGroup.empty()
+            if self.cfg.pick == "nearest":
+                idx[found] = self._nearest_picks(S[found], found, det, idx[found], last_pose)
             picked = det[idx[found]]
             R = picked.rotation_matrices.copy()
             t = picked.translations.copy()
-            if self.cfg.pick == "nearest":
-                sel = self._nearest_picks(S[found], found, det, idx[found], last_pose)
-                idx[found] = sel
-                picked = det[sel]
-                R, t = picked.rotation_matrices.copy(), picked.translations.copy()
             if self.cfg.refine:
                 pick_seeds = None if ds is None else ds[:, torch.as_tensor(idx[found], device=self.device)]
                 R, t = self._refine(frame, scene, crop, found, fd[0, idx[found]], R, t, pick_seeds, dg)

@@ -152,27 +152,24 @@ class GraspNet(nn.Module):
             centres = out["batch_grasp_point"]
         else:
             rot, centres = out["grasp_top_view_rot"], out["fp2_xyz"]
+        ns = centres.shape[1]
         keep = None
         if objects_only and labels is None:
             keep = torch.nonzero((out["objectness_score"].argmax(dim=1) == 1).any(dim=0)).squeeze(1)
-            if len(keep) == centres.shape[1]:
-                keep = None
-        if keep is None:
-            feats = self.crop(centres, xyz, rot.detach(), crop_nsample)
-            out["crop_features"] = feats
-            out = self.operation(feats, out)
-            return self.tolerance(feats, out)
-        part = self.crop(centres[:, keep], xyz, rot[:, keep].detach(), crop_nsample)  # (B, K, D, C)
-        sub = self.tolerance(part, self.operation(part, {}))
-        b, ns = centres.shape[:2]
-        feats = part.new_zeros(b, ns, *part.shape[2:])
-        feats[:, keep] = part
-        out["crop_features"] = feats
-        for key, v in sub.items():  # (B, A, K, D) -> (B, A, Ns, D), zeros elsewhere
-            full = v.new_zeros(v.shape[0], v.shape[1], ns, v.shape[3])
-            full[:, :, keep] = v
+        if keep is None or len(keep) == ns:
+            return self._heads(self.crop(centres, xyz, rot.detach(), crop_nsample), out)
+        part = self._heads(self.crop(centres[:, keep], xyz, rot[:, keep].detach(), crop_nsample), {})
+        for key, v in part.items():  # seeds on axis 1 (crop features) or 2 (head outputs): zeros elsewhere
+            axis = 1 if key == "crop_features" else 2
+            full = v.new_zeros(*v.shape[:axis], ns, *v.shape[axis + 1:])
+            full.index_copy_(axis, keep, v)
             out[key] = full
         return out
+
+    def _heads(self, feats: torch.Tensor, out: dict[str, torch.Tensor]) -> dict[str, torch.Tensor]:
+        """Crop features (B, Ns, D, C) -> ``out`` with them and the operation and tolerance outputs."""
+        out["crop_features"] = feats
+        return self.tolerance(feats, self.operation(feats, out))
 
 
 def count_parameters(net: nn.Module) -> int:
