@@ -1,6 +1,9 @@
 """Tracker time per frame of the gnn tracker at M = 512 / 1024 / 2048 detections.
 
 Usage: .venv/bin/python benchmarks/bench_gnn.py [--threads 2] [--frames 8] [--targets 10] [--paper-sizes]
+                                                 [-- key=value ...]
+Measures ``configs/tracker/gnn.yaml`` (the default configuration) with tracker
+key=value overrides (e.g. ``follow=false``), never lost (every target is output).
 Frames and detections come from the plugin's own scene generator (tz_gnn.synth);
 only ``update`` is timed (the reference features are computed once in ``reset``).
 Prints one line per M (wall time and process CPU time; with one thread the CPU
@@ -27,7 +30,16 @@ def main() -> None:
     ap.add_argument("--paper-sizes", action="store_true", help="the paper's sizes with random weights")
     ap.add_argument("--no-refine", action="store_true")
     ap.add_argument("--checkpoint", default=None, help='weights to load ("" = random weights of the default sizes)')
+    ap.add_argument("overrides", nargs="*", help="tracker keys, key=value")
     args = ap.parse_args()
+    from omegaconf import OmegaConf
+
+    from tracking_zoo.config import load_file
+    from tracking_zoo.paths import project_root
+
+    block = load_file(project_root() / "configs/tracker/gnn.yaml").tracker
+    block = OmegaConf.to_container(OmegaConf.merge(block, OmegaConf.from_dotlist(args.overrides)))
+    block.pop("name", None)
 
     import torch
 
@@ -36,8 +48,8 @@ def main() -> None:
     from tz_gnn.synth import FOCAL, IMAGE_H, IMAGE_W, WindowGenerator
 
     torch.set_num_threads(args.threads)
-    model = ModelConfig()
-    ckpt = TrackerConfig().checkpoint if args.checkpoint is None else args.checkpoint
+    model = ModelConfig(**block.pop("model", {}))
+    ckpt = block.pop("checkpoint") if args.checkpoint is None else args.checkpoint
     if args.paper_sizes:
         model = ModelConfig(part_dim=256, model_dim=256, rounds=4, crop_samples=256, temporal_dim=512,
                             temporal_layers=12, temporal_heads=8, window=5)
@@ -49,8 +61,10 @@ def main() -> None:
         win = gen.window(np.random.default_rng(M))
         frames = [Frame(f.points, f.colors, float(i), Kmat, f.camera_pose, (IMAGE_W, IMAGE_H), i) for i, f in enumerate(win)]
         dets = [Detections(GraspGroup.from_parts(f.grasp_R, f.grasp_t)) for f in win]
-        trk = GnnTracker(TrackerConfig(checkpoint=ckpt, model=model, lost_threshold=-1e9, refine=not args.no_refine,
-                                         num_threads=args.threads))
+        if args.no_refine:
+            block["refine"] = False
+        block.update(lost_threshold=-1e9, num_threads=args.threads)
+        trk = GnnTracker(TrackerConfig(checkpoint=ckpt, model=model, **block))
         trk.reset(frames[0], dets[0], dets[0].grasps[np.arange(args.targets)].with_columns(track_ids=np.arange(args.targets)))
         times, cpu = [], []
         for f, d in zip(frames[1:], dets[1:]):
@@ -63,7 +77,7 @@ def main() -> None:
         print(f"M={M}: median {np.median(times):.0f} ms/frame wall, {np.median(cpu):.0f} ms CPU "
               f"(mean wall {np.mean(times):.0f} ms, {len(times)} frames)", flush=True)
     print(json.dumps({"threads": args.threads, "loadavg": os.getloadavg(), "paper_sizes": args.paper_sizes,
-                      "refine": not args.no_refine, "results": results}))
+                      "tracker": {k: v for k, v in block.items() if k != "lost_threshold"}, "results": results}))
 
 
 if __name__ == "__main__":

@@ -29,9 +29,12 @@ class AttentionLayer(nn.Module):
         B, N, D = x.shape
         return x.view(B, N, self.heads, D // self.heads).transpose(1, 2)
 
-    def forward(self, x: torch.Tensor, src: torch.Tensor) -> torch.Tensor:
+    def forward(self, x: torch.Tensor, src: torch.Tensor, src_valid: torch.Tensor | None = None) -> torch.Tensor:
+        """src_valid (B, M) bool: which src entries exist (padding is never attended to)."""
         B, N, D = x.shape
-        msg = F.scaled_dot_product_attention(self._split(self.q(x)), self._split(self.k(src)), self._split(self.v(src)))
+        mask = None if src_valid is None else src_valid[:, None, None, :]
+        msg = F.scaled_dot_product_attention(self._split(self.q(x)), self._split(self.k(src)), self._split(self.v(src)),
+                                             attn_mask=mask)
         x = self.norm1(x + self.merge(msg.transpose(1, 2).reshape(B, N, D)))
         return self.norm2(x + self.mlp(x))
 
@@ -49,10 +52,13 @@ class AttentionalGNN(nn.Module):
         self.layers = nn.ModuleList(AttentionLayer(dim, heads) for _ in self.kinds)
         self.final_proj = nn.Linear(dim, dim)
 
-    def forward(self, a: torch.Tensor, b: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+    def forward(self, a: torch.Tensor, b: torch.Tensor, valid_a: torch.Tensor | None = None,
+                valid_b: torch.Tensor | None = None) -> tuple[torch.Tensor, torch.Tensor]:
+        """valid_a (B, Na), valid_b (B, Nb) bool: padded sets (None: every entry is real)."""
         for kind, layer in zip(self.kinds, self.layers):
             src_a, src_b = (a, b) if kind == "self" else (b, a)
-            a, b = layer(a, src_a), layer(b, src_b)
+            va, vb = (valid_a, valid_b) if kind == "self" else (valid_b, valid_a)
+            a, b = layer(a, src_a, va), layer(b, src_b, vb)
         return self.final_proj(a), self.final_proj(b)
 
 

@@ -125,6 +125,22 @@ class GraspFeatureNet(nn.Module):
         det_seeds (B, M, Cd) / det_glob (B, Cd): a detector's features instead of the encoder's.
         use_pose: False leaves out the 12-d pose code (features without the grasp's absolute pose).
         """
+        x = self.parts(scene, crop_xyz, crop_rgb, R, t, use_global, det_seeds, det_glob)
+        return self.finish(x, R, t, use_pose)
+
+    def parts(
+        self,
+        scene: SceneCode | None,
+        crop_xyz: torch.Tensor,
+        crop_rgb: torch.Tensor,
+        R: torch.Tensor,
+        t: torch.Tensor,
+        use_global: bool | torch.Tensor = True,
+        det_seeds: torch.Tensor | None = None,
+        det_glob: torch.Tensor | None = None,
+    ) -> torch.Tensor:
+        """The four concatenated parts (B, M, 4 * part_dim) [global, seed, geometric, appearance];
+        arguments as in ``forward``. They do not change when the grasp and its cloud move together."""
         B, M = t.shape[:2]
         if det_seeds is not None:
             if self.det_seed is None:
@@ -141,5 +157,8 @@ class GraspFeatureNet(nn.Module):
         g = self.geom(loc / self.crop["radius"])
         g = (g * v).max(dim=2).values  # ReLU outputs are >= 0, so zeroed empty slots never win
         c = (self.colour(col - 0.5) * v).sum(2) / v.sum(2).clamp(min=1.0)
-        x = torch.cat([glob[:, None, :].expand(-1, M, -1), seed, g, c], -1)
+        return torch.cat([glob[:, None, :].expand(-1, M, -1), seed, g, c], -1)
+
+    def finish(self, x: torch.Tensor, R: torch.Tensor, t: torch.Tensor, use_pose: bool = True) -> torch.Tensor:
+        """Parts x (B, M, 4 * part_dim) + the pose code of R (B, M, 3, 3), t (B, M, 3) -> features (B, M, model_dim)."""
         return self.reduce(x + self.pose(pose_vector(R, t)) if use_pose else x)

@@ -26,9 +26,11 @@ class GnnNet(nn.Module):
         self.gnn = AttentionalGNN(cfg.model_dim, cfg.rounds, cfg.heads)
         self.refiner = Refiner(cfg.model_dim, cfg.temporal_dim, cfg.temporal_layers, cfg.temporal_heads)
 
-    def match(self, fa: torch.Tensor, fb: torch.Tensor) -> torch.Tensor:
-        """Correspondence scores (B, Na, Nb) between feature sets fa (B, Na, D) and fb (B, Nb, D)."""
-        da, db = self.gnn(fa, fb)
+    def match(self, fa: torch.Tensor, fb: torch.Tensor, valid_a: torch.Tensor | None = None,
+              valid_b: torch.Tensor | None = None) -> torch.Tensor:
+        """Correspondence scores (B, Na, Nb) between feature sets fa (B, Na, D) and fb (B, Nb, D);
+        valid_a (B, Na) / valid_b (B, Nb) mark the real entries of padded sets (scores of padding are junk)."""
+        da, db = self.gnn(fa, fb, valid_a, valid_b)
         return correspondence_scores(da, db)
 
     def arch(self) -> dict:

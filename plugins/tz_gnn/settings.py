@@ -56,6 +56,19 @@ class TrackerConfig:
     pick: str = "argmax"
     pick_margin: float = 0.1
     max_jump: float = 0.0  # m; > 0 gates candidates around the last tracked position (not in the paper; 0 = off)
+    # follow (not in the paper): match each target's reference side with its pose code moved onto the
+    # target's last estimate, so the network sees a small displacement however far the object went
+    follow: bool = False
+    follow_radius: float = 0.0  # m; follow: only detections this near the last estimate (grows while lost; 0 = all)
+    follow_context: float = 0.0  # m; follow: only reference context grasps this near the target (0 = all)
+    follow_velocity: bool = False  # follow: place the reference at the estimate moved once more by its last motion
+    # "pick": the best-matching detection (the paper) | "transfer" (needs follow): the estimate moved by the
+    # motion the matches of the target's context grasps agree on (tz_gnn/transfer.py; not in the paper)
+    output: str = "pick"
+    transfer_inlier: float = 0.015  # m: a context match agrees with a motion that brings it this close
+    transfer_min_inliers: int = 3  # fewer agreeing context matches: the estimate stays and the target is lost
+    transfer_output_inliers: int = 0  # fewer (but at least min_inliers): the estimate moves, nothing is output
+    transfer_rotation: str = "kabsch"  # "kabsch": fitted to the matched centres | "pairs": mean of the matched grasps' rotations
     # torch threads (0 = torch's default). 1 by default: on a shared 2-core machine two intra-op
     # threads contend badly (measured 7x slower under load); this sets torch's process-wide value.
     num_threads: int = 1
@@ -84,6 +97,10 @@ class TrainConfig:
     beta: float = 1.0
     global_dropout: float = 0.25  # share of windows trained without global features (for the ablation)
     pose_dropout: float = 0.0  # share of windows trained without the pose code (for tracker.pose_code=false)
+    # > 0: train for tracker.follow: the reference side's pose code is that of its grasps moved with their
+    # objects to each later frame and then off by a random error per object of about this size (m, deg)
+    follow_noise_t: float = 0.0
+    follow_noise_deg: float = 0.0
     refine_after: int = 300  # steps of correspondence only before the refinement loss joins
     refine_gate: float = 0.05  # m; a pick farther than this from the truth gets no refinement loss
     val_windows: int = 40

@@ -75,6 +75,10 @@ class GnnRuntime:
             raise ConfigError(f"tracker.match_to={cfg.match_to!r}: choose 'reference' or 'previous'")
         if cfg.pick not in ("argmax", "nearest"):
             raise ConfigError(f"tracker.pick={cfg.pick!r}: choose 'argmax' or 'nearest'")
+        if cfg.output not in ("pick", "transfer"):
+            raise ConfigError(f"tracker.output={cfg.output!r}: choose 'pick' or 'transfer'")
+        if cfg.output == "transfer" and not cfg.follow:
+            raise ConfigError("tracker.output=transfer needs tracker.follow=true")
         if cfg.num_threads:
             torch.set_num_threads(cfg.num_threads)
         if cfg.device == "auto":
@@ -182,12 +186,18 @@ class GnnRuntime:
                     raise ConfigError("tracker.detector_features=true needs detections in the reference frame")
                 near = np.linalg.norm(targets.translations[:, None] - det.translations[keep][None], axis=-1).argmin(1)
                 t_seeds = ds[:, torch.as_tensor(near, device=self.device)]
-            ft = self._feats(scene, crop, targets, t_seeds, dg)
-            parts = [ft]
-            if len(keep):
-                parts.append(self._feats(scene, crop, det[keep], ds, dg))
-            self.ref = torch.cat(parts, 1)  # (1, K + C, D), fixed for the sequence
-            self.ref_targets = ft[0]
+            poses = np.concatenate([targets.poses, det[keep].poses]) if len(keep) else targets.poses
+            seeds = None if ds is None else torch.cat([t_seeds, ds], 1)
+            R, t = self._tensor(poses[:, :3, :3]), self._tensor(poses[:, :3, 3])
+            # parts without the pose code, fixed for the sequence (follow re-adds the pose code each frame)
+            self.ref_parts = self.net.features.parts(scene, crop[..., :3], crop[..., 3:], R, t, self.cfg.global_features,
+                                                     seeds, dg)
+            self.ref_poses = poses  # (K + C, 4, 4) in the reference camera's frame
+            self.ref = self.net.features.finish(self.ref_parts, R, t, self.cfg.pose_code)  # (1, K + C, D)
+            self.ref_targets = self.ref[0, : len(targets)]
+            self.estimate = list(targets.poses)  # (4, 4) each target's last estimate (kept while lost)
+            self.lost_for = np.zeros(len(targets), dtype=int)
+            self.motion = [np.eye(4) for _ in range(len(targets))]  # each target's last frame-to-frame motion
             self.prev_feats = [None] * len(targets)  # (D,) features of each target's last pick
             self.prev_context = None  # (1, C, D) the previous frame's detections
 
@@ -213,7 +223,13 @@ class GnnRuntime:
             ds, dg = self._det_inputs(detections, keep)
             fd = self._feats(scene, crop, det, ds, dg)
             K = len(self.targets)
-            S = self.net.match(self._query(), fd)[0, :K].cpu().numpy()  # (K, M)
+            if self.cfg.follow:
+                S, local = self._follow_scores(fd, det)
+                if self.cfg.output == "transfer":
+                    out = self._transfer(frame, scene, crop, local, det, ds, dg)
+                    return out if T is None else out.transform(np.linalg.inv(T))
+            else:
+                S = self.net.match(self._query(), fd)[0, :K].cpu().numpy()  # (K, M)
             if self.cfg.max_jump > 0:  # optional gate around each target's last tracked position
                 for k in range(K):
                     if self.last_pose[k] is not None:
@@ -225,6 +241,7 @@ class GnnRuntime:
             found = np.nonzero((best >= self.threshold) & np.isfinite(best))[0]
             last_pose, self.last_pose = self.last_pose, [None] * K
             if len(found) == 0:
+                self.lost_for += 1
                 return GraspGroup.empty()
             if self.cfg.pick == "nearest":
                 idx[found] = self._nearest_picks(S[found], found, det, idx[found], last_pose)
@@ -234,8 +251,11 @@ class GnnRuntime:
             if self.cfg.refine:
                 pick_seeds = None if ds is None else ds[:, torch.as_tensor(idx[found], device=self.device)]
                 R, t = self._refine(frame, scene, crop, found, fd[0, idx[found]], R, t, pick_seeds, dg)
+            self.lost_for += 1
             for j, k in enumerate(found):
                 self.last_pose[k] = (R[j], t[j])
+                self.estimate[k] = _poses(R[j : j + 1], t[j : j + 1])[0]
+                self.lost_for[k] = 0
             if self.cfg.match_to == "previous":
                 self.prev_feats = [None] * K
                 for j, k in enumerate(found):
@@ -260,6 +280,104 @@ class GnnRuntime:
             cost = pairwise_grasp_cost(t[None], R[None], det.translations[cand], det.rotation_matrices[cand])[0]
             out[f] = cand[int(np.argmin(cost))]
         return out
+
+    def _follow_scores(self, fd, det: GraspGroup) -> tuple[np.ndarray, list]:
+        """follow: scores (K, M) of each target against the detections near its last estimate (-inf
+        elsewhere), and per target (context poses (R, 4, 4) placed at the estimate, detection indices
+        (Mk,), their scores (R, Mk)) for ``output=transfer`` (None where no detection is near).
+
+        Target k's reference side (itself + context) keeps its reference parts, but its pose code is
+        that of the reference grasps moved by T_k = E_k G_k^-1 (E_k its last estimate, G_k its
+        reference pose), so the displacement the network sees is one frame's, not the sequence's.
+        """
+        import torch
+
+        K, M = len(self.targets), len(det)
+        S = np.full((K, M), -np.inf)
+        local: list = [None] * K
+        P = self.ref_poses
+        ctx = np.arange(K, len(P))
+        self.predicted = [self.motion[k] @ self.estimate[k] if self.cfg.follow_velocity else self.estimate[k]
+                          for k in range(K)]
+        batch = []  # (target, reference rows, detection columns, placed reference poses)
+        for k in range(K):
+            T = self.predicted[k] @ np.linalg.inv(P[k])
+            rows = ctx
+            if self.cfg.follow_context > 0:
+                rows = ctx[np.linalg.norm(P[ctx, :3, 3] - P[k, :3, 3], axis=1) <= self.cfg.follow_context]
+            rows = np.concatenate([[k], rows])
+            cols = np.arange(M)
+            if self.cfg.follow_radius > 0:
+                r = self.cfg.follow_radius * (1 + self.lost_for[k])
+                cols = np.nonzero(np.linalg.norm(det.translations - self.predicted[k][:3, 3], axis=1) <= r)[0]
+            if len(cols):
+                batch.append((k, rows, cols, T[None] @ P[rows]))
+        if not batch:
+            return S, local
+        # one padded GNN call for all targets (masks keep the padding out of the attention)
+        nr, nc = max(len(b[1]) for b in batch), max(len(b[2]) for b in batch)
+        rows_i, cols_i = np.zeros((len(batch), nr), int), np.zeros((len(batch), nc), int)
+        va, vb = np.zeros((len(batch), nr), bool), np.zeros((len(batch), nc), bool)
+        placed = np.tile(np.eye(4), (len(batch), nr, 1, 1))
+        for b, (k, rows, cols, moved) in enumerate(batch):
+            rows_i[b, : len(rows)], va[b, : len(rows)], placed[b, : len(rows)] = rows, True, moved
+            cols_i[b, : len(cols)], vb[b, : len(cols)] = cols, True
+        dev = self.device
+        x = self.ref_parts[0, torch.as_tensor(rows_i, device=dev)]  # (B, nr, 4C)
+        q = self.net.features.finish(x, torch.as_tensor(placed[..., :3, :3], dtype=torch.float32, device=dev),
+                                     torch.as_tensor(placed[..., :3, 3], dtype=torch.float32, device=dev), self.cfg.pose_code)
+        Sb = self.net.match(q, fd[0, torch.as_tensor(cols_i, device=dev)], torch.as_tensor(va, device=dev),
+                            torch.as_tensor(vb, device=dev)).cpu().numpy()
+        for b, (k, rows, cols, moved) in enumerate(batch):
+            Sk = Sb[b, : len(rows), : len(cols)]
+            S[k, cols] = Sk[0]
+            local[k] = (moved[1:], cols, Sk[1:])
+        return S, local
+
+    def _transfer(self, frame, scene, crop, local: list, det: GraspGroup, ds, dg) -> GraspGroup:
+        """output=transfer: each target's estimate moved by the motion its context matches agree on."""
+        from .transfer import estimate_motion, mutual_matches
+
+        K = len(self.targets)
+        self.last_pose = [None] * K
+        self.last_best = np.zeros(K)
+        self.lost_for += 1
+        found, poses = [], []
+        for k in range(K):
+            if local[k] is None:
+                continue
+            placed, cols, Sk = local[k]
+            rows, mcols = mutual_matches(Sk)
+            src, dst = placed[rows], det[cols[mcols]]
+            rot = self.cfg.transfer_rotation == "pairs"
+            m = estimate_motion(src[:, :3, 3], dst.translations, self.cfg.transfer_inlier,
+                                R_src=src[:, :3, :3] if rot else None, R_dst=dst.rotation_matrices if rot else None)
+            if m is None or m.inliers < self.cfg.transfer_min_inliers:
+                continue
+            found.append(k)
+            poses.append(m.T @ self.predicted[k])
+            self.last_best[k] = m.inliers
+        if not found:
+            return GraspGroup.empty()
+        found_a = np.asarray(found)
+        R, t = np.stack(poses)[:, :3, :3], np.stack(poses)[:, :3, 3]
+        if self.cfg.refine:
+            import torch
+
+            near = np.linalg.norm(t[:, None] - det.translations[None], axis=-1).argmin(1)
+            seeds = None if ds is None else ds[:, torch.as_tensor(near, device=self.device)]
+            cur = self._feats(scene, crop, GraspGroup.from_parts(R, t), seeds, dg)[0]
+            R, t = self._refine(frame, scene, crop, found_a, cur, R, t, seeds, dg)
+        for j, k in enumerate(found):
+            new = _poses(R[j : j + 1], t[j : j + 1])[0]
+            self.motion[k] = new @ np.linalg.inv(self.estimate[k]) if self.lost_for[k] == 1 else np.eye(4)
+            self.estimate[k] = new
+            self.lost_for[k] = 0
+        shown = self.last_best[found_a] >= self.cfg.transfer_output_inliers
+        for j in np.nonzero(shown)[0]:
+            self.last_pose[found[j]] = (R[j], t[j])
+        return self.targets[found_a[shown]].with_poses(_poses(R[shown], t[shown])).with_columns(
+            scores=self.last_best[found_a[shown]], object_ids=-1, track_ids=self.ids[found_a[shown]])
 
     def _query(self):
         """The side the detections are matched against: (1, K + C, D).

@@ -84,6 +84,22 @@ def _jitter(R, t, rng, dist=0.004, angle=np.deg2rad(4)):
     return R @ dR, t + rng.normal(size=t.shape) * dist / np.sqrt(3)
 
 
+def _misplace(R, t, obj, dist, angle, rng):
+    """Grasps (R (N,3,3), t (N,3)) moved by one random rigid error per object (obj (N,)): a rotation
+    of about ``angle`` rad about the object's grasps' centroid and a shift of about ``dist`` m,
+    what a follow estimate that is slightly off does to them."""
+    from scipy.spatial.transform import Rotation
+
+    R2, t2 = R.copy(), t.copy()
+    for o in np.unique(obj):
+        s = obj == o
+        dR = Rotation.from_rotvec(rng.normal(size=3) * angle / np.sqrt(3)).as_matrix()
+        c = t[s].mean(0)
+        R2[s] = np.einsum("ij,njk->nik", dR, R[s])
+        t2[s] = (t[s] - c) @ dR.T + c + rng.normal(size=3) * dist / np.sqrt(3)
+    return R2, t2
+
+
 def make_batch(frames, mcfg: ModelConfig, tcfg: TrainConfig, rng: np.random.Generator) -> dict:
     """Numpy window -> dict of torch tensors (see the module docstring)."""
     import torch
@@ -105,9 +121,13 @@ def make_batch(frames, mcfg: ModelConfig, tcfg: TrainConfig, rng: np.random.Gene
     A_R = np.concatenate([tR, f0.grasp_R])
     A_t = np.concatenate([tt, f0.grasp_t])
     A_obj = np.concatenate([tobj, f0.grasp_obj])
-    labels, admissible, gt_R, gt_t = [], [], [], []
+    labels, admissible, gt_R, gt_t, place_R, place_t = [], [], [], [], [], []
     for f in frames[1:]:
         mR, mt = _move(A_R, A_t, A_obj, f0.obj_poses, f.obj_poses)
+        if tcfg.follow_noise_t > 0 or tcfg.follow_noise_deg > 0:
+            pR, pt = _misplace(mR, mt, A_obj, tcfg.follow_noise_t, np.deg2rad(tcfg.follow_noise_deg), rng)
+            place_R.append(pR)
+            place_t.append(pt)
         dt, dR = pairwise_grasp_distance(mt, mR, f.grasp_t, f.grasp_R)
         same = (A_obj[:, None] == f.grasp_obj[None, :]) & (A_obj[:, None] > 0)
         labels.append(same & (dt <= CORR_LABEL_DIST) & (dR <= CORR_LABEL_ANGLE))
@@ -115,7 +135,9 @@ def make_batch(frames, mcfg: ModelConfig, tcfg: TrainConfig, rng: np.random.Gene
         gt_R.append(mR[:K])
         gt_t.append(mt[:K])
     T = lambda a: torch.as_tensor(np.asarray(a), dtype=torch.float32)  # noqa: E731
+    follow = {"place_R": T(np.stack(place_R)), "place_t": T(np.stack(place_t))} if place_R else {}
     return {
+        **follow,  # (L-1, K+M, 3, 3), (L-1, K+M, 3): where tracker.follow would place the reference side
         "enc": T(np.stack(enc)),
         "crop": T(np.stack(crop)),
         "R": T(np.stack([f.grasp_R for f in frames])),
@@ -141,7 +163,12 @@ def forward_window(net, b: dict, use_global: bool = True, refine: bool = True, u
     fg = net.features(scene, crop_xyz, crop_rgb, b["R"], b["t"], use_global, use_pose=use_pose)  # (L, M, D)
     scene0 = type(scene)(scene.seed_xyz[:1], scene.seeds[:1], scene.glob[:1])
     ft = net.features(scene0, crop_xyz[:1], crop_rgb[:1], b["tR"], b["tt"], use_global, use_pose=use_pose)  # (1, K, D)
-    A = torch.cat([ft, fg[:1]], 1).expand(L - 1, -1, -1)
+    if "place_R" in b:  # follow: reference parts with the pose code of where the tracker would place them
+        x = torch.cat([net.features.parts(scene0, crop_xyz[:1], crop_rgb[:1], b["tR"], b["tt"], use_global),
+                       net.features.parts(scene0, crop_xyz[:1], crop_rgb[:1], b["R"][:1], b["t"][:1], use_global)], 1)
+        A = net.features.finish(x.expand(L - 1, -1, -1), b["place_R"], b["place_t"], use_pose)
+    else:
+        A = torch.cat([ft, fg[:1]], 1).expand(L - 1, -1, -1)
     S = net.match(A, fg[1:])
     out = {"S": S}
     picks = S[:, :K].detach().argmax(-1)  # (L-1, K)

@@ -30,3 +30,18 @@ def test_cross_attention_lets_the_other_set_change_the_descriptors():
     da1, _ = gnn(a, torch.randn(1, 9, 32))
     da2, _ = gnn(a, torch.randn(1, 9, 32))
     assert not torch.allclose(da1, da2)
+
+
+def test_padded_sets_with_masks_score_like_the_sets_alone():
+    """Batching sets of different sizes: padding marked invalid changes nothing real."""
+    torch.manual_seed(0)
+    gnn = AttentionalGNN(32, rounds=2, heads=4).eval()
+    sizes = [(3, 5), (6, 2)]
+    a, b = torch.randn(2, 6, 32), torch.randn(2, 5, 32)
+    va = torch.tensor([[True] * 3 + [False] * 3, [True] * 6])
+    vb = torch.tensor([[True] * 5, [True] * 2 + [False] * 3])
+    S = correspondence_scores(*gnn(a, b, va, vb))
+    for i, (na, nb) in enumerate(sizes):
+        alone = correspondence_scores(*gnn(a[i : i + 1, :na], b[i : i + 1, :nb]))
+        assert torch.allclose(S[i, :na, :nb], alone[0], atol=1e-5)
+    assert not torch.allclose(correspondence_scores(*gnn(a, b))[1, :6, :2], S[1, :6, :2], atol=1e-3)

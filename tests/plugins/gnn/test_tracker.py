@@ -163,3 +163,57 @@ def test_pose_code_switch_reaches_the_features(tmp_path, tiny, window, pose_code
             p.add_(0.5)  # a different pose code
         after = rt._feats(scene, crop, dets[0].grasps[:8])
     assert torch.equal(before, after) != pose_code
+
+
+def test_follow_matches_only_near_the_last_estimate_and_widens_while_lost(tmp_path, tiny, window):
+    frames, dets = as_frames(window)
+    kw = dict(refine=False, drop_from_below=False, camera_compensation=False, follow=True, follow_radius=1e-3)
+    trk = _tiny_tracker(tmp_path, tiny, **kw)
+    targets = _targets(dets[0])
+    trk.reset(frames[0], dets[0], targets)
+    out = trk.update(frames[0], dets[0])  # the reference frame again: each target is a detection 0 m away
+    assert np.allclose(out.translations, targets.translations)  # the only candidate within 1 mm
+    rt = trk._rt
+    shift = np.eye(4)
+    shift[:3, 3] = 0.05
+    shifted = type(dets[0])(dets[0].grasps.transform(shift))
+    assert len(trk.update(frames[0], shifted)) == 0  # every detection moved 5 cm x sqrt(3): lost
+    assert (rt.lost_for == 1).all()
+    rt.cfg.follow_radius = 0.05  # the lost targets' window is twice this now: 10 cm > 8.7 cm
+    assert len(trk.update(frames[0], shifted)) == 5
+
+
+def test_follow_places_the_reference_pose_code_at_the_estimate(tmp_path, tiny, window):
+    """Moving a target's estimate changes its query (the pose code), not its reference parts."""
+    frames, dets = as_frames(window)
+    trk = _tiny_tracker(tmp_path, tiny, refine=False, follow=True)
+    trk.reset(frames[0], dets[0], _targets(dets[0]))
+    rt = trk._rt
+    parts = rt.ref_parts.clone()
+    with torch.inference_mode():
+        S0, _ = rt._follow_scores(rt.ref[:, 5:], dets[0].grasps[5:])
+        rt.estimate[0] = rt.estimate[0].copy()
+        rt.estimate[0][:3, 3] += [0.1, 0.0, 0.0]
+        S1, _ = rt._follow_scores(rt.ref[:, 5:], dets[0].grasps[5:])
+    assert torch.equal(parts, rt.ref_parts)
+    assert not np.allclose(S0[0], S1[0]) and np.allclose(S0[1:], S1[1:])
+
+
+def test_transfer_needs_follow_and_moves_the_estimate(tmp_path, tiny, window):
+    from tracking_zoo.errors import ConfigError
+
+    with pytest.raises(ConfigError, match="follow"):
+        _tiny_tracker(tmp_path, tiny, output="transfer")
+    with pytest.raises(ConfigError, match="output"):
+        _tiny_tracker(tmp_path, tiny, output="detection")
+    frames, dets = as_frames(window)
+    trk = _tiny_tracker(tmp_path, tiny, refine=False, follow=True, output="transfer", transfer_min_inliers=1)
+    targets = _targets(dets[0])
+    trk.reset(frames[0], dets[0], targets)
+    out = trk.update(frames[1], dets[1])
+    rt = trk._rt
+    for g, k in zip(out, out.track_ids - 10):
+        assert np.allclose(g.poses[0], rt.estimate[k])  # the output is the new estimate
+        assert rt.lost_for[k] == 0 and rt.last_best[k] >= 1  # supported by at least one context match
+    R = out.rotation_matrices
+    assert np.allclose(np.einsum("nji,njk->nik", R, R), np.eye(3), atol=1e-9)

@@ -43,3 +43,40 @@ def test_moving_synth_windows_give_detections_with_labels(tiny):
     b = make_batch(first, tiny, TrainConfig(targets=4, grasps_per_frame=32), rng)
     assert b["labels"].shape == (2, 4 + 32, 32)
     assert b["labels"][:, :4].any(-1).float().mean() > 0.5  # most targets have a correspondence
+
+
+def test_follow_training_places_the_reference_side_with_one_rigid_error_per_object(tiny):
+    """train.follow_noise_*: the batch holds where tracker.follow would place the reference side
+    (each object's grasps moved rigidly, off by a random error), and the window runs on it."""
+    import numpy as np
+    import torch
+
+    from tz_gnn.model import GnnNet
+    from tz_gnn.settings import TrainConfig
+    from tz_gnn.train import _misplace, forward_window, make_batch
+
+    rng = np.random.default_rng(3)
+    t = rng.normal(size=(12, 3)) * 0.05
+    R = np.stack([np.eye(3)] * 12)
+    obj = np.repeat([1, 2, 3], 4)
+    R2, t2 = _misplace(R, t, obj, 0.02, np.deg2rad(15), rng)
+    for o in (1, 2, 3):  # rigid within an object: pairwise distances kept
+        s = obj == o
+        d0 = np.linalg.norm(t[s][:, None] - t[s][None], axis=-1)
+        assert np.allclose(d0, np.linalg.norm(t2[s][:, None] - t2[s][None], axis=-1))
+        assert not np.allclose(t[s], t2[s])
+    assert np.allclose(np.einsum("nji,njk->nik", R2, R2), np.eye(3))
+
+    from tz_gnn.synth import WindowGenerator
+
+    frames = WindowGenerator(3, 32).window(np.random.default_rng(7))
+    cfg = TrainConfig(targets=4, grasps_per_frame=32, follow_noise_t=0.02, follow_noise_deg=15)
+    b = make_batch(frames, tiny, cfg, np.random.default_rng(0))
+    assert b["place_R"].shape == (2, 4 + 32, 3, 3) and b["place_t"].shape == (2, 4 + 32, 3)
+    plain = make_batch(frames, tiny, TrainConfig(targets=4, grasps_per_frame=32), np.random.default_rng(0))
+    assert "place_R" not in plain
+    torch.manual_seed(0)
+    net = GnnNet(tiny)
+    S_follow = forward_window(net, b, refine=False)["S"]
+    S_plain = forward_window(net, plain, refine=False)["S"]
+    assert S_follow.shape == S_plain.shape and not torch.allclose(S_follow, S_plain)
