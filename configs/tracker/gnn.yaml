@@ -11,10 +11,8 @@ tracker:
   global_features: true
   pose_code: true                      # false: features without the 12-d pose code (needs a checkpoint trained with pose_dropout)
   detector_features: false             # use Detections.seed_features/global_feature when offered
-  # Chosen on val (tz sweep configs/sweep/gnn_val.yaml, shipped step-2400 checkpoint): val MGTA
-  # -0.10 at the checkpoint's own 0.90 (coverage 0.23), -0.01 at 1.0 (0.03), -0.00 at 1.2
-  # (0.002), -0.66 never lost; match_to=previous -0.23. The scores are not yet a useful
-  # confidence, so the val-best setting keeps the tracker lost almost always.
+  # Ignored with output=transfer (its support is counted in context matches instead).
+  # For output=pick, chosen on val with the step-2400 checkpoint: 1.2 (val MGTA -0.00).
   lost_threshold: 1.2                  # null: the checkpoint's value (chosen on its own val windows)
   context_grasps: 256
   drop_from_below: true
@@ -24,6 +22,20 @@ tracker:
   max_jump: 0.0                        # m; > 0: gate around the last tracked position (an addition; 0 = off)
   pick: argmax                         # argmax | nearest: of the detections within pick_margin of the best score, the one nearest the last output (an addition)
   pick_margin: 0.1
+  # follow + output=transfer (additions, not in the paper; tz_gnn/transfer.py), chosen on val
+  # (tz sweep configs/sweep/gnn_val.yaml; the table in plugins/tz_gnn/README.md): each target's
+  # reference side is matched with its pose code placed at the target's last estimate, and the
+  # estimate moves by the rigid motion its context grasps' matches agree on.
+  follow: true
+  follow_radius: 0.15                  # m; detections this near the estimate (doubles, triples, ... while lost)
+  follow_context: 0.06                 # m; reference context grasps this near the target
+  follow_detections: 128               # the nearest detections of those (the cost per target)
+  follow_velocity: false               # place the reference one more last-motion ahead
+  output: transfer                     # pick: the best-matching detection (the paper) | transfer
+  transfer_inlier: 0.015               # m
+  transfer_min_inliers: 6              # fewer agreeing context matches: the estimate stays, the target is lost
+  transfer_output_inliers: 0           # between min_inliers and this: the estimate moves, nothing is output
+  transfer_rotation: kabsch            # kabsch (matched centres) | pairs (mean of the matched grasps' rotations)
   num_threads: 1                       # torch threads (process-wide); 0 = torch's default
   model:
     part_dim: 64

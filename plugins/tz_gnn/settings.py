@@ -37,7 +37,12 @@ class ModelConfig:
 
 @dataclass
 class TrackerConfig:
-    """The ``tracker:`` block of an experiment (name: gnn)."""
+    """The ``tracker:`` block of an experiment (name: gnn).
+
+    The defaults here are the paper's pipeline (pick the best-matching detection);
+    ``configs/tracker/gnn.yaml``, the configuration experiments use, switches on the
+    val-chosen additions (``follow``, ``output=transfer``).
+    """
 
     checkpoint: str = "checkpoints/gnn/gnn.pt"  # repo-relative (or absolute); "" = random weights
     device: str = "cpu"  # "cpu", "cuda" or "auto"
@@ -61,6 +66,7 @@ class TrackerConfig:
     follow: bool = False
     follow_radius: float = 0.0  # m; follow: only detections this near the last estimate (grows while lost; 0 = all)
     follow_context: float = 0.0  # m; follow: only reference context grasps this near the target (0 = all)
+    follow_detections: int = 0  # follow: at most this many detections per target, the nearest to its estimate (0 = all)
     follow_velocity: bool = False  # follow: place the reference at the estimate moved once more by its last motion
     # "pick": the best-matching detection (the paper) | "transfer" (needs follow): the estimate moved by the
     # motion the matches of the target's context grasps agree on (tz_gnn/transfer.py; not in the paper)

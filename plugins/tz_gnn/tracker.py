@@ -77,6 +77,8 @@ class GnnRuntime:
             raise ConfigError(f"tracker.pick={cfg.pick!r}: choose 'argmax' or 'nearest'")
         if cfg.output not in ("pick", "transfer"):
             raise ConfigError(f"tracker.output={cfg.output!r}: choose 'pick' or 'transfer'")
+        if cfg.transfer_rotation not in ("kabsch", "pairs"):
+            raise ConfigError(f"tracker.transfer_rotation={cfg.transfer_rotation!r}: choose 'kabsch' or 'pairs'")
         if cfg.output == "transfer" and not cfg.follow:
             raise ConfigError("tracker.output=transfer needs tracker.follow=true")
         if cfg.num_threads:
@@ -306,10 +308,12 @@ class GnnRuntime:
             if self.cfg.follow_context > 0:
                 rows = ctx[np.linalg.norm(P[ctx, :3, 3] - P[k, :3, 3], axis=1) <= self.cfg.follow_context]
             rows = np.concatenate([[k], rows])
+            dist = np.linalg.norm(det.translations - self.predicted[k][:3, 3], axis=1)
             cols = np.arange(M)
             if self.cfg.follow_radius > 0:
-                r = self.cfg.follow_radius * (1 + self.lost_for[k])
-                cols = np.nonzero(np.linalg.norm(det.translations - self.predicted[k][:3, 3], axis=1) <= r)[0]
+                cols = np.nonzero(dist <= self.cfg.follow_radius * (1 + self.lost_for[k]))[0]
+            if 0 < self.cfg.follow_detections < len(cols):
+                cols = cols[np.argsort(dist[cols], kind="stable")[: self.cfg.follow_detections]]
             if len(cols):
                 batch.append((k, rows, cols, T[None] @ P[rows]))
         if not batch:
@@ -376,6 +380,8 @@ class GnnRuntime:
         shown = self.last_best[found_a] >= self.cfg.transfer_output_inliers
         for j in np.nonzero(shown)[0]:
             self.last_pose[found[j]] = (R[j], t[j])
+        if not shown.any():
+            return GraspGroup.empty()
         return self.targets[found_a[shown]].with_poses(_poses(R[shown], t[shown])).with_columns(
             scores=self.last_best[found_a[shown]], object_ids=-1, track_ids=self.ids[found_a[shown]])
 

@@ -302,8 +302,11 @@ def train(config) -> Path:
         step, wall_before, history = st["step"], st["wall_s"], st.get("history", [])
         phases = st.get("phases", [{"data": "own", "from_step": 0}])
         print(f"resumed from {last} at step {step}")
-    if not phases or phases[-1]["data"] != tcfg.data:
-        phases.append({"data": tcfg.data, "from_step": step})
+    phase = {"data": tcfg.data}
+    if tcfg.follow_noise_t > 0 or tcfg.follow_noise_deg > 0:  # follow-style windows are a phase of their own
+        phase.update(follow_noise_t=tcfg.follow_noise_t, follow_noise_deg=tcfg.follow_noise_deg)
+    if not phases or {k: v for k, v in phases[-1].items() if k != "from_step"} != phase:
+        phases.append({**phase, "from_step": step})
     net.to(device)
     gen = window_source(tcfg, mcfg, tcfg.seed)
     vgen = window_source(tcfg, mcfg, tcfg.seed + 1_000_003)  # another stream of scenes

@@ -217,3 +217,31 @@ def test_transfer_needs_follow_and_moves_the_estimate(tmp_path, tiny, window):
         assert rt.lost_for[k] == 0 and rt.last_best[k] >= 1  # supported by at least one context match
     R = out.rotation_matrices
     assert np.allclose(np.einsum("nji,njk->nik", R, R), np.eye(3), atol=1e-9)
+
+
+def test_transfer_moves_the_estimate_without_output_below_the_output_support(tmp_path, tiny, window):
+    frames, dets = as_frames(window)
+    kw = dict(refine=False, follow=True, output="transfer", transfer_min_inliers=1)
+    trk = _tiny_tracker(tmp_path, tiny, transfer_output_inliers=10**6, **kw)
+    trk.reset(frames[0], dets[0], _targets(dets[0]))
+    before = [e.copy() for e in trk._rt.estimate]
+    assert len(trk.update(frames[1], dets[1])) == 0  # no motion has a million supporters
+    moved = [not np.allclose(a, b) for a, b in zip(before, trk._rt.estimate)]
+    assert any(moved) and (trk._rt.lost_for[np.nonzero(moved)[0]] == 0).all()
+
+
+def test_follow_detections_keeps_the_nearest_to_the_estimate(tmp_path, tiny, window):
+    frames, dets = as_frames(window)
+    trk = _tiny_tracker(tmp_path, tiny, refine=False, drop_from_below=False, camera_compensation=False, follow=True,
+                        follow_detections=3)
+    trk.reset(frames[0], dets[0], _targets(dets[0]))
+    rt = trk._rt
+    g = dets[1].grasps
+    with torch.inference_mode():
+        enc, crop = rt._clouds(frames[1])
+        fd = rt._feats(rt.net.features.encode(enc[..., :3], enc[..., 3:]), crop, g)
+        S, local = rt._follow_scores(fd, g)
+    for k in range(5):
+        near = np.argsort(np.linalg.norm(g.translations - rt.estimate[k][:3, 3], axis=1))[:3]
+        assert sorted(np.nonzero(np.isfinite(S[k]))[0].tolist()) == sorted(near.tolist())
+        assert local[k][2].shape[1] == 3
