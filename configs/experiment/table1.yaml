@@ -1,7 +1,8 @@
 # The paper's Table 1 analogue: seen / similar / novel objects of moving_synth,
-# the antipodal detector with M = 1024 grasps, the gnn tracker (variants in
-# configs/sweep/table1.yaml).
-include: [../dataset/moving_synth.yaml, ../detector/antipodal.yaml, ../tracker/gnn.yaml]
+# the graspnet detector (the trained baseline, as in the paper) with M = 1024 grasps,
+# the gnn tracker (variants in configs/sweep/table1.yaml). detector.name=antipodal
+# gives the analytic detector's table.
+include: [../dataset/moving_synth.yaml, ../detector/graspnet.yaml, ../tracker/gnn.yaml]
 experiment: table1
 mode: tracking
 seed: 0

@@ -1,10 +1,7 @@
-# Choosing the gnn tracker's matching side and lost threshold (tracker.match_to,
-# tracker.lost_threshold, on the correspondence score S = <f1, f2> / d) on the val
-# split, never on a reported split:
+# Choosing the gnn tracker's runtime settings on the val split, never on a reported split:
 #   tz sweep configs/sweep/gnn_val.yaml
-# then set them in configs/tracker/gnn.yaml to the variant with the highest val MGTA
-# in the sweep's table.md (lost_threshold null keeps the checkpoint's own value, which
-# training chose on its own val windows).
+# then set them in configs/tracker/gnn.yaml to the variant with the highest val MGTA in the
+# sweep's table.md. plugins/tz_gnn/README.md lists what each gave (and with which checkpoint).
 sweep: gnn_val
 base: ../experiment/quickstart.yaml
 overrides:
@@ -12,9 +9,13 @@ overrides:
   - "tracker.name=gnn"
   - "eval.record=false"
 variants:
-  ref_checkpoint: [tracker.match_to=reference, tracker.lost_threshold=null]
-  ref_never: [tracker.match_to=reference, tracker.lost_threshold=-1000000000.0]
-  ref_1_0: [tracker.match_to=reference, tracker.lost_threshold=1.0]
-  ref_1_2: [tracker.match_to=reference, tracker.lost_threshold=1.2]
-  prev_checkpoint: [tracker.match_to=previous, tracker.lost_threshold=null]
-  prev_nearest_checkpoint: [tracker.match_to=previous, tracker.pick=nearest, tracker.pick_margin=0.3, tracker.lost_threshold=null]
+  default: []                                            # configs/tracker/gnn.yaml as shipped
+  no_refine: [tracker.refine=false]
+  context_45mm: [tracker.follow_context=0.045]
+  context_80mm: [tracker.follow_context=0.08]
+  min_inliers_8: [tracker.transfer_min_inliers=8]
+  rotation_pairs: [tracker.transfer_rotation=pairs]
+  velocity: [tracker.follow_velocity=true]
+  all_detections: [tracker.follow_detections=0]
+  follow_pick: [tracker.output=pick, tracker.lost_threshold=0.7]  # follow, but the best-matching detection
+  paper_pick: [tracker.follow=false, tracker.output=pick, tracker.lost_threshold=1.2]  # the paper's pick, matched to the reference

@@ -1,4 +1,4 @@
-# The two baselines of Table 1 alone (no trained model needed), e.g. on smaller splits:
+# The two baselines of Table 1 alone (no tracker checkpoint needed), e.g. on smaller splits:
 #   tz sweep configs/sweep/table1_baselines.yaml dataset.splits.seen.sequences=4 ...
 sweep: table1_baselines
 base: ../experiment/table1.yaml
