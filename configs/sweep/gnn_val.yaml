@@ -11,6 +11,7 @@ overrides:
 variants:
   default: []                                            # configs/tracker/gnn.yaml as shipped
   no_refine: [tracker.refine=false]
+  mutual: [tracker.transfer_mutual=true]
   context_45mm: [tracker.follow_context=0.045]
   context_80mm: [tracker.follow_context=0.08]
   min_inliers_8: [tracker.transfer_min_inliers=8]

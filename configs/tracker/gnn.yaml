@@ -35,6 +35,7 @@ tracker:
   transfer_inlier: 0.015               # m
   transfer_min_inliers: 6              # fewer agreeing context matches: the estimate stays, the target is lost
   transfer_output_inliers: 0           # between min_inliers and this: the estimate moves, nothing is output
+  transfer_mutual: false               # votes from every context grasp's best match (true: mutual best matches only)
   transfer_rotation: kabsch            # kabsch (matched centres) | pairs (mean of the matched grasps' rotations)
   num_threads: 1                       # torch threads (process-wide); 0 = torch's default
   model:

@@ -74,6 +74,7 @@ class TrackerConfig:
     transfer_inlier: float = 0.015  # m: a context match agrees with a motion that brings it this close
     transfer_min_inliers: int = 3  # fewer agreeing context matches: the estimate stays and the target is lost
     transfer_output_inliers: int = 0  # fewer (but at least min_inliers): the estimate moves, nothing is output
+    transfer_mutual: bool = True  # votes only from mutual best matches (else every context grasp's best detection)
     transfer_rotation: str = "kabsch"  # "kabsch": fitted to the matched centres | "pairs": mean of the matched grasps' rotations
     # torch threads (0 = torch's default). 1 by default: on a shared 2-core machine two intra-op
     # threads contend badly (measured 7x slower under load); this sets torch's process-wide value.

@@ -351,7 +351,7 @@ class GnnRuntime:
             if local[k] is None:
                 continue
             placed, cols, Sk = local[k]
-            rows, mcols = mutual_matches(Sk)
+            rows, mcols = mutual_matches(Sk) if self.cfg.transfer_mutual else (np.arange(len(Sk)), Sk.argmax(1))
             src, dst = placed[rows], det[cols[mcols]]
             rot = self.cfg.transfer_rotation == "pairs"
             m = estimate_motion(src[:, :3, 3], dst.translations, self.cfg.transfer_inlier,

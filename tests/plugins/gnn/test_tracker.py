@@ -245,3 +245,19 @@ def test_follow_detections_keeps_the_nearest_to_the_estimate(tmp_path, tiny, win
         near = np.argsort(np.linalg.norm(g.translations - rt.estimate[k][:3, 3], axis=1))[:3]
         assert sorted(np.nonzero(np.isfinite(S[k]))[0].tolist()) == sorted(near.tolist())
         assert local[k][2].shape[1] == 3
+
+
+@pytest.mark.parametrize("mutual", [True, False])
+def test_transfer_votes_from_mutual_or_all_best_matches(tmp_path, tiny, window, mutual, monkeypatch):
+    import tz_gnn.transfer as transfer
+
+    seen = []
+    real = transfer.estimate_motion
+    monkeypatch.setattr(transfer, "estimate_motion", lambda src, dst, *a, **k: seen.append(len(src)) or real(src, dst, *a, **k))
+    frames, dets = as_frames(window)
+    trk = _tiny_tracker(tmp_path, tiny, refine=False, follow=True, output="transfer", transfer_mutual=mutual)
+    trk.reset(frames[0], dets[0], _targets(dets[0]))
+    trk.update(frames[1], dets[1])
+    context = len(trk._rt.ref_poses) - 5
+    assert len(seen) == 5 and all(n <= context for n in seen)
+    assert all(n == context for n in seen) != mutual  # without mutuality every context grasp votes
