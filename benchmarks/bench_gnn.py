@@ -55,15 +55,15 @@ def main() -> None:
                             temporal_layers=12, temporal_heads=8, window=5)
         ckpt = ""
     Kmat = np.array([[FOCAL, 0, IMAGE_W / 2], [0, FOCAL, IMAGE_H / 2], [0, 0, 1.0]])
+    if args.no_refine:
+        block["refine"] = False
+    block.update(lost_threshold=-1e9, num_threads=args.threads)
     results = {}
     for M in args.ms:
         gen = WindowGenerator(args.frames + 1, M)
         win = gen.window(np.random.default_rng(M))
         frames = [Frame(f.points, f.colors, float(i), Kmat, f.camera_pose, (IMAGE_W, IMAGE_H), i) for i, f in enumerate(win)]
         dets = [Detections(GraspGroup.from_parts(f.grasp_R, f.grasp_t)) for f in win]
-        if args.no_refine:
-            block["refine"] = False
-        block.update(lost_threshold=-1e9, num_threads=args.threads)
         trk = GnnTracker(TrackerConfig(checkpoint=ckpt, model=model, **block))
         trk.reset(frames[0], dets[0], dets[0].grasps[np.arange(args.targets)].with_columns(track_ids=np.arange(args.targets)))
         times, cpu = [], []

@@ -243,7 +243,7 @@ class GnnRuntime:
             found = np.nonzero((best >= self.threshold) & np.isfinite(best))[0]
             last_pose, self.last_pose = self.last_pose, [None] * K
             if len(found) == 0:
-                self.lost_for += 1
+                self._advance(found, None, None)
                 return GraspGroup.empty()
             if self.cfg.pick == "nearest":
                 idx[found] = self._nearest_picks(S[found], found, det, idx[found], last_pose)
@@ -253,11 +253,9 @@ class GnnRuntime:
             if self.cfg.refine:
                 pick_seeds = None if ds is None else ds[:, torch.as_tensor(idx[found], device=self.device)]
                 R, t = self._refine(frame, scene, crop, found, fd[0, idx[found]], R, t, pick_seeds, dg)
-            self.lost_for += 1
+            self._advance(found, R, t)
             for j, k in enumerate(found):
                 self.last_pose[k] = (R[j], t[j])
-                self.estimate[k] = _poses(R[j : j + 1], t[j : j + 1])[0]
-                self.lost_for[k] = 0
             if self.cfg.match_to == "previous":
                 self.prev_feats = [None] * K
                 for j, k in enumerate(found):
@@ -282,6 +280,17 @@ class GnnRuntime:
             cost = pairwise_grasp_cost(t[None], R[None], det.translations[cand], det.rotation_matrices[cand])[0]
             out[f] = cand[int(np.argmin(cost))]
         return out
+
+    def _advance(self, found, R: np.ndarray | None, t: np.ndarray | None) -> None:
+        """End of a frame: targets ``found`` now sit at R (F, 3, 3), t (F, 3), the others were not
+        found once more. Updates each estimate, its frame-to-frame motion (identity after a lost
+        frame) and the frames-lost counters that follow's windows grow with."""
+        self.lost_for += 1
+        for j, k in enumerate(found):
+            new = _poses(R[j : j + 1], t[j : j + 1])[0]
+            self.motion[k] = new @ np.linalg.inv(self.estimate[k]) if self.lost_for[k] == 1 else np.eye(4)
+            self.estimate[k] = new
+            self.lost_for[k] = 0
 
     def _follow_scores(self, fd, det: GraspGroup) -> tuple[np.ndarray, list]:
         """follow: scores (K, M) of each target against the detections near its last estimate (-inf
@@ -345,7 +354,6 @@ class GnnRuntime:
         K = len(self.targets)
         self.last_pose = [None] * K
         self.last_best = np.zeros(K)
-        self.lost_for += 1
         found, poses = [], []
         for k in range(K):
             if local[k] is None:
@@ -362,6 +370,7 @@ class GnnRuntime:
             poses.append(m.T @ self.predicted[k])
             self.last_best[k] = m.inliers
         if not found:
+            self._advance(found, None, None)
             return GraspGroup.empty()
         found_a = np.asarray(found)
         R, t = np.stack(poses)[:, :3, :3], np.stack(poses)[:, :3, 3]
@@ -372,11 +381,7 @@ class GnnRuntime:
             seeds = None if ds is None else ds[:, torch.as_tensor(near, device=self.device)]
             cur = self._feats(scene, crop, GraspGroup.from_parts(R, t), seeds, dg)[0]
             R, t = self._refine(frame, scene, crop, found_a, cur, R, t, seeds, dg)
-        for j, k in enumerate(found):
-            new = _poses(R[j : j + 1], t[j : j + 1])[0]
-            self.motion[k] = new @ np.linalg.inv(self.estimate[k]) if self.lost_for[k] == 1 else np.eye(4)
-            self.estimate[k] = new
-            self.lost_for[k] = 0
+        self._advance(found, R, t)
         shown = self.last_best[found_a] >= self.cfg.transfer_output_inliers
         for j in np.nonzero(shown)[0]:
             self.last_pose[found[j]] = (R[j], t[j])

@@ -2,8 +2,9 @@
 
 With ``tracker.follow`` each target's reference side is placed at its last estimate
 before matching, so what remains between the placed reference context and this
-frame's detections is one frame's motion. The mutual best matches of the context
-grasps near the target (most on the same object) each propose a displacement; the
+frame's detections is one frame's motion. The best matches of the context grasps
+near the target (most on the same object; only mutual best matches with
+``transfer_mutual``) each propose a displacement; the
 one most agree with (within ``inlier_dist``) wins and its inliers are refitted as
 a rigid motion (Kabsch, scipy). The target's estimate moves by it, so the output is
 not limited to the detections; too few inliers and the target is lost. Pure numpy;
@@ -16,6 +17,8 @@ from dataclasses import dataclass
 
 import numpy as np
 from scipy.spatial.transform import Rotation
+
+from tracking_zoo.conventions import GRIPPER_FLIP
 
 
 @dataclass
@@ -34,9 +37,6 @@ def mutual_matches(S: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     back = S.argmax(axis=0)
     rows = np.nonzero(back[col] == np.arange(len(S)))[0]
     return rows, col[rows]
-
-
-FLIP = np.diag([1.0, -1.0, -1.0])  # the gripper turned 180 deg about its approach axis: the same grasp
 
 
 def estimate_motion(t_src: np.ndarray, t_dst: np.ndarray, inlier_dist: float, min_spread: float = 0.02,
@@ -62,7 +62,7 @@ def estimate_motion(t_src: np.ndarray, t_dst: np.ndarray, inlier_dist: float, mi
     T[:3, 3] = disp[inl].mean(0)
     if R_src is not None:
         Q = np.einsum("pij,pkj->pik", R_dst[inl], R_src[inl])  # R_dst R_src^T
-        Qf = np.einsum("pij,jk,plk->pil", R_dst[inl], FLIP, R_src[inl])
+        Qf = np.einsum("pij,jk,plk->pil", R_dst[inl], GRIPPER_FLIP, R_src[inl])
         tr, trf = np.trace(Q, axis1=1, axis2=2), np.trace(Qf, axis1=1, axis2=2)
         Q = np.where((trf > tr)[:, None, None], Qf, Q)
         T[:3, :3] = Rotation.from_matrix(Q).mean().as_matrix()

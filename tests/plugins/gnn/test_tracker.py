@@ -261,3 +261,18 @@ def test_transfer_votes_from_mutual_or_all_best_matches(tmp_path, tiny, window, 
     context = len(trk._rt.ref_poses) - 5
     assert len(seen) == 5 and all(n <= context for n in seen)
     assert all(n == context for n in seen) != mutual  # without mutuality every context grasp votes
+
+
+def test_follow_keeps_each_targets_last_motion_in_pick_mode_too(tmp_path, tiny, window):
+    """The estimate and its frame-to-frame motion (what follow_velocity extrapolates) are kept by one
+    rule whatever the output: after two tracked frames the motion is the step between them."""
+    frames, dets = as_frames(window)
+    trk = _tiny_tracker(tmp_path, tiny, refine=False, follow=True, follow_velocity=True)
+    trk.reset(frames[0], dets[0], _targets(dets[0]))
+    rt = trk._rt
+    trk.update(frames[1], dets[1])
+    first = [e.copy() for e in rt.estimate]
+    out = trk.update(frames[2], dets[2])
+    assert len(out) == 5
+    for k in range(5):
+        assert np.allclose(rt.motion[k], rt.estimate[k] @ np.linalg.inv(first[k]), atol=1e-9)

@@ -1,7 +1,8 @@
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from tz_gnn.transfer import FLIP, estimate_motion, mutual_matches
+from tracking_zoo.conventions import GRIPPER_FLIP
+from tz_gnn.transfer import estimate_motion, mutual_matches
 
 
 def _motion(deg, axis, shift):
@@ -39,7 +40,7 @@ def test_pairs_rotation_is_the_mean_of_the_matched_rotations_either_flip():
     T = _motion(8.0, [1, 1, 0] / np.sqrt(2), [0.0, 0.01, 0.0])
     R_src = Rotation.random(9, random_state=0).as_matrix()
     R_dst = np.einsum("ij,njk->nik", T[:3, :3], R_src)
-    R_dst[::2] = R_dst[::2] @ FLIP  # the detector gives half of them turned about the approach axis
+    R_dst[::2] = R_dst[::2] @ GRIPPER_FLIP  # the detector gives half of them turned about the approach axis
     dst = src @ T[:3, :3].T + T[:3, 3]
     m = estimate_motion(src, dst, 0.015, R_src=R_src, R_dst=R_dst)
     assert m.inliers == 9
