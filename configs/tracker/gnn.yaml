@@ -33,10 +33,19 @@ tracker:
   follow_velocity: false               # place the reference one more last-motion ahead
   output: transfer                     # pick: the best-matching detection (the paper) | transfer
   transfer_inlier: 0.015               # m
-  transfer_min_inliers: 6              # fewer agreeing context matches: the estimate stays, the target is lost
+  transfer_min_inliers: 6              # fewer agreeing context matches: lost (or rescued by align), the estimate stays
   transfer_output_inliers: 0           # between min_inliers and this: the estimate moves, nothing is output
-  transfer_mutual: false               # votes from every context grasp's best match (true: mutual best matches only)
+  transfer_mutual: true                # mutual best matches only (false: every context grasp's best match)
   transfer_rotation: kabsch            # kabsch (matched centres) | pairs (mean of the matched grasps' rotations)
+  # align (an addition, tz_gnn/align.py): point-to-plane ICP (open3d) of the target's reference
+  # neighbourhood, table removed, onto this frame's cloud, from the motion the matches voted for;
+  # targets without enough matches are aligned from their last estimate and found at a fitness of
+  # align_rescue. Chosen on val (plugins/tz_gnn/README.md); 0 / 0 switch it off.
+  align_dist: 0.015                    # m, ICP correspondence distance
+  align_radius: 0.06                   # m, the reference neighbourhood
+  align_voxel: 0.005                   # m
+  align_min_fitness: 0.3               # below: the voted motion stands
+  align_rescue: 0.7                    # used only with align_dist > 0
   num_threads: 1                       # torch threads (process-wide); 0 = torch's default
   model:
     part_dim: 64

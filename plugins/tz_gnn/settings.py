@@ -76,6 +76,16 @@ class TrackerConfig:
     transfer_output_inliers: int = 0  # fewer (but at least min_inliers): the estimate moves, nothing is output
     transfer_mutual: bool = True  # votes only from mutual best matches (else every context grasp's best detection)
     transfer_rotation: str = "kabsch"  # "kabsch": fitted to the matched centres | "pairs": mean of the matched grasps' rotations
+    # > 0 (needs output=transfer): the transferred estimate is refined by point-to-plane ICP (open3d) of the
+    # target's reference neighbourhood (align_radius, table removed) onto this frame's cloud, with
+    # correspondences within align_dist m; kept when its fitness reaches align_min_fitness (tz_gnn/align.py)
+    align_dist: float = 0.0
+    align_radius: float = 0.06  # m
+    align_voxel: float = 0.005  # m
+    align_min_fitness: float = 0.3
+    # > 0: a target without transfer_min_inliers context matches is aligned from its last estimate
+    # and found when the fit reaches this fitness (0 = off)
+    align_rescue: float = 0.0
     # torch threads (0 = torch's default). 1 by default: on a shared 2-core machine two intra-op
     # threads contend badly (measured 7x slower under load); this sets torch's process-wide value.
     num_threads: int = 1
@@ -109,6 +119,16 @@ class TrainConfig:
     follow_noise_t: float = 0.0
     follow_noise_deg: float = 0.0
     refine_after: int = 300  # steps of correspondence only before the refinement loss joins
+    # what the refiner is trained on: "pick" (each frame's top-1 match, the paper's pipeline) |
+    # "noisy_truth" (the target's true pose off by about refine_noise_t m / refine_noise_deg deg per
+    # frame, what tracker.output=transfer hands it)
+    refine_input: str = "pick"
+    refine_noise_t: float = 0.01
+    refine_noise_deg: float = 10.0
+    refine_only: bool = False  # train only the refiner (the features and the GNN stay as they are)
+    # a shipped checkpoint to start from when work_dir holds no last.pt: its weights, steps, wall time
+    # and phases (from its manifest) carry over, the optimiser starts afresh ("" = from scratch)
+    init: str = ""
     refine_gate: float = 0.05  # m; a pick farther than this from the truth gets no refinement loss
     val_windows: int = 40
     val_every: int = 500

@@ -79,6 +79,8 @@ class GnnRuntime:
             raise ConfigError(f"tracker.output={cfg.output!r}: choose 'pick' or 'transfer'")
         if cfg.transfer_rotation not in ("kabsch", "pairs"):
             raise ConfigError(f"tracker.transfer_rotation={cfg.transfer_rotation!r}: choose 'kabsch' or 'pairs'")
+        if cfg.align_dist > 0 and cfg.output != "transfer":
+            raise ConfigError("tracker.align_dist > 0 needs tracker.output=transfer")
         if cfg.output == "transfer" and not cfg.follow:
             raise ConfigError("tracker.output=transfer needs tracker.follow=true")
         if cfg.num_threads:
@@ -202,6 +204,13 @@ class GnnRuntime:
             self.motion = [np.eye(4) for _ in range(len(targets))]  # each target's last frame-to-frame motion
             self.prev_feats = [None] * len(targets)  # (D,) features of each target's last pick
             self.prev_context = None  # (1, C, D) the previous frame's detections
+            self.aligner = None
+            if self.cfg.align_dist > 0:
+                from .align import ReferenceAligner
+
+                c = self.cfg
+                self.aligner = ReferenceAligner(frame.points, targets.translations, c.align_radius, c.align_voxel,
+                                                c.align_dist)
 
     def update(self, frame: Frame, detections: Detections) -> GraspGroup:
         """One grasp per target that is not lost, with its track id."""
@@ -228,7 +237,7 @@ class GnnRuntime:
             if self.cfg.follow:
                 S, local = self._follow_scores(fd, det)
                 if self.cfg.output == "transfer":
-                    out = self._transfer(frame, scene, crop, local, det, ds, dg)
+                    out = self._transfer(frame, scene, crop, local, det, ds, dg, T)
                     return out if T is None else out.transform(np.linalg.inv(T))
             else:
                 S = self.net.match(self._query(), fd)[0, :K].cpu().numpy()  # (K, M)
@@ -347,8 +356,10 @@ class GnnRuntime:
             local[k] = (moved[1:], cols, Sk[1:])
         return S, local
 
-    def _transfer(self, frame, scene, crop, local: list, det: GraspGroup, ds, dg) -> GraspGroup:
-        """output=transfer: each target's estimate moved by the motion its context matches agree on."""
+    def _transfer(self, frame, scene, crop, local: list, det: GraspGroup, ds, dg, T_cam=None) -> GraspGroup:
+        """output=transfer: each target's estimate moved by the motion its context matches agree on
+        (then aligned to the cloud with ``align_dist``; T_cam (4, 4) moves this frame's points into
+        the reference camera's frame, None when they are there)."""
         from .transfer import estimate_motion, mutual_matches
 
         K = len(self.targets)
@@ -369,6 +380,8 @@ class GnnRuntime:
             found.append(k)
             poses.append(m.T @ self.predicted[k])
             self.last_best[k] = m.inliers
+        if self.aligner is not None:
+            found, poses = self._align(frame, found, poses, T_cam)
         if not found:
             self._advance(found, None, None)
             return GraspGroup.empty()
@@ -389,6 +402,33 @@ class GnnRuntime:
             return GraspGroup.empty()
         return self.targets[found_a[shown]].with_poses(_poses(R[shown], t[shown])).with_columns(
             scores=self.last_best[found_a[shown]], object_ids=-1, track_ids=self.ids[found_a[shown]])
+
+    def _align(self, frame, found: list, poses: list, T_cam) -> tuple[list, list]:
+        """align_dist: the poses (4, 4) of targets ``found`` refined by ICP of their reference
+        neighbourhoods (the transferred pose stays where the fit is poor); with ``align_rescue``,
+        targets without enough context support are aligned from their last estimate and found
+        when the fit reaches it. Returns the found targets and their poses, in target order."""
+        pts = frame.points if T_cam is None else frame.points @ T_cam[:3, :3].T + T_cam[:3, 3]
+        start = dict(zip(found, poses))
+        rescue = [k for k in range(len(self.targets)) if k not in start] if self.cfg.align_rescue > 0 else []
+        ks = np.asarray(list(start) + rescue, dtype=int)
+        if len(ks) == 0:
+            return [], []
+        init = np.stack([start.get(k, self.predicted[k]) for k in ks])
+        G = self.ref_poses[ks]
+        pts = np.asarray(pts, dtype=np.float64)
+        a = self.aligner.align(pts, ks, init @ np.linalg.inv(G))
+        need = np.where(np.isin(ks, found), self.cfg.align_min_fitness, self.cfg.align_rescue)
+        good = a.fitness >= need
+        out = {}
+        for j, k in enumerate(ks):
+            if good[j]:
+                out[int(k)] = a.T[j] @ G[j]
+                self.last_best[k] = max(self.last_best[k], float(a.fitness[j]))
+            elif k in start:
+                out[int(k)] = start[k]
+        order = sorted(out)
+        return order, [out[k] for k in order]
 
     def _query(self):
         """The side the detections are matched against: (1, K + C, D).

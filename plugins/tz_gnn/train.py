@@ -121,7 +121,7 @@ def make_batch(frames, mcfg: ModelConfig, tcfg: TrainConfig, rng: np.random.Gene
     A_R = np.concatenate([tR, f0.grasp_R])
     A_t = np.concatenate([tt, f0.grasp_t])
     A_obj = np.concatenate([tobj, f0.grasp_obj])
-    labels, admissible, gt_R, gt_t, place_R, place_t = [], [], [], [], [], []
+    labels, admissible, gt_R, gt_t, place_R, place_t, in_R, in_t = [], [], [], [], [], [], [], []
     for f in frames[1:]:
         mR, mt = _move(A_R, A_t, A_obj, f0.obj_poses, f.obj_poses)
         if tcfg.follow_noise_t > 0 or tcfg.follow_noise_deg > 0:
@@ -134,10 +134,16 @@ def make_batch(frames, mcfg: ModelConfig, tcfg: TrainConfig, rng: np.random.Gene
         admissible.append(same[:K] & (dt[:K] <= SAME_GRASP_DIST) & (dR[:K] <= SAME_GRASP_ANGLE))
         gt_R.append(mR[:K])
         gt_t.append(mt[:K])
+        if tcfg.refine_input == "noisy_truth":
+            nR, nt = _jitter(mR[:K], mt[:K], rng, tcfg.refine_noise_t, np.deg2rad(tcfg.refine_noise_deg))
+            in_R.append(nR)
+            in_t.append(nt)
     T = lambda a: torch.as_tensor(np.asarray(a), dtype=torch.float32)  # noqa: E731
     follow = {"place_R": T(np.stack(place_R)), "place_t": T(np.stack(place_t))} if place_R else {}
+    noisy = {"in_R": T(np.stack(in_R)), "in_t": T(np.stack(in_t))} if in_R else {}
     return {
         **follow,  # (L-1, K+M, 3, 3), (L-1, K+M, 3): where tracker.follow would place the reference side
+        **noisy,  # (L-1, K, 3, 3), (L-1, K, 3): refine_input=noisy_truth, the refiner's inputs
         "enc": T(np.stack(enc)),
         "crop": T(np.stack(crop)),
         "R": T(np.stack([f.grasp_R for f in frames])),
@@ -176,7 +182,14 @@ def forward_window(net, b: dict, use_global: bool = True, refine: bool = True, u
     ar = torch.arange(L - 1, device=S.device)[:, None]
     pR, pt = b["R"][1:][ar, picks], b["t"][1:][ar, picks]  # (L-1, K, ...)
     out["pick_R"], out["pick_t"] = pR, pt
-    if refine:
+    if refine and "in_R" in b:  # refine_input=noisy_truth: features at the given inputs
+        pR, pt = b["in_R"], b["in_t"]
+        later = type(scene)(scene.seed_xyz[1:], scene.seeds[1:], scene.glob[1:])
+        seq = net.features(later, crop_xyz[1:], crop_rgb[1:], pR, pt, use_global, use_pose=use_pose).transpose(0, 1)
+        rR, rt = net.refiner(ft[0], seq, pR.transpose(0, 1), pt.transpose(0, 1))
+        out["ref_R"], out["ref_t"] = rR.transpose(0, 1), rt.transpose(0, 1)
+        out["in_R"], out["in_t"] = pR, pt
+    elif refine:
         seq = fg[1:][ar, picks].transpose(0, 1)  # (K, L-1, D)
         rR, rt = net.refiner(ft[0], seq, pR.transpose(0, 1), pt.transpose(0, 1))
         out["ref_R"], out["ref_t"] = rR.transpose(0, 1), rt.transpose(0, 1)
@@ -191,7 +204,7 @@ def evaluate(net, batches: list[dict], tcfg: TrainConfig, use_pose: bool = True)
     from .loss import contrastive_loss
 
     hits, counted, best_scores, correct = 0, 0, [], []
-    err = {"pick_t": [], "pick_r": [], "ref_t": [], "ref_r": []}
+    err = {"pick_t": [], "pick_r": [], "in_t": [], "in_r": [], "ref_t": [], "ref_r": []}
     losses = []
     net.eval()
     with torch.inference_mode():
@@ -207,8 +220,13 @@ def evaluate(net, batches: list[dict], tcfg: TrainConfig, use_pose: bool = True)
             best_scores.append(o["S"][:, :K].max(-1).values[has].flatten())
             correct.append(ok[has].flatten())
             sel = ok & has
+            if "in_R" in o:  # the refiner's inputs were noisy truth: before and after, over all targets
+                pairs = (("in", o["in_R"], o["in_t"]), ("ref", o["ref_R"], o["ref_t"]))
+                sel = torch.ones_like(sel)
+            else:
+                pairs = (("pick", o["pick_R"], o["pick_t"]), ("ref", o["ref_R"], o["ref_t"]))
             if sel.any():
-                for tag, R, t in (("pick", o["pick_R"], o["pick_t"]), ("ref", o["ref_R"], o["ref_t"])):
+                for tag, R, t in pairs:
                     dt = (t - b["gt_t"]).norm(dim=-1)[sel]
                     M = R.transpose(-1, -2) @ b["gt_R"]
                     tr = torch.maximum(M.diagonal(dim1=-2, dim2=-1).sum(-1), M[..., 0, 0] - M[..., 1, 1] - M[..., 2, 2])
@@ -283,8 +301,15 @@ def train(config) -> Path:
     work = resolve(tcfg.work_dir)
     work.mkdir(parents=True, exist_ok=True)
     out_path = resolve(tcfg.out)
+    if tcfg.refine_input not in ("pick", "noisy_truth"):
+        from tracking_zoo.errors import ConfigError
+
+        raise ConfigError(f"train.refine_input={tcfg.refine_input!r}: choose 'pick' or 'noisy_truth'")
     net = GnnNet(mcfg)
-    opt = torch.optim.AdamW(net.parameters(), lr=tcfg.lr, weight_decay=tcfg.weight_decay)
+    if tcfg.refine_only:  # the features and the GNN stay as they are
+        for name, prm in net.named_parameters():
+            prm.requires_grad_(name.startswith("refiner."))
+    opt = torch.optim.AdamW([q for q in net.parameters() if q.requires_grad], lr=tcfg.lr, weight_decay=tcfg.weight_decay)
     rng = np.random.default_rng(tcfg.seed)
     step, wall_before = 0, 0.0
     history: list[dict] = []
@@ -302,9 +327,22 @@ def train(config) -> Path:
         step, wall_before, history = st["step"], st["wall_s"], st.get("history", [])
         phases = st.get("phases", [{"data": "own", "from_step": 0}])
         print(f"resumed from {last} at step {step}")
+    elif tcfg.init:
+        from .checkpoint import load_checkpoint
+
+        payload, man = load_checkpoint(resolve(tcfg.init), asdict(mcfg))
+        net.load_state_dict(payload["state_dict"])
+        step, wall_before = int(man.get("steps", 0)), float(man.get("wall_time_s", 0.0))
+        phases = list(man.get("data", {}).get("phases", []))
+        print(f"started from {tcfg.init} (step {step}, {wall_before / 3600:.2f} h of training so far)")
     phase = {"data": tcfg.data}
     if tcfg.follow_noise_t > 0 or tcfg.follow_noise_deg > 0:  # follow-style windows are a phase of their own
         phase.update(follow_noise_t=tcfg.follow_noise_t, follow_noise_deg=tcfg.follow_noise_deg)
+    if tcfg.refine_input != "pick":
+        phase.update(refine_input=tcfg.refine_input, refine_noise_t=tcfg.refine_noise_t,
+                     refine_noise_deg=tcfg.refine_noise_deg)
+    if tcfg.refine_only:
+        phase["refine_only"] = True
     if not phases or {k: v for k, v in phases[-1].items() if k != "from_step"} != phase:
         phases.append({**phase, "from_step": step})
     net.to(device)
@@ -367,9 +405,14 @@ def train(config) -> Path:
             use_pose = not (rng.random() < tcfg.pose_dropout)
             o = forward_window(net, b, use_global, refine=do_ref, use_pose=use_pose)
             loss_c = contrastive_loss(o["S"], b["labels"], tau=tcfg.tau)
+            if tcfg.refine_only:
+                loss_c = loss_c.detach()
             loss_rt = torch.zeros((), device=device)
             if do_ref:
-                mask = (o["pick_t"] - b["gt_t"]).norm(dim=-1) < tcfg.refine_gate
+                if "in_t" in o:
+                    mask = (o["in_t"] - b["gt_t"]).norm(dim=-1) < tcfg.refine_gate
+                else:
+                    mask = (o["pick_t"] - b["gt_t"]).norm(dim=-1) < tcfg.refine_gate
                 loss_rt = transformation_loss(o["ref_R"], o["ref_t"], b["gt_R"], b["gt_t"], mask)
             loss = loss_c + tcfg.beta * loss_rt
             opt.zero_grad()

@@ -276,3 +276,18 @@ def test_follow_keeps_each_targets_last_motion_in_pick_mode_too(tmp_path, tiny, 
     assert len(out) == 5
     for k in range(5):
         assert np.allclose(rt.motion[k], rt.estimate[k] @ np.linalg.inv(first[k]), atol=1e-9)
+
+
+def test_transfer_with_align_outputs_its_aligned_estimate(tmp_path, tiny, window):
+    frames, dets = as_frames(window)
+    kw = dict(refine=False, follow=True, output="transfer", transfer_min_inliers=1)
+    plain = _tiny_tracker(tmp_path, tiny, **kw)
+    aligned = _tiny_tracker(tmp_path, tiny, align_dist=0.015, align_min_fitness=0.0, **kw)
+    outs = []
+    for trk in (plain, aligned):
+        trk.reset(frames[0], dets[0], _targets(dets[0]))
+        outs.append(trk.update(frames[1], dets[1]))
+    assert len(outs[1]) and outs[0].track_ids.tolist() == outs[1].track_ids.tolist()  # align moves, never drops
+    for g, k in zip(outs[1], outs[1].track_ids - 10):
+        assert np.allclose(g.poses[0], aligned._rt.estimate[k])
+    assert not np.allclose(outs[0].poses, outs[1].poses)

@@ -80,3 +80,29 @@ def test_follow_training_places_the_reference_side_with_one_rigid_error_per_obje
     S_follow = forward_window(net, b, refine=False)["S"]
     S_plain = forward_window(net, plain, refine=False)["S"]
     assert S_follow.shape == S_plain.shape and not torch.allclose(S_follow, S_plain)
+
+
+def test_refine_only_from_a_checkpoint_trains_the_refiner_on_noisy_truth(tmp_path, tiny):
+    """train.init + refine_only + refine_input=noisy_truth: the run starts at the checkpoint's step and
+    wall time, only the refiner's weights change, and val reports the refiner's input and output errors."""
+    import torch
+
+    from tz_gnn.checkpoint import load_checkpoint
+
+    base = {"tracker": {"name": "gnn", "model": asdict(tiny)},
+            "train": {"targets": 4, "grasps_per_frame": 32, "val_windows": 1, "val_every": 1000, "log_every": 1,
+                      "refine_after": 1, "device": "cpu"}}
+    cfg = OmegaConf.merge(base, {"train": {"out": str(tmp_path / "a" / "gnn.pt"), "work_dir": str(tmp_path / "wa"),
+                                           "steps": 2}})
+    first = GnnTracker.train(cfg)
+    cfg2 = OmegaConf.merge(base, {"train": {"out": str(tmp_path / "b" / "gnn.pt"), "work_dir": str(tmp_path / "wb"),
+                                            "steps": 4, "init": str(first), "refine_only": True,
+                                            "refine_input": "noisy_truth", "lr": 0.01}})
+    second = GnnTracker.train(cfg2)
+    m = json.loads((second.parent / "manifest.json").read_text())
+    assert m["steps"] == 4 and m["data"]["phases"][-1]["from_step"] == 2 and m["data"]["phases"][-1]["refine_only"]
+    assert "in_r_mean" in m["val"] and "ref_r_mean" in m["val"]
+    a = load_checkpoint(first, asdict(tiny))[0]["state_dict"]
+    b = load_checkpoint(second, asdict(tiny))[0]["state_dict"]
+    changed = {k for k in a if not torch.equal(a[k], b[k])}
+    assert changed and all(k.startswith("refiner.") for k in changed)

@@ -1,0 +1,95 @@
+"""Aligning each target's reference neighbourhood to the current cloud (``tracker.align_dist``; not in the paper).
+
+The correspondence-voted motion of ``output=transfer`` gets the translation of a
+target's neighbourhood right but hardly its rotation: the context grasps' centres
+often lie near a line (measured on val with antipodal detections: a median spread
+of 3 mm across it), and rotation about that line is unobservable from centres. Here
+the points of the reference frame within ``radius`` of the target's reference
+grasp (the table plane removed) are registered onto this frame's cloud by
+point-to-plane ICP (open3d), starting at the motion the correspondences gave and
+accepting only correspondences within ``dist``. The source is always the
+reference frame, so errors do not accumulate from frame to frame. All clouds are
+in the reference camera's frame (the tracker's camera compensation).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import open3d as o3d
+
+reg = o3d.pipelines.registration
+
+
+@dataclass
+class Alignment:
+    """Motions T (F, 4, 4) from the reference frame to this one and their ICP fitness (F,)."""
+
+    T: np.ndarray
+    fitness: np.ndarray
+
+
+def _cloud(points: np.ndarray, voxel: float) -> o3d.geometry.PointCloud:
+    pcd = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(np.asarray(points, dtype=np.float64)))
+    return pcd.voxel_down_sample(voxel) if voxel > 0 else pcd
+
+
+class ReferenceAligner:
+    """Reference neighbourhoods of K targets, registered onto later clouds.
+
+    points (N, 3): the reference frame's cloud (m, reference camera frame); centres
+    (K, 3): the targets' reference grasp centres; radius, voxel, dist, plane_dist in m.
+    """
+
+    def __init__(self, points: np.ndarray, centres: np.ndarray, radius: float, voxel: float, dist: float,
+                 plane_dist: float = 0.01, iterations: int = 30) -> None:
+        self.radius, self.voxel, self.dist, self.iterations = radius, voxel, dist, iterations
+        pcd = _cloud(points, voxel)
+        self.plane = None
+        if len(pcd.points) >= 50:
+            # the dominant plane (the table) is static and would pin the alignment in place
+            model, inl = pcd.segment_plane(distance_threshold=plane_dist, ransac_n=3, num_iterations=200)
+            if len(inl) >= 0.2 * len(pcd.points):
+                self.plane = (np.asarray(model[:3], dtype=np.float64), float(model[3]), plane_dist)
+        pts = self._off_plane(np.asarray(pcd.points))
+        self.sources = []
+        for c in np.asarray(centres, dtype=np.float64):
+            near = pts[np.linalg.norm(pts - c, axis=1) <= radius]
+            self.sources.append(o3d.geometry.PointCloud(o3d.utility.Vector3dVector(near)))
+
+    def _off_plane(self, pts: np.ndarray) -> np.ndarray:
+        if self.plane is None or len(pts) == 0:
+            return pts
+        n, d, tol = self.plane
+        return pts[np.abs(pts @ n + d) > tol]
+
+    def align(self, points: np.ndarray, targets: np.ndarray, init: np.ndarray) -> Alignment:
+        """Register targets' neighbourhoods (indices (F,)) onto points (N, 3), starting at init (F, 4, 4).
+
+        Returns the refined motions and their fitness (share of source points with a
+        correspondence within ``dist``; 0 where a neighbourhood or the cloud is too small).
+        """
+        T = np.array(init, dtype=np.float64, copy=True)
+        fit = np.zeros(len(targets))
+        if len(targets) == 0:
+            return Alignment(T, fit)
+        sources = [self.sources[k] for k in targets]
+        centres = np.stack([(init[j] @ np.append(src.get_center(), 1.0))[:3] if len(src.points) else init[j][:3, 3]
+                            for j, src in enumerate(sources)])
+        pts = np.asarray(points, dtype=np.float64)
+        keep = np.linalg.norm(pts[:, None] - centres[None], axis=-1).min(1) <= self.radius + 2 * self.dist + 0.03
+        tgt = _cloud(self._off_plane(pts[keep]), self.voxel)
+        if len(tgt.points) < 10:
+            return Alignment(T, fit)
+        tgt.estimate_normals(o3d.geometry.KDTreeSearchParamHybrid(radius=3 * max(self.voxel, 0.003), max_nn=30))
+        crit = reg.ICPConvergenceCriteria(relative_fitness=1e-6, relative_rmse=1e-6, max_iteration=self.iterations)
+        for j, src in enumerate(sources):
+            if len(src.points) < 10:
+                continue
+            res = reg.registration_icp(src, tgt, self.dist, T[j], reg.TransformationEstimationPointToPlane(), crit)
+            T[j], fit[j] = np.asarray(res.transformation), res.fitness
+        return Alignment(T, fit)
+
+
+__all__ = ["Alignment", "ReferenceAligner"]

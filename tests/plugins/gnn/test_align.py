@@ -1,0 +1,73 @@
+import numpy as np
+import pytest
+from scipy.spatial.transform import Rotation
+
+from tz_gnn.align import ReferenceAligner
+
+
+def _scene(T_obj=np.eye(4)):
+    """A table (z = 0.5 m plane, 30 cm square) and an L-shaped block on it (moved by T_obj), 2 mm spacing."""
+    g = np.arange(-0.15, 0.15, 0.002)
+    x, y = np.meshgrid(g, g)
+    table = np.stack([x.ravel(), y.ravel(), np.full(x.size, 0.5)], 1)
+    a = np.arange(0.0, 0.06, 0.002)
+    b = np.arange(0.0, 0.03, 0.002)
+    faces = []
+    for u, v in ((a, a), (a, b), (b, a)):
+        U, V = np.meshgrid(u, v)
+        faces.append((U.ravel(), V.ravel()))
+    top = np.stack([faces[0][0], faces[0][1], np.full(faces[0][0].size, 0.47)], 1)  # towards the camera (-z)
+    side1 = np.stack([faces[1][0], np.zeros(faces[1][0].size), 0.5 - faces[1][1]], 1)
+    side2 = np.stack([np.zeros(faces[2][1].size), faces[2][0], 0.5 - faces[2][1]], 1)
+    block = np.concatenate([top, side1, side2]) - [0.03, 0.03, 0.0]
+    c = np.array([0.0, 0.0, 0.485])
+    block = (block - c) @ T_obj[:3, :3].T + c + T_obj[:3, 3]
+    return np.concatenate([table, block])
+
+
+def _motion(deg, axis, shift):
+    T = np.eye(4)
+    T[:3, :3] = Rotation.from_rotvec(np.deg2rad(deg) * np.asarray(axis, float) / np.linalg.norm(axis)).as_matrix()
+    T[:3, 3] = shift
+    return T
+
+
+def _about(c, T):
+    """T applied about the point c (3,) (the block's centre)."""
+    A, B = np.eye(4), np.eye(4)
+    A[:3, 3], B[:3, 3] = c, -c
+    return A @ T @ B
+
+
+def test_icp_recovers_the_block_motion_from_a_rough_start_and_ignores_the_table():
+    c = np.array([0.0, 0.0, 0.485])
+    move = _motion(8.0, [0, 0, 1], [0.02, -0.01, 0.0])
+    al = ReferenceAligner(_scene(), c[None], radius=0.06, voxel=0.003, dist=0.015)
+    assert al.plane is not None
+    truth = _about(c, move)
+    start = _about(c, _motion(3.0, [0, 0, 1], [0.012, -0.004, 0.0]))  # what the correspondences said
+    a = al.align(_scene(move), np.array([0]), start[None])
+    dR = np.degrees(Rotation.from_matrix(a.T[0, :3, :3] @ truth[:3, :3].T).magnitude())
+    assert dR < 1.0 and np.linalg.norm(a.T[0, :3, 3] - truth[:3, 3]) < 0.003
+    assert a.fitness[0] > 0.9
+    # the start was far enough off for the alignment to matter
+    assert np.degrees(Rotation.from_matrix(start[:3, :3] @ truth[:3, :3].T).magnitude()) > 4.0
+
+
+def test_nothing_to_align_keeps_the_start_with_zero_fitness():
+    c = np.array([[0.0, 0.0, 0.485], [1.0, 1.0, 1.0]])  # the second target has no points near it
+    al = ReferenceAligner(_scene(), c, radius=0.06, voxel=0.003, dist=0.015)
+    start = np.stack([np.eye(4), np.eye(4)])
+    a = al.align(_scene(), np.array([1]), start[1:])
+    assert a.fitness.tolist() == [0.0] and np.allclose(a.T[0], np.eye(4))
+    empty = al.align(np.zeros((0, 3)), np.array([0]), start[:1])
+    assert empty.fitness.tolist() == [0.0]
+
+
+def test_align_needs_transfer(tmp_path, tiny):
+    from tracking_zoo.errors import ConfigError
+
+    from .test_tracker import _tiny_tracker
+
+    with pytest.raises(ConfigError, match="align_dist"):
+        _tiny_tracker(tmp_path, tiny, align_dist=0.015)
