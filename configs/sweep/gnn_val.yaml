@@ -1,5 +1,6 @@
 # Choosing the gnn tracker's runtime settings on the val split, never on a reported split:
 #   tz sweep configs/sweep/gnn_val.yaml
+#   tz sweep configs/sweep/gnn_val.yaml detector.name=graspnet   (Table 1's detector)
 # then set them in configs/tracker/gnn.yaml to the variant with the highest val MGTA in the
 # sweep's table.md. plugins/tz_gnn/README.md lists what each gave (and with which checkpoint).
 sweep: gnn_val
@@ -11,12 +12,13 @@ overrides:
 variants:
   default: []                                            # configs/tracker/gnn.yaml as shipped
   no_refine: [tracker.refine=false]
-  mutual: [tracker.transfer_mutual=true]
+  no_align: [tracker.align_dist=0.0]                     # the correspondence-voted motion alone
+  no_rescue: [tracker.align_rescue=0.0]
+  rescue_50: [tracker.align_rescue=0.5]
+  align_only: [tracker.transfer_min_inliers=1000000]     # ICP from the last estimate, no correspondences
+  all_votes: [tracker.transfer_mutual=false]
   context_45mm: [tracker.follow_context=0.045]
-  context_80mm: [tracker.follow_context=0.08]
   min_inliers_8: [tracker.transfer_min_inliers=8]
-  rotation_pairs: [tracker.transfer_rotation=pairs]
   velocity: [tracker.follow_velocity=true]
-  all_detections: [tracker.follow_detections=0]
-  follow_pick: [tracker.output=pick, tracker.lost_threshold=0.7]  # follow, but the best-matching detection
-  paper_pick: [tracker.follow=false, tracker.output=pick, tracker.lost_threshold=1.2]  # the paper's pick, matched to the reference
+  follow_pick: [tracker.output=pick, tracker.align_dist=0.0, tracker.lost_threshold=0.7]  # follow, but the best-matching detection
+  paper_pick: [tracker.follow=false, tracker.output=pick, tracker.align_dist=0.0, tracker.lost_threshold=1.2]  # the paper's pick, matched to the reference
