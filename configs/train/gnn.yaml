@@ -23,6 +23,11 @@ train:
   follow_noise_deg: 15.0  # deg; and this much rotation, one random error per object (0 and 0: plain windows)
   refine_after: 300
   refine_gate: 0.05
+  refine_input: pick      # pick (the top-1 matches) | noisy_truth (the true pose off by refine_noise_t m / _deg deg)
+  refine_noise_t: 0.01
+  refine_noise_deg: 10.0
+  refine_only: false      # true: only the refiner's weights move
+  init: ""                # a shipped checkpoint to start from (its steps, wall time, phases carry over)
   val_windows: 20
   val_every: 150
   save_every: 200

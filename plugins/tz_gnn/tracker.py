@@ -15,6 +15,12 @@ so memory is constant over arbitrarily long sequences. Every update:
    uniformly in time (padded by repetition when the pool is short) + current;
    the refined history poses replace the pool's, the refined current grasp (pose
    and its recomputed features) is appended; a full pool drops every other entry.
+With ``follow`` + ``output=transfer`` (configs/tracker/gnn.yaml) steps 3-4 are
+instead: each target's estimate moves by the motion its context matches vote for
+(``transfer.py``), then, with ``align_dist``, by ICP of its reference neighbourhood
+onto the cloud (``align.py``; targets without enough votes are aligned from their
+last estimate and found at a fitness of ``align_rescue``); the output is the
+(refined) estimate, its score the vote count (the fitness for a rescued target).
 Ground truth is never read.
 """
 
