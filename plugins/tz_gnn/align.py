@@ -48,7 +48,9 @@ class ReferenceAligner:
         pcd = _cloud(points, voxel)
         self.plane = None
         if len(pcd.points) >= 50:
-            # the dominant plane (the table) is static and would pin the alignment in place
+            # the dominant plane (the table) is static and would pin the alignment in place;
+            # RANSAC draws from open3d's global generator: seeded, so runs repeat
+            o3d.utility.random.seed(0)
             model, inl = pcd.segment_plane(distance_threshold=plane_dist, ransac_n=3, num_iterations=200)
             if len(inl) >= 0.2 * len(pcd.points):
                 self.plane = (np.asarray(model[:3], dtype=np.float64), float(model[3]), plane_dist)

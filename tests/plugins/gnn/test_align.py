@@ -71,3 +71,16 @@ def test_align_needs_transfer(tmp_path, tiny):
 
     with pytest.raises(ConfigError, match="align_dist"):
         _tiny_tracker(tmp_path, tiny, align_dist=0.015)
+
+
+def test_the_table_plane_does_not_depend_on_open3d_draws_made_before():
+    import open3d as o3d
+
+    c = np.array([[0.0, 0.0, 0.485]])
+    pts = _scene()
+    pts[:, 2] += np.random.default_rng(0).normal(0.0, 0.002, len(pts))  # a noisy table: each RANSAC draw fits another plane
+    first = ReferenceAligner(pts, c, radius=0.06, voxel=0.003, dist=0.015).plane
+    o3d.utility.random.seed(123)  # another plugin (pose6d) seeds and draws from the same generator
+    o3d.geometry.PointCloud(o3d.utility.Vector3dVector(pts)).segment_plane(0.01, 3, 50)
+    again = ReferenceAligner(pts, c, radius=0.06, voxel=0.003, dist=0.015).plane
+    assert np.array_equal(first[0], again[0]) and first[1] == again[1]
