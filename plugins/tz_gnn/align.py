@@ -20,6 +20,7 @@ import numpy as np
 import open3d as o3d
 
 reg = o3d.pipelines.registration
+CROP_MARGIN = 0.03  # m
 
 
 @dataclass
@@ -61,6 +62,7 @@ class ReferenceAligner:
             self.sources.append(o3d.geometry.PointCloud(o3d.utility.Vector3dVector(near)))
 
     def _off_plane(self, pts: np.ndarray) -> np.ndarray:
+        """pts (N, 3) without those within plane_dist of the table plane (all of them when there is none)."""
         if self.plane is None or len(pts) == 0:
             return pts
         n, d, tol = self.plane
@@ -80,7 +82,8 @@ class ReferenceAligner:
         centres = np.stack([(init[j] @ np.append(src.get_center(), 1.0))[:3] if len(src.points) else init[j][:3, 3]
                             for j, src in enumerate(sources)])
         pts = np.asarray(points, dtype=np.float64)
-        keep = np.linalg.norm(pts[:, None] - centres[None], axis=-1).min(1) <= self.radius + 2 * self.dist + 0.03
+        # only the cloud near the starts (CROP_MARGIN more for what the start got wrong)
+        keep = np.linalg.norm(pts[:, None] - centres[None], axis=-1).min(1) <= self.radius + 2 * self.dist + CROP_MARGIN
         tgt = _cloud(self._off_plane(pts[keep]), self.voxel)
         if len(tgt.points) < 10:
             return Alignment(T, fit)
