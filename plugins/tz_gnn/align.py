@@ -59,7 +59,7 @@ class ReferenceAligner:
         self.sources = []
         for c in np.asarray(centres, dtype=np.float64):
             near = pts[np.linalg.norm(pts - c, axis=1) <= radius]
-            self.sources.append(o3d.geometry.PointCloud(o3d.utility.Vector3dVector(near)))
+            self.sources.append(_cloud(near, 0.0))
 
     def _off_plane(self, pts: np.ndarray) -> np.ndarray:
         """pts (N, 3) without those within plane_dist of the table plane (all of them when there is none)."""

@@ -30,6 +30,7 @@ import numpy as np
 
 from tracking_zoo.errors import ConfigError, InputError
 from tracking_zoo.frames import Frame
+from tracking_zoo.geometry import transform_points
 from tracking_zoo.grasps import GraspGroup
 from tracking_zoo.interfaces import Detections
 
@@ -120,7 +121,7 @@ class GnnRuntime:
 
         rng = np.random.default_rng(1000 + frame.index)  # deterministic subsampling per frame
         m = self.cfg.model
-        pts = frame.points if T is None else (frame.points @ T[:3, :3].T + T[:3, 3]).astype(np.float32)
+        pts = frame.points if T is None else transform_points(T, frame.points).astype(np.float32)
         out = []
         for n in (m.encoder_points, m.crop_points):
             idx = rng.choice(len(pts), n, replace=len(pts) < n)
@@ -414,7 +415,7 @@ class GnnRuntime:
         neighbourhoods (the transferred pose stays where the fit is poor); with ``align_rescue``,
         targets without enough context support are aligned from their last estimate and found
         when the fit reaches it. Returns the found targets and their poses, in target order."""
-        pts = frame.points if T_cam is None else frame.points @ T_cam[:3, :3].T + T_cam[:3, 3]
+        pts = transform_points(np.eye(4) if T_cam is None else T_cam, frame.points)  # (N, 3) float64
         start = dict(zip(found, poses))
         rescue = [k for k in range(len(self.targets)) if k not in start] if self.cfg.align_rescue > 0 else []
         ks = np.asarray(list(start) + rescue, dtype=int)
@@ -422,9 +423,8 @@ class GnnRuntime:
             return [], []
         init = np.stack([start.get(k, self.predicted[k]) for k in ks])
         G = self.ref_poses[ks]
-        pts = np.asarray(pts, dtype=np.float64)
         a = self.aligner.align(pts, ks, init @ np.linalg.inv(G))
-        need = np.where(np.isin(ks, found), self.cfg.align_min_fitness, self.cfg.align_rescue)
+        need = np.where(np.arange(len(ks)) < len(start), self.cfg.align_min_fitness, self.cfg.align_rescue)
         good = a.fitness >= need
         out = {}
         for j, k in enumerate(ks):

@@ -409,10 +409,8 @@ def train(config) -> Path:
                 loss_c = loss_c.detach()
             loss_rt = torch.zeros((), device=device)
             if do_ref:
-                if "in_t" in o:
-                    mask = (o["in_t"] - b["gt_t"]).norm(dim=-1) < tcfg.refine_gate
-                else:
-                    mask = (o["pick_t"] - b["gt_t"]).norm(dim=-1) < tcfg.refine_gate
+                given_t = o.get("in_t", o["pick_t"])  # what the refiner was handed
+                mask = (given_t - b["gt_t"]).norm(dim=-1) < tcfg.refine_gate
                 loss_rt = transformation_loss(o["ref_R"], o["ref_t"], b["gt_R"], b["gt_t"], mask)
             loss = loss_c + tcfg.beta * loss_rt
             opt.zero_grad()
