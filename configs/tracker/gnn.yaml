@@ -37,7 +37,7 @@ tracker:
   transfer_output_inliers: 0           # between min_inliers and this: the estimate moves, nothing is output
   transfer_mutual: true                # mutual best matches only (false: every context grasp's best match)
   transfer_rotation: kabsch            # kabsch (matched centres) | pairs (mean of the matched grasps' rotations)
-  # align (an addition, tz_gnn/align.py): point-to-plane ICP (open3d) of the target's reference
+  # align (an addition, tz_gnn/align.py): ICP (open3d, point-to-point then point-to-plane) of the target's reference
   # neighbourhood, table removed, onto this frame's cloud, from the motion the matches voted for;
   # targets without enough matches are aligned from their last estimate and found at a fitness of
   # align_rescue. Chosen on val (plugins/tz_gnn/README.md); 0 / 0 switch it off.
@@ -46,6 +46,9 @@ tracker:
   align_voxel: 0.005                   # m
   align_min_fitness: 0.3               # below: the voted motion stands
   align_rescue: 0.7                    # used only with align_dist > 0
+  align_point_to_point: true           # a point-to-point ICP pass first (point-to-plane alone diverges from starts 1-3 cm off)
+  align_hypotheses: 0                  # > 0: lost targets are also aligned from their n best own / context matches (val: + on graspnet, - on antipodal)
+  align_hypothesis_fitness: 0.0        # the fitness those need (0: align_rescue)
   num_threads: 1                       # torch threads (process-wide); 0 = torch's default
   model:
     part_dim: 64

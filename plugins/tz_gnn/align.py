@@ -6,8 +6,8 @@ often lie near a line (measured on val with antipodal detections: a median sprea
 of 3 mm across it), and rotation about that line is unobservable from centres. Here
 the points of the reference frame within ``radius`` of the target's reference
 grasp (the table plane removed) are registered onto this frame's cloud by
-point-to-plane ICP (open3d), starting at the motion the correspondences gave and
-accepting only correspondences within ``dist``. The source is always the
+ICP (open3d; point-to-point, then point-to-plane), starting at the motion the
+correspondences gave and accepting only correspondences within ``dist``. The source is always the
 reference frame, so errors do not accumulate from frame to frame. All clouds are
 in the reference camera's frame (the tracker's camera compensation).
 """
@@ -18,6 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 import open3d as o3d
+from scipy.spatial import cKDTree
 
 reg = o3d.pipelines.registration
 CROP_MARGIN = 0.03  # m
@@ -44,8 +45,9 @@ class ReferenceAligner:
     """
 
     def __init__(self, points: np.ndarray, centres: np.ndarray, radius: float, voxel: float, dist: float,
-                 plane_dist: float = 0.01, iterations: int = 30) -> None:
+                 plane_dist: float = 0.01, iterations: int = 30, point_to_point: bool = True) -> None:
         self.radius, self.voxel, self.dist, self.iterations = radius, voxel, dist, iterations
+        self.point_to_point = point_to_point
         pcd = _cloud(points, voxel)
         self.plane = None
         if len(pcd.points) >= 50:
@@ -81,18 +83,25 @@ class ReferenceAligner:
         sources = [self.sources[k] for k in targets]
         centres = np.stack([(init[j] @ np.append(src.get_center(), 1.0))[:3] if len(src.points) else init[j][:3, 3]
                             for j, src in enumerate(sources)])
-        pts = np.asarray(points, dtype=np.float64)
+        pts = np.asarray(_cloud(self._off_plane(np.asarray(points, dtype=np.float64)), self.voxel).points)
         # only the cloud near the starts (CROP_MARGIN more for what the start got wrong)
-        keep = np.linalg.norm(pts[:, None] - centres[None], axis=-1).min(1) <= self.radius + 2 * self.dist + CROP_MARGIN
-        tgt = _cloud(self._off_plane(pts[keep]), self.voxel)
+        near, _ = cKDTree(centres).query(pts, k=1, distance_upper_bound=self.radius + 2 * self.dist + CROP_MARGIN)
+        tgt = _cloud(pts[np.isfinite(near)], 0.0)
         if len(tgt.points) < 10:
             return Alignment(T, fit)
         tgt.estimate_normals(o3d.geometry.KDTreeSearchParamHybrid(radius=3 * max(self.voxel, 0.003), max_nn=30))
         crit = reg.ICPConvergenceCriteria(relative_fitness=1e-6, relative_rmse=1e-6, max_iteration=self.iterations)
+        est, p2p = reg.TransformationEstimationPointToPlane(), reg.TransformationEstimationPointToPoint()
         for j, src in enumerate(sources):
             if len(src.points) < 10:
                 continue
-            res = reg.registration_icp(src, tgt, self.dist, T[j], reg.TransformationEstimationPointToPlane(), crit)
+            start = T[j]
+            if self.point_to_point:
+                # point-to-plane alone diverges from starts 1-3 cm off (a near-planar patch leaves its
+                # system ill-conditioned: measured on val, fitness 0.99 at the start, 70 cm off after);
+                # point-to-point first gets the centre, point-to-plane then the rotation
+                start = reg.registration_icp(src, tgt, self.dist, start, p2p, crit).transformation
+            res = reg.registration_icp(src, tgt, self.dist, start, est, crit)
             T[j], fit[j] = np.asarray(res.transformation), res.fitness
         return Alignment(T, fit)
 

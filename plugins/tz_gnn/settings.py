@@ -86,6 +86,14 @@ class TrackerConfig:
     # > 0: a target without transfer_min_inliers context matches is aligned from its last estimate
     # and found when the fit reaches this fitness (0 = off)
     align_rescue: float = 0.0
+    # > 0 (with align_rescue): a target being rescued is also aligned from the motions its best
+    # matches imply: its own this many top-scoring detections and this many of its context grasps'
+    # best mutual matches, each grasp pair D, P giving D P^-1 (and D F P^-1, the gripper flipped);
+    # the best fit wins (re-acquisition after the object moved away from the last estimate)
+    align_hypotheses: int = 0
+    align_hypothesis_fitness: float = 0.0  # the fitness a hypothesis must reach (0: align_rescue)
+    # a point-to-point ICP pass before the point-to-plane one (false: point-to-plane alone, as before)
+    align_point_to_point: bool = True
     # torch threads (0 = torch's default). 1 by default: on a shared 2-core machine two intra-op
     # threads contend badly (measured 7x slower under load); this sets torch's process-wide value.
     num_threads: int = 1

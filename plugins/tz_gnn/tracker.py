@@ -217,7 +217,7 @@ class GnnRuntime:
 
                 c = self.cfg
                 self.aligner = ReferenceAligner(frame.points, targets.translations, c.align_radius, c.align_voxel,
-                                                c.align_dist)
+                                                c.align_dist, point_to_point=c.align_point_to_point)
 
     def update(self, frame: Frame, detections: Detections) -> GraspGroup:
         """One grasp per target that is not lost, with its track id."""
@@ -360,7 +360,7 @@ class GnnRuntime:
         for b, (k, rows, cols, moved) in enumerate(batch):
             Sk = Sb[b, : len(rows), : len(cols)]
             S[k, cols] = Sk[0]
-            local[k] = (moved[1:], cols, Sk[1:])
+            local[k] = (moved[1:], cols, Sk[1:], rows[1:], Sk[0])
         return S, local
 
     def _transfer(self, frame, scene, crop, local: list, det: GraspGroup, ds, dg, T_cam=None) -> GraspGroup:
@@ -376,7 +376,7 @@ class GnnRuntime:
         for k in range(K):
             if local[k] is None:
                 continue
-            placed, cols, Sk = local[k]
+            placed, cols, Sk = local[k][:3]
             rows, mcols = mutual_matches(Sk) if self.cfg.transfer_mutual else (np.arange(len(Sk)), Sk.argmax(1))
             src, dst = placed[rows], det[cols[mcols]]
             rot = self.cfg.transfer_rotation == "pairs"
@@ -388,7 +388,7 @@ class GnnRuntime:
             poses.append(m.T @ self.predicted[k])
             self.last_best[k] = m.inliers
         if self.aligner is not None:
-            found, poses = self._align(frame, found, poses, T_cam)
+            found, poses = self._align(frame, found, poses, T_cam, local, det)
         if not found:
             self._advance(found, None, None)
             return GraspGroup.empty()
@@ -410,31 +410,68 @@ class GnnRuntime:
         return self.targets[found_a[shown]].with_poses(_poses(R[shown], t[shown])).with_columns(
             scores=self.last_best[found_a[shown]], object_ids=-1, track_ids=self.ids[found_a[shown]])
 
-    def _align(self, frame, found: list, poses: list, T_cam) -> tuple[list, list]:
+    def _align(self, frame, found: list, poses: list, T_cam, local: list, det: GraspGroup) -> tuple[list, list]:
         """align_dist: the poses (4, 4) of targets ``found`` refined by ICP of their reference
         neighbourhoods (the transferred pose stays where the fit is poor); with ``align_rescue``,
         targets without enough context support are aligned from their last estimate and found
-        when the fit reaches it. Returns the found targets and their poses, in target order."""
+        when the fit reaches it; with ``align_hypotheses``, those that still are not are aligned
+        from the motions their best matches imply, the best fit found at ``align_rescue`` again.
+        Returns the found targets and their poses, in target order."""
         pts = transform_points(np.eye(4) if T_cam is None else T_cam, frame.points)  # (N, 3) float64
         start = dict(zip(found, poses))
         rescue = [k for k in range(len(self.targets)) if k not in start] if self.cfg.align_rescue > 0 else []
-        ks = np.asarray(list(start) + rescue, dtype=int)
-        if len(ks) == 0:
+        ks = list(start) + rescue
+        if not ks:
             return [], []
-        init = np.stack([start.get(k, self.predicted[k]) for k in ks])
-        G = self.ref_poses[ks]
-        a = self.aligner.align(pts, ks, init @ np.linalg.inv(G))
-        need = np.where(np.arange(len(ks)) < len(start), self.cfg.align_min_fitness, self.cfg.align_rescue)
-        good = a.fitness >= need
-        out = {}
-        for j, k in enumerate(ks):
-            if good[j]:
-                out[int(k)] = a.T[j] @ G[j]
-                self.last_best[k] = max(self.last_best[k], float(a.fitness[j]))
-            elif k in start:
-                out[int(k)] = start[k]
+        init = np.stack([start.get(k, self.predicted[k]) for k in ks]) @ np.linalg.inv(self.ref_poses[ks])
+        need = [self.cfg.align_min_fitness if k in start else self.cfg.align_rescue for k in ks]
+        out = self._fit(pts, ks, init, need)
+        for k in start:
+            out.setdefault(k, start[k])
+        missing = [k for k in rescue if k not in out]
+        hyp = [(k, T) for k in missing for T in self._hypotheses(k, local[k], det)]
+        if hyp:
+            need_h = self.cfg.align_hypothesis_fitness or self.cfg.align_rescue
+            out.update(self._fit(pts, [k for k, _ in hyp], np.stack([T for _, T in hyp]), [need_h] * len(hyp)))
         order = sorted(out)
         return order, [out[k] for k in order]
+
+    def _fit(self, pts: np.ndarray, ks: list, motions: np.ndarray, need: list) -> dict:
+        """ICP of targets ks' neighbourhoods from motions (len(ks), 4, 4) onto pts (N, 3); per target
+        the best fit reaching its ``need``, as {target: pose (4, 4)} (its fitness kept in last_best)."""
+        a = self.aligner.align(pts, np.asarray(ks, dtype=int), motions)
+        out, best = {}, {}
+        for j, k in enumerate(ks):
+            if a.fitness[j] >= need[j] and a.fitness[j] > best.get(k, -1.0):
+                out[k], best[k] = a.T[j] @ self.ref_poses[k], float(a.fitness[j])
+        for k, f in best.items():
+            self.last_best[k] = max(self.last_best[k], f)
+        return out
+
+    def _hypotheses(self, k: int, loc, det: GraspGroup) -> list[np.ndarray]:
+        """Motions (4, 4) from the reference frame that target k's best matches imply (``align_hypotheses``
+        of its own top-scoring detections, as many of its context grasps' mutual best matches, the
+        gripper flip both ways); [] when off or nothing is near."""
+        from tracking_zoo.conventions import GRIPPER_FLIP
+
+        from .transfer import mutual_matches
+
+        n = self.cfg.align_hypotheses
+        if n <= 0 or loc is None:
+            return []
+        _, cols, S_ctx, ctx_rows, s_target = loc
+        pairs = [(cols[j], k) for j in np.argsort(-s_target, kind="stable")[:n]]
+        r, c = mutual_matches(S_ctx)
+        top = np.argsort(-S_ctx[r, c], kind="stable")[:n]
+        pairs += [(cols[c[i]], ctx_rows[r[i]]) for i in top]
+        F = np.eye(4)
+        F[:3, :3] = GRIPPER_FLIP
+        D_all = det[np.asarray([d for d, _ in pairs], dtype=int)].poses if pairs else np.zeros((0, 4, 4))
+        out = []
+        for D, (_, p) in zip(D_all, pairs):
+            P_inv = np.linalg.inv(self.ref_poses[p])
+            out += [D @ P_inv, D @ F @ P_inv]
+        return out
 
     def _query(self):
         """The side the detections are matched against: (1, K + C, D).

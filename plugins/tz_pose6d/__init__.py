@@ -55,7 +55,7 @@ class Pose6DTracker(tz.Tracker):
         cluster_min_points: int = 8
         crop_margin: float = 0.04  # m beyond the object's radius around the prediction
         icp_dist: float = 0.015  # m, ICP correspondence distance
-        icp: str = "point_to_plane"  # or "colored"
+        icp: str = "point_to_plane"  # or "colored", or "point_to_point_then_plane" (a point-to-point pass first)
         min_fitness: float = 0.6  # below: re-initialise with FPFH + RANSAC
         lost_fitness: float = 0.35  # below (after re-initialising): lost in this frame
         coarse_icp: bool = False  # when the fine ICP fails, try coarse-to-fine before RANSAC
@@ -66,10 +66,10 @@ class Pose6DTracker(tz.Tracker):
 
     def __init__(self, cfg: Config) -> None:
         super().__init__(cfg)
-        if cfg.icp not in ("point_to_plane", "colored"):
+        if cfg.icp not in ("point_to_plane", "colored", "point_to_point_then_plane"):
             from tracking_zoo.errors import ConfigError
 
-            raise ConfigError(f"tracker.icp must be 'point_to_plane' or 'colored', got '{cfg.icp}'")
+            raise ConfigError(f"tracker.icp must be 'point_to_plane', 'colored' or 'point_to_point_then_plane', got '{cfg.icp}'")
         self._impl = None
 
     def reset(self, frame: tz.Frame, detections: tz.Detections, targets: tz.GraspGroup) -> None:

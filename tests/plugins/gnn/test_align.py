@@ -54,6 +54,20 @@ def test_icp_recovers_the_block_motion_from_a_rough_start_and_ignores_the_table(
     assert np.degrees(Rotation.from_matrix(start[:3, :3] @ truth[:3, :3].T).magnitude()) > 4.0
 
 
+def test_point_to_point_first_keeps_icp_from_diverging_off_a_start_2_cm_away():
+    c = np.array([0.0, 0.0, 0.485])
+    move = _motion(20.0, [0, 0, 1], [0.03, -0.02, 0.0])
+    truth = _about(c, move)
+    start = _about(c, _motion(25.0, [0, 0.2, 1], [0.045, -0.005, 0.0]))  # 2.1 cm and 5 deg off
+    err = {}
+    for p2p in (False, True):
+        al = ReferenceAligner(_scene(), c[None], radius=0.06, voxel=0.003, dist=0.015, point_to_point=p2p)
+        a = al.align(_scene(move), np.array([0]), start[None])
+        err[p2p] = (np.linalg.norm(a.T[0, :3, 3] - truth[:3, 3]), a.fitness[0])
+    assert err[True][0] < 0.002 and err[True][1] > 0.9
+    assert err[False][0] > 0.05 and err[False][1] < 0.1  # point-to-plane alone runs off (what the pass is for)
+
+
 def test_nothing_to_align_keeps_the_start_with_zero_fitness():
     c = np.array([[0.0, 0.0, 0.485], [1.0, 1.0, 1.0]])  # the second target has no points near it
     al = ReferenceAligner(_scene(), c, radius=0.06, voxel=0.003, dist=0.015)

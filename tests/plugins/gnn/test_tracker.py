@@ -291,3 +291,25 @@ def test_transfer_with_align_outputs_its_aligned_estimate(tmp_path, tiny, window
     for g, k in zip(outs[1], outs[1].track_ids - 10):
         assert np.allclose(g.poses[0], aligned._rt.estimate[k])
     assert not np.allclose(outs[0].poses, outs[1].poses)
+
+
+def test_hypotheses_are_the_motions_that_carry_matched_grasps_onto_their_detections(tmp_path, tiny, window):
+    from tracking_zoo.conventions import GRIPPER_FLIP
+
+    frames, dets = as_frames(window)
+    trk = _tiny_tracker(tmp_path, tiny, refine=False, follow=True, output="transfer", align_dist=0.015,
+                        align_rescue=0.7, align_hypotheses=1)
+    trk.reset(frames[0], dets[0], _targets(dets[0]))
+    rt = trk._rt
+    det = dets[1].grasps
+    cols = np.array([3, 7, 9])
+    s_target = np.array([0.1, 0.9, 0.2])  # the target's best detection: column 1 (detection 7)
+    S_ctx = np.array([[0.0, 0.1, 0.8], [0.5, 0.2, 0.1]])  # mutual best: rows 0 -> col 2, 1 -> col 0
+    ctx_rows = np.array([5, 6])
+    hyp = rt._hypotheses(0, (None, cols, S_ctx, ctx_rows, s_target), det)
+    assert len(hyp) == 4  # one own match and one context match, each with the gripper flip both ways
+    F = np.eye(4)
+    F[:3, :3] = GRIPPER_FLIP
+    assert np.allclose(hyp[0] @ rt.ref_poses[0], det.poses[7]) and np.allclose(hyp[1] @ rt.ref_poses[0], det.poses[7] @ F)
+    assert np.allclose(hyp[2] @ rt.ref_poses[5], det.poses[9])  # the better mutual pair (score 0.8)
+    assert rt._hypotheses(0, None, det) == []
