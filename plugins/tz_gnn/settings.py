@@ -76,7 +76,7 @@ class TrackerConfig:
     transfer_output_inliers: int = 0  # fewer (but at least min_inliers): the estimate moves, nothing is output
     transfer_mutual: bool = True  # votes only from mutual best matches (else every context grasp's best detection)
     transfer_rotation: str = "kabsch"  # "kabsch": fitted to the matched centres | "pairs": mean of the matched grasps' rotations
-    # > 0 (needs output=transfer): the transferred estimate is refined by point-to-plane ICP (open3d) of the
+    # > 0 (needs output=transfer): the transferred estimate is refined by ICP (open3d; point-to-point, then point-to-plane) of the
     # target's reference neighbourhood (align_radius, table removed) onto this frame's cloud, with
     # correspondences within align_dist m; kept when its fitness reaches align_min_fitness (tz_gnn/align.py)
     align_dist: float = 0.0

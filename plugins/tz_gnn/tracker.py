@@ -311,7 +311,8 @@ class GnnRuntime:
     def _follow_scores(self, fd, det: GraspGroup) -> tuple[np.ndarray, list]:
         """follow: scores (K, M) of each target against the detections near its last estimate (-inf
         elsewhere), and per target (context poses (R, 4, 4) placed at the estimate, detection indices
-        (Mk,), their scores (R, Mk)) for ``output=transfer`` (None where no detection is near).
+        (Mk,), their scores (R, Mk), the context's rows of ``ref_poses`` (R,), the target's own scores
+        (Mk,)) for ``output=transfer`` (None where no detection is near).
 
         Target k's reference side (itself + context) keeps its reference parts, but its pose code is
         that of the reference grasps moved by T_k = E_k G_k^-1 (E_k its last estimate, G_k its

@@ -38,9 +38,10 @@ def test_moving_camera():
     assert r.mgta == 1.0 and r.trans_err_cm < 0.5
 
 
-def test_colored_icp():
-    r, _ = _run(make_sequence(num_frames=5, seed=3), icp="colored")
-    assert r.mgta == 1.0
+@pytest.mark.parametrize("icp", ["colored", "point_to_point_then_plane"])
+def test_other_icp_variants_track(icp):
+    r, _ = _run(make_sequence(num_frames=5, seed=3), icp=icp)
+    assert r.mgta == 1.0 and r.trans_err_cm < 0.5
 
 
 def test_object_leaving_the_view_is_lost():
