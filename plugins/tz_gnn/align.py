@@ -37,6 +37,24 @@ def _cloud(points: np.ndarray, voxel: float) -> o3d.geometry.PointCloud:
     return pcd.voxel_down_sample(voxel) if voxel > 0 else pcd
 
 
+def _refit_plane(pts: np.ndarray, model: np.ndarray, tol: float, rounds: int = 5) -> tuple[np.ndarray, float, float]:
+    """The plane (n (3,), d, tol) fitted by least squares to the points pts (N, 3) within tol of it,
+    starting at model (4,) and repeated until its inliers stay the same. open3d's RANSAC runs its
+    draws on several threads, so even seeded its pick varies from run to run; the refit lands on
+    the same plane from any of them."""
+    n, d = model[:3] / np.linalg.norm(model[:3]), model[3] / np.linalg.norm(model[:3])
+    inl = None
+    for _ in range(rounds):
+        now = np.abs(pts @ n + d) <= tol
+        if inl is not None and np.array_equal(now, inl) or now.sum() < 3:
+            break
+        inl = now
+        c = pts[inl].mean(0)
+        n = np.linalg.svd(pts[inl] - c, full_matrices=False)[2][-1]
+        d = -float(n @ c)
+    return n, float(d), tol
+
+
 class ReferenceAligner:
     """Reference neighbourhoods of K targets, registered onto later clouds.
 
@@ -51,12 +69,11 @@ class ReferenceAligner:
         pcd = _cloud(points, voxel)
         self.plane = None
         if len(pcd.points) >= 50:
-            # the dominant plane (the table) is static and would pin the alignment in place;
-            # RANSAC draws from open3d's global generator: seeded, so runs repeat
+            # the dominant plane (the table) is static and would pin the alignment in place
             o3d.utility.random.seed(0)
             model, inl = pcd.segment_plane(distance_threshold=plane_dist, ransac_n=3, num_iterations=200)
             if len(inl) >= 0.2 * len(pcd.points):
-                self.plane = (np.asarray(model[:3], dtype=np.float64), float(model[3]), plane_dist)
+                self.plane = _refit_plane(np.asarray(pcd.points), np.asarray(model, dtype=np.float64), plane_dist)
         pts = self._off_plane(np.asarray(pcd.points))
         self.sources = []
         for c in np.asarray(centres, dtype=np.float64):

@@ -239,14 +239,15 @@ class GnnRuntime:
             enc, crop = self._clouds(frame, T)
             scene = self.net.features.encode(enc[..., :3], enc[..., 3:])
             ds, dg = self._det_inputs(detections, keep)
-            fd = self._feats(scene, crop, det, ds, dg)
             K = len(self.targets)
             if self.cfg.follow:
-                S, local = self._follow_scores(fd, det)
+                fd, S, local = self._follow_scores(det, lambda idx: self._feats(
+                    scene, crop, det[idx], None if ds is None else ds[:, torch.as_tensor(idx, device=self.device)], dg))
                 if self.cfg.output == "transfer":
                     out = self._transfer(frame, scene, crop, local, det, ds, dg, T)
                     return out if T is None else out.transform(np.linalg.inv(T))
             else:
+                fd = self._feats(scene, crop, det, ds, dg)
                 S = self.net.match(self._query(), fd)[0, :K].cpu().numpy()  # (K, M)
             if self.cfg.max_jump > 0:  # optional gate around each target's last tracked position
                 for k in range(K):
@@ -308,9 +309,10 @@ class GnnRuntime:
             self.estimate[k] = new
             self.lost_for[k] = 0
 
-    def _follow_scores(self, fd, det: GraspGroup) -> tuple[np.ndarray, list]:
-        """follow: scores (K, M) of each target against the detections near its last estimate (-inf
-        elsewhere), and per target (context poses (R, 4, 4) placed at the estimate, detection indices
+    def _follow_scores(self, det: GraspGroup, feats) -> tuple:
+        """follow: the detections' features (1, M, D), computed by ``feats(indices)`` only for the
+        detections some target looks at (zeros elsewhere: most of them, at large M), scores (K, M) of
+        each target against the detections near its last estimate (-inf elsewhere), and per target (context poses (R, 4, 4) placed at the estimate, detection indices
         (Mk,), their scores (R, Mk), the context's rows of ``ref_poses`` (R,), the target's own scores
         (Mk,)) for ``output=transfer`` (None where no detection is near).
 
@@ -342,8 +344,12 @@ class GnnRuntime:
                 cols = cols[np.argsort(dist[cols], kind="stable")[: self.cfg.follow_detections]]
             if len(cols):
                 batch.append((k, rows, cols, T[None] @ P[rows]))
+        D = self.ref.shape[-1]
+        fd = torch.zeros((1, M, D), device=self.device)
         if not batch:
-            return S, local
+            return fd, S, local
+        used = np.unique(np.concatenate([b[2] for b in batch]))
+        fd[:, torch.as_tensor(used, device=self.device)] = feats(used)
         # one padded GNN call for all targets (masks keep the padding out of the attention)
         nr, nc = max(len(b[1]) for b in batch), max(len(b[2]) for b in batch)
         rows_i, cols_i = np.zeros((len(batch), nr), int), np.zeros((len(batch), nc), int)
@@ -362,7 +368,7 @@ class GnnRuntime:
             Sk = Sb[b, : len(rows), : len(cols)]
             S[k, cols] = Sk[0]
             local[k] = (moved[1:], cols, Sk[1:], rows[1:], Sk[0])
-        return S, local
+        return fd, S, local
 
     def _transfer(self, frame, scene, crop, local: list, det: GraspGroup, ds, dg, T_cam=None) -> GraspGroup:
         """output=transfer: each target's estimate moved by the motion its context matches agree on

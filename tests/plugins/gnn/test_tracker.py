@@ -191,10 +191,11 @@ def test_follow_places_the_reference_pose_code_at_the_estimate(tmp_path, tiny, w
     rt = trk._rt
     parts = rt.ref_parts.clone()
     with torch.inference_mode():
-        S0, _ = rt._follow_scores(rt.ref[:, 5:], dets[0].grasps[5:])
+        feats = lambda idx: rt.ref[:, 5:][:, torch.as_tensor(idx)]  # noqa: E731 (the context's own features)
+        _, S0, _ = rt._follow_scores(dets[0].grasps[5:], feats)
         rt.estimate[0] = rt.estimate[0].copy()
         rt.estimate[0][:3, 3] += [0.1, 0.0, 0.0]
-        S1, _ = rt._follow_scores(rt.ref[:, 5:], dets[0].grasps[5:])
+        _, S1, _ = rt._follow_scores(dets[0].grasps[5:], feats)
     assert torch.equal(parts, rt.ref_parts)
     assert not np.allclose(S0[0], S1[0]) and np.allclose(S0[1:], S1[1:])
 
@@ -239,12 +240,18 @@ def test_follow_detections_keeps_the_nearest_to_the_estimate(tmp_path, tiny, win
     g = dets[1].grasps
     with torch.inference_mode():
         enc, crop = rt._clouds(frames[1])
-        fd = rt._feats(rt.net.features.encode(enc[..., :3], enc[..., 3:]), crop, g)
-        S, local = rt._follow_scores(fd, g)
+        full = rt._feats(rt.net.features.encode(enc[..., :3], enc[..., 3:]), crop, g)
+        asked = []
+        fd, S, local = rt._follow_scores(g, lambda idx: asked.append(idx) or full[:, torch.as_tensor(idx)])
+    near_any = set()
     for k in range(5):
         near = np.argsort(np.linalg.norm(g.translations - rt.estimate[k][:3, 3], axis=1))[:3]
         assert sorted(np.nonzero(np.isfinite(S[k]))[0].tolist()) == sorted(near.tolist())
+        near_any |= set(near.tolist())
         assert local[k][2].shape[1] == 3
+    # features only for the detections some target looks at, the others left at zero
+    assert len(asked) == 1 and sorted(asked[0].tolist()) == sorted(near_any)
+    assert torch.equal(fd[0, asked[0]], full[0, asked[0]]) and not fd[0, [i for i in range(len(g)) if i not in near_any]].any()
 
 
 @pytest.mark.parametrize("mutual", [True, False])
