@@ -16,6 +16,8 @@ variants:
   no_rescue: [tracker.align_rescue=0.0]
   rescue_50: [tracker.align_rescue=0.5]
   align_only: [tracker.transfer_min_inliers=1000000]     # ICP from the last estimate, no correspondences
+  point_to_plane_only: [tracker.align_point_to_point=false]  # session 5's ICP (it runs off from starts 1-3 cm away)
+  hypotheses_2: [tracker.align_hypotheses=2]             # lost targets also aligned from their best matches' motions
   all_votes: [tracker.transfer_mutual=false]
   context_45mm: [tracker.follow_context=0.045]
   min_inliers_8: [tracker.transfer_min_inliers=8]
