@@ -312,9 +312,10 @@ class GnnRuntime:
     def _follow_scores(self, det: GraspGroup, feats) -> tuple:
         """follow: the detections' features (1, M, D), computed by ``feats(indices)`` only for the
         detections some target looks at (zeros elsewhere: most of them, at large M), scores (K, M) of
-        each target against the detections near its last estimate (-inf elsewhere), and per target (context poses (R, 4, 4) placed at the estimate, detection indices
-        (Mk,), their scores (R, Mk), the context's rows of ``ref_poses`` (R,), the target's own scores
-        (Mk,)) for ``output=transfer`` (None where no detection is near).
+        each target against the detections near its last estimate (-inf elsewhere), and per target
+        (context poses (R, 4, 4) placed at the estimate, detection indices (Mk,), their scores (R, Mk),
+        the context's rows of ``ref_poses`` (R,), the target's own scores (Mk,)) for ``output=transfer``
+        (None where no detection is near).
 
         Target k's reference side (itself + context) keeps its reference parts, but its pose code is
         that of the reference grasps moved by T_k = E_k G_k^-1 (E_k its last estimate, G_k its
@@ -459,7 +460,7 @@ class GnnRuntime:
         """Motions (4, 4) from the reference frame that target k's best matches imply (``align_hypotheses``
         of its own top-scoring detections, as many of its context grasps' mutual best matches, the
         gripper flip both ways); [] when off or nothing is near."""
-        from tracking_zoo.conventions import GRIPPER_FLIP
+        from tracking_zoo.geometry import flip_grasp_rotation
 
         from .transfer import mutual_matches
 
@@ -471,13 +472,13 @@ class GnnRuntime:
         r, c = mutual_matches(S_ctx)
         top = np.argsort(-S_ctx[r, c], kind="stable")[:n]
         pairs += [(cols[c[i]], ctx_rows[r[i]]) for i in top]
-        F = np.eye(4)
-        F[:3, :3] = GRIPPER_FLIP
-        D_all = det[np.asarray([d for d, _ in pairs], dtype=int)].poses if pairs else np.zeros((0, 4, 4))
+        D = det[np.asarray([d for d, _ in pairs], dtype=int)].poses if pairs else np.zeros((0, 4, 4))
+        D_flip = D.copy()
+        D_flip[:, :3, :3] = flip_grasp_rotation(D[:, :3, :3])
         out = []
-        for D, (_, p) in zip(D_all, pairs):
+        for d, d_flip, (_, p) in zip(D, D_flip, pairs):
             P_inv = np.linalg.inv(self.ref_poses[p])
-            out += [D @ P_inv, D @ F @ P_inv]
+            out += [d @ P_inv, d_flip @ P_inv]
         return out
 
     def _query(self):

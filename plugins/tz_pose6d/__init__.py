@@ -27,8 +27,9 @@ class Pose6DTracker(tz.Tracker):
     Per frame
         Crop the table-free cloud around the predicted object; register the
         keyframe points that face the camera to it with point-to-plane (or
-        coloured, or point-to-point then point-to-plane) ICP from the prediction; when ICP fitness is low, re-initialise
-        (optionally coarse-to-fine first) with FPFH + RANSAC on a wider crop refined by
+        coloured, or point-to-point then point-to-plane) ICP from the
+        prediction; when ICP fitness is low, re-initialise (optionally
+        coarse-to-fine first) with FPFH + RANSAC on a wider crop refined by
         ICP; of the fits about as good as the best, the one nearest the
         prediction is kept (symmetric shapes fit several poses equally well).
         Output: T_obj^j G_k^0 for the object's targets. A new keyframe is added

@@ -146,10 +146,9 @@ class PoseTracking:
             crit = reg.ICPConvergenceCriteria(relative_fitness=1e-6, relative_rmse=1e-6, max_iteration=iters)
             if cfg.icp == "colored":
                 res = reg.registration_colored_icp(src, tgt, dist, T, reg.TransformationEstimationForColoredICP(), crit)
-            elif cfg.icp == "point_to_point_then_plane":
-                T = reg.registration_icp(src, tgt, dist, T, reg.TransformationEstimationPointToPoint(), crit).transformation
-                res = reg.registration_icp(src, tgt, dist, T, reg.TransformationEstimationPointToPlane(), crit)
             else:
+                if cfg.icp == "point_to_point_then_plane":
+                    T = reg.registration_icp(src, tgt, dist, T, reg.TransformationEstimationPointToPoint(), crit).transformation
                 res = reg.registration_icp(src, tgt, dist, T, reg.TransformationEstimationPointToPlane(), crit)
             T = res.transformation
         return res
