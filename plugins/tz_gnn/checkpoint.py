@@ -89,7 +89,9 @@ def load_checkpoint(path: Path, arch: dict | None = None) -> tuple[dict, dict]:
         raise CheckpointError(f"checkpoint {path}: cannot be read ({type(exc).__name__}: {exc})") from None
     if arch is not None:
         stored = payload.get("arch", {})
-        diff = {k: (stored.get(k), v) for k, v in arch.items() if stored.get(k) != v}
+        # an architecture option added after a checkpoint was written is absent from it and counts as
+        # off (0 / False), which is what every such option defaults to
+        diff = {k: (stored.get(k), v) for k, v in arch.items() if (stored[k] if k in stored else type(v)()) != v}
         if diff:
             desc = ", ".join(f"{k}: checkpoint {a!r} vs config {b!r}" for k, (a, b) in diff.items())
             raise CheckpointError(f"checkpoint {path} does not fit tracker.model ({desc})")

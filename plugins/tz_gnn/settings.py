@@ -33,6 +33,9 @@ class ModelConfig:
     temporal_heads: int = 4
     window: int = 4  # L: reference + L-2 memory frames + current
     detector_feature_dim: int = 0  # > 0 builds adapters for Detections.seed_features
+    # > 0: the refiner also encodes each frame's crop and the target's reference crop (this width;
+    # tz_gnn/refine.py); 0: features only (the checkpoints trained before it existed)
+    refine_geometry: int = 0
 
 
 @dataclass

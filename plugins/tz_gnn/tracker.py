@@ -38,7 +38,8 @@ from .settings import TrackerConfig
 
 
 class _Pool:
-    """Bounded memory of one target: lists of frame indices, features (D,), R (3, 3), t (3,)."""
+    """Bounded memory of one target: lists of frame indices, features (D,), R (3, 3), t (3,) and
+    crops (local (S, 3), valid (S,); None without ``model.refine_geometry``)."""
 
     def __init__(self, size: int) -> None:
         self.size = max(2, size)
@@ -46,19 +47,21 @@ class _Pool:
         self.feats: list = []
         self.R: list = []
         self.t: list = []
+        self.crops: list = []
 
     def __len__(self) -> int:
         return len(self.frames)
 
-    def add(self, frame: int, feat, R, t) -> None:
+    def add(self, frame: int, feat, R, t, crop=None) -> None:
         if len(self.frames) >= self.size:  # thin uniformly in time, keep the newest
             keep = list(range(len(self.frames) - 1, -1, -2))[::-1]
-            for name in ("frames", "feats", "R", "t"):
+            for name in ("frames", "feats", "R", "t", "crops"):
                 setattr(self, name, [getattr(self, name)[i] for i in keep])
         self.frames.append(frame)
         self.feats.append(feat)
         self.R.append(R)
         self.t.append(t)
+        self.crops.append(crop)
 
     def sample(self, n: int) -> list[int]:
         """n pool indices spread uniformly over the stored past, oldest first, repeated when short."""
@@ -164,6 +167,16 @@ class GnnRuntime:
         seeds = detections.seed_features if keep is None else detections.seed_features[keep]
         return self._tensor(seeds), self._tensor(detections.global_feature)
 
+    def _crops(self, crop, R: np.ndarray, t: np.ndarray):
+        """The refiner's crops of grasps R (F, 3, 3), t (F, 3) in a crop cloud (1, N, 6): local points
+        (F, S, 3) and valid (F, S) (``features.cylinder_crop``); None without ``model.refine_geometry``."""
+        from .features import cylinder_crop
+
+        if not self.cfg.model.refine_geometry:
+            return None
+        loc, _, valid = cylinder_crop(crop[..., :3], crop[..., 3:], self._tensor(R), self._tensor(t), **self.net.features.crop)
+        return loc[0], valid[0]
+
     def _from_below(self, frame: Frame, grasps: GraspGroup) -> np.ndarray:
         """(M,) bool: approach axis points up in the world (the grasp comes from below)."""
         approach_world = np.einsum("ij,nj->ni", frame.camera_pose[:3, :3], grasps.rotation_matrices[:, :, 0])
@@ -206,6 +219,7 @@ class GnnRuntime:
             self.ref_poses = poses  # (K + C, 4, 4) in the reference camera's frame
             self.ref = self.net.features.finish(self.ref_parts, R, t, self.cfg.pose_code)  # (1, K + C, D)
             self.ref_targets = self.ref[0, : len(targets)]
+            self.ref_crops = self._crops(crop, targets.rotation_matrices, targets.translations)  # refine_geometry
             self.estimate = list(targets.poses)  # (4, 4) each target's last estimate (kept while lost)
             self.lost_for = np.zeros(len(targets), dtype=int)
             self.motion = [np.eye(4) for _ in range(len(targets))]  # each target's last frame-to-frame motion
@@ -506,6 +520,7 @@ class GnnRuntime:
         import torch
 
         n_hist = self.L - 2
+        cur_crops = self._crops(crop, R, t)
         groups: dict[int, list[int]] = {}
         for j, k in enumerate(found):
             groups.setdefault(min(len(self.pools[k]), 1) * n_hist, []).append(j)
@@ -517,11 +532,17 @@ class GnnRuntime:
             Rs = [np.stack([self.pools[k].R[i] for i in s] + [R[j]]) for k, s, j in zip(ks, samples, members)]
             ts = [np.stack([self.pools[k].t[i] for i in s] + [t[j]]) for k, s, j in zip(ks, samples, members)]
             dev = self.device
+            crops = None
+            if cur_crops is not None:  # refine_geometry: the targets' reference crops, the frames' crops
+                loc = [torch.stack([self.pools[k].crops[i][0] for i in s] + [cur_crops[0][j]]) for k, s, j in zip(ks, samples, members)]
+                val = [torch.stack([self.pools[k].crops[i][1] for i in s] + [cur_crops[1][j]]) for k, s, j in zip(ks, samples, members)]
+                crops = (self.ref_crops[0][ks], self.ref_crops[1][ks], torch.stack(loc), torch.stack(val))
             rR, rt = self.net.refiner(
                 self.ref_targets[ks],
                 torch.stack(seq),
                 torch.as_tensor(np.stack(Rs), dtype=torch.float32, device=dev),
                 torch.as_tensor(np.stack(ts), dtype=torch.float32, device=dev),
+                crops=crops,
             )
             rR, rt = rR.double().cpu().numpy(), rt.double().cpu().numpy()
             for b, (k, s, j) in enumerate(zip(ks, samples, members)):
@@ -532,8 +553,9 @@ class GnnRuntime:
         # the refined current grasps, with features recomputed at their refined poses, join the pools
         refined = GraspGroup.from_parts(R_out, t_out)
         fr = self._feats(scene, crop, refined, pick_seeds, dg)[0]
+        fc = self._crops(crop, R_out, t_out)
         for j, k in enumerate(found):
-            self.pools[k].add(frame.index, fr[j], R_out[j], t_out[j])
+            self.pools[k].add(frame.index, fr[j], R_out[j], t_out[j], None if fc is None else (fc[0][j], fc[1][j]))
         return R_out, t_out
 
 

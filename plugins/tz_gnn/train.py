@@ -37,6 +37,8 @@ DATA_DESCRIPTIONS = {
     "moving_synth": "tz_moving_synth.stream (train objects) + antipodal detector, via tz_gnn.stream_windows",
 }
 DATA_SOURCES = tuple(DATA_DESCRIPTIONS)
+#: ModelConfig fields that shape only the refiner: train.init with train.refine_only may change them
+REFINER_ARCH = ("temporal_dim", "temporal_layers", "temporal_heads", "refine_geometry")
 
 
 def window_source(tcfg: TrainConfig, mcfg: ModelConfig, seed: int):
@@ -186,14 +188,28 @@ def forward_window(net, b: dict, use_global: bool = True, refine: bool = True, u
         pR, pt = b["in_R"], b["in_t"]
         later = type(scene)(scene.seed_xyz[1:], scene.seeds[1:], scene.glob[1:])
         seq = net.features(later, crop_xyz[1:], crop_rgb[1:], pR, pt, use_global, use_pose=use_pose).transpose(0, 1)
-        rR, rt = net.refiner(ft[0], seq, pR.transpose(0, 1), pt.transpose(0, 1))
+        rR, rt = net.refiner(ft[0], seq, pR.transpose(0, 1), pt.transpose(0, 1), crops=_refiner_crops(net, b, pR, pt))
         out["ref_R"], out["ref_t"] = rR.transpose(0, 1), rt.transpose(0, 1)
         out["in_R"], out["in_t"] = pR, pt
     elif refine:
         seq = fg[1:][ar, picks].transpose(0, 1)  # (K, L-1, D)
-        rR, rt = net.refiner(ft[0], seq, pR.transpose(0, 1), pt.transpose(0, 1))
+        rR, rt = net.refiner(ft[0], seq, pR.transpose(0, 1), pt.transpose(0, 1), crops=_refiner_crops(net, b, pR, pt))
         out["ref_R"], out["ref_t"] = rR.transpose(0, 1), rt.transpose(0, 1)
     return out
+
+
+def _refiner_crops(net, b: dict, R, t) -> tuple | None:
+    """The refiner's crops (``Refiner.forward``) for inputs R (L-1, K, 3, 3), t (L-1, K, 3) of a
+    window batch: the targets' reference crops and each later frame's at the inputs; None without
+    ``refine_geometry``."""
+    from .features import cylinder_crop
+
+    if not net.cfg.refine_geometry:
+        return None
+    xyz, rgb = b["crop"][..., :3], b["crop"][..., 3:]
+    ref_loc, _, ref_valid = cylinder_crop(xyz[:1], rgb[:1], b["tR"], b["tt"], **net.features.crop)
+    loc, _, valid = cylinder_crop(xyz[1:], rgb[1:], R, t, **net.features.crop)
+    return ref_loc[0], ref_valid[0], loc.transpose(0, 1), valid.transpose(0, 1)
 
 
 def evaluate(net, batches: list[dict], tcfg: TrainConfig, use_pose: bool = True) -> dict:
@@ -330,8 +346,18 @@ def train(config) -> Path:
     elif tcfg.init:
         from .checkpoint import load_checkpoint
 
-        payload, man = load_checkpoint(resolve(tcfg.init), asdict(mcfg))
-        net.load_state_dict(payload["state_dict"])
+        if tcfg.refine_only:  # the refiner may be rebuilt (REFINER_ARCH): it then starts afresh
+            arch = {k: v for k, v in asdict(mcfg).items() if k not in REFINER_ARCH}
+            payload, man = load_checkpoint(resolve(tcfg.init), arch)
+            stored = payload.get("arch", {})
+            fresh = any((stored[k] if k in stored else 0) != getattr(mcfg, k) for k in REFINER_ARCH)
+            state = {k: v for k, v in payload["state_dict"].items() if not (fresh and k.startswith("refiner."))}
+            net.load_state_dict(state, strict=not fresh)
+            if fresh:
+                print("the refiner's architecture differs from the checkpoint's: it starts afresh")
+        else:
+            payload, man = load_checkpoint(resolve(tcfg.init), asdict(mcfg))
+            net.load_state_dict(payload["state_dict"])
         step, wall_before = int(man.get("steps", 0)), float(man.get("wall_time_s", 0.0))
         phases = list(man.get("data", {}).get("phases", []))
         print(f"started from {tcfg.init} (step {step}, {wall_before / 3600:.2f} h of training so far)")
@@ -343,6 +369,7 @@ def train(config) -> Path:
                      refine_noise_deg=tcfg.refine_noise_deg)
     if tcfg.refine_only:
         phase["refine_only"] = True
+        phase.update({k: getattr(mcfg, k) for k in REFINER_ARCH})
     if not phases or {k: v for k, v in phases[-1].items() if k != "from_step"} != phase:
         phases.append({**phase, "from_step": step})
     net.to(device)

@@ -320,3 +320,32 @@ def test_hypotheses_are_the_motions_that_carry_matched_grasps_onto_their_detecti
     assert np.allclose(hyp[0] @ rt.ref_poses[0], det.poses[7]) and np.allclose(hyp[1] @ rt.ref_poses[0], det.poses[7] @ F)
     assert np.allclose(hyp[2] @ rt.ref_poses[5], det.poses[9])  # the better mutual pair (score 0.8)
     assert rt._hypotheses(0, None, det) == []
+
+
+def test_refiner_with_crop_geometry_remembers_crops_and_uses_them(tmp_path, tiny, window):
+    """model.refine_geometry: each pool entry keeps its crop (S, 3) + validity (S,), memory stays
+    bounded, and a refiner whose heads are not the identity moves the outputs it is handed."""
+    frames, dets = as_frames(window)
+    geo = type(tiny)(**{**asdict(tiny), "refine_geometry": 8})
+    net = GnnNet(geo)
+    torch.manual_seed(0)
+    for head in (net.refiner.to_rot, net.refiner.to_t):
+        torch.nn.init.normal_(head[-1].weight, std=0.1)
+    path = tmp_path / "geo.pt"
+    save_checkpoint(path, {"state_dict": net.state_dict(), "arch": asdict(geo)}, {"lost_threshold": -5.0})
+    kw = dict(model=geo, num_threads=1, memory_size=3)
+    trk = GnnTracker(TrackerConfig(checkpoint=str(path), **kw))
+    plain = GnnTracker(TrackerConfig(checkpoint=str(path), refine=False, **kw))
+    for t in (trk, plain):
+        t.reset(frames[0], dets[0], _targets(dets[0]))
+    for _ in range(2):
+        for f, d in zip(frames[1:], dets[1:]):
+            out, ref = trk.update(f, d), plain.update(f, d)
+    assert sorted(out.track_ids.tolist()) == list(range(10, 15))
+    assert sorted(ref.track_ids.tolist()) == list(range(10, 15))
+    a, b = np.argsort(out.track_ids), np.argsort(ref.track_ids)
+    assert not np.allclose(out.translations[a], ref.translations[b])
+    for pool in trk._rt.pools:
+        assert 2 <= len(pool) <= 3 and len(pool.crops) == len(pool)
+        loc, valid = pool.crops[-1]
+        assert tuple(loc.shape) == (geo.crop_samples, 3) and tuple(valid.shape) == (geo.crop_samples,)

@@ -106,3 +106,33 @@ def test_refine_only_from_a_checkpoint_trains_the_refiner_on_noisy_truth(tmp_pat
     b = load_checkpoint(second, asdict(tiny))[0]["state_dict"]
     changed = {k for k in a if not torch.equal(a[k], b[k])}
     assert changed and all(k.startswith("refiner.") for k in changed)
+
+
+def test_refine_only_may_rebuild_the_refiner_with_crop_geometry(tmp_path, tiny):
+    """train.init + refine_only with model.refine_geometry set: the checkpoint's features and GNN load,
+    the refiner starts afresh with its crop encoder, only the refiner's weights differ, and the
+    manifest's last phase records the refiner's architecture."""
+    import torch
+
+    from tz_gnn.checkpoint import load_checkpoint
+
+    base = {"tracker": {"name": "gnn", "model": asdict(tiny)},
+            "train": {"targets": 4, "grasps_per_frame": 32, "val_windows": 1, "val_every": 1000, "log_every": 1,
+                      "refine_after": 1, "device": "cpu"}}
+    first = GnnTracker.train(OmegaConf.merge(base, {"train": {"out": str(tmp_path / "a" / "gnn.pt"),
+                                                              "work_dir": str(tmp_path / "wa"), "steps": 2}}))
+    geo = {**asdict(tiny), "refine_geometry": 8}
+    cfg = OmegaConf.merge(base, {"tracker": {"model": geo},
+                                 "train": {"out": str(tmp_path / "b" / "gnn.pt"), "work_dir": str(tmp_path / "wb"),
+                                           "steps": 3, "init": str(first), "refine_only": True,
+                                           "refine_input": "noisy_truth"}})
+    second = GnnTracker.train(cfg)
+    m = json.loads((second.parent / "manifest.json").read_text())
+    assert m["data"]["phases"][-1]["refine_geometry"] == 8 and m["config"]["model"]["refine_geometry"] == 8
+    a = load_checkpoint(first, asdict(tiny))[0]["state_dict"]
+    b = load_checkpoint(second, geo)[0]["state_dict"]
+    assert any(k.startswith("refiner.crop_code.") for k in b) and not any(k.startswith("refiner.crop_code.") for k in a)
+    shared = [k for k in a if not k.startswith("refiner.")]
+    assert shared and all(torch.equal(a[k], b[k]) for k in shared)
+    # the old checkpoint (no refine_geometry in its arch) still loads as refine_geometry=0
+    load_checkpoint(first, {**asdict(tiny), "refine_geometry": 0})
