@@ -66,3 +66,4 @@ tracker:
     temporal_heads: 4
     window: 4
     detector_feature_dim: 0
+    refine_geometry: 0                 # > 0: the refiner also encodes the crops (a checkpoint trained with it; tried, not shipped)

@@ -100,3 +100,40 @@ def test_geometry_refiner_starts_as_the_identity_and_refuses_missing_crops():
     assert torch.allclose(R1, R, atol=1e-5) and torch.allclose(t1, t, atol=1e-6)
     with pytest.raises(ValueError, match="needs the crops"):
         net(ref, seq, R, t)
+
+
+def test_refiner_learns_a_correction_its_inputs_reveal():
+    """The refiner is trainable: when every input pose is off by the same rotation and shift, the
+    transformation loss drives it to undo most of the offset within about a hundred steps."""
+    from tz_gnn.loss import transformation_loss
+
+    torch.manual_seed(0)
+    net = Refiner(16, 32, layers=1, heads=4)
+    opt = torch.optim.Adam(net.parameters(), lr=3e-3)
+    off_R = torch.tensor(Rotation.from_rotvec([0.15, -0.1, 0.05]).as_matrix(), dtype=torch.float32)
+    off_t = torch.tensor([0.01, -0.005, 0.0])
+
+    def batch():
+        gt_R = torch.tensor(Rotation.random(32 * 3).as_matrix(), dtype=torch.float32).reshape(32, 3, 3, 3)
+        gt_t = torch.randn(32, 3, 3) * 0.1
+        R = gt_R @ off_R.T  # the refiner's output R @ dR recovers gt_R with dR = off_R
+        t = gt_t - torch.einsum("btij,j->bti", R, off_t)
+        return torch.randn(32, 16), torch.randn(32, 3, 16), R, t, gt_R, gt_t
+
+    def error(R, gt_R):
+        cos = ((R.transpose(-1, -2) @ gt_R).diagonal(dim1=-2, dim2=-1).sum(-1) - 1) / 2
+        return torch.rad2deg(torch.arccos(cos.clamp(-1, 1))).mean().item()
+
+    ref, seq, R, t, gt_R, gt_t = batch()
+    before = error(net(ref, seq, R, t)[0], gt_R)
+    for _ in range(120):
+        b = batch()
+        out = net(*b[:4])
+        loss = transformation_loss(out[0], out[1], b[4], b[5])
+        opt.zero_grad()
+        loss.backward()
+        opt.step()
+    with torch.no_grad():
+        after = error(net(ref, seq, R, t)[0], gt_R)
+    print(f"rotation error {before:.2f} -> {after:.2f} deg")
+    assert before > 9.0 and after < 0.3 * before
