@@ -12,6 +12,7 @@ SWEEPS = {
     "quickstart": ["nearest", "pose6d", "gnn"],
     "table1": ["nearest", "pose6d", "gnn_no_refine", "gnn_m512", "gnn_m1024", "gnn_m2048"],
     "global_features": ["gnn", "gnn_no_global"],
+    "global_features_pick": ["pick", "pick_no_global"],
 }
 
 
@@ -48,5 +49,7 @@ def test_variants_compose(name):
             assert cfg.detector.num_grasps == int(variant[5:])
         if variant == "gnn_no_refine":
             assert cfg.tracker.refine is False
-        if variant == "gnn_no_global":
+        if variant in ("gnn_no_global", "pick_no_global"):
             assert cfg.tracker.global_features is False
+        if variant.startswith("pick"):
+            assert cfg.tracker.output == "pick" and not cfg.tracker.follow and cfg.tracker.align_dist == 0
