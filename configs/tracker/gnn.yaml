@@ -49,7 +49,7 @@ tracker:
   align_point_to_point: true           # a point-to-point ICP pass first (point-to-plane alone diverges from starts 1-3 cm off)
   align_hypotheses: 0                  # > 0: lost targets are also aligned from their n best own / context matches (val: + on graspnet, - on antipodal)
   align_hypothesis_fitness: 0.0        # the fitness those need (0: align_rescue)
-  num_threads: 1                       # torch threads (process-wide); 0 = torch's default
+  num_threads: 1                       # torch and open3d threads (process-wide; 1: bit-reproducible ICP); 0 = their defaults
   model:
     part_dim: 64
     model_dim: 128

@@ -97,8 +97,9 @@ class TrackerConfig:
     align_hypothesis_fitness: float = 0.0  # the fitness a hypothesis must reach (0: align_rescue)
     # a point-to-point ICP pass before the point-to-plane one (false: point-to-plane alone, as before)
     align_point_to_point: bool = True
-    # torch threads (0 = torch's default). 1 by default: on a shared 2-core machine two intra-op
-    # threads contend badly (measured 7x slower under load); this sets torch's process-wide value.
+    # torch's and open3d's threads (0 = their defaults). 1 by default: on a shared 2-core machine two
+    # intra-op torch threads contend badly (measured 7x slower under load), and open3d's ICP is
+    # bit-reproducible only on one thread. This sets both libraries' process-wide values.
     num_threads: int = 1
     model: ModelConfig = field(default_factory=ModelConfig)
 

@@ -64,6 +64,9 @@ class Pose6DTracker(tz.Tracker):
         keyframes: int = 8
         keyframe_angle_deg: float = 15.0
         seed: int = 0
+        # open3d's threads (process-wide; 0 = its default). Its ICP sums over threads in no fixed
+        # order, so only one thread makes a run bit-reproducible (two runs of val: 0.538 vs 0.542)
+        threads: int = 1
 
     def __init__(self, cfg: Config) -> None:
         super().__init__(cfg)

@@ -78,6 +78,8 @@ class PoseTracking:
     def __init__(self, cfg, frame: tz.Frame, targets: tz.GraspGroup) -> None:
         self.cfg = cfg
         o3d.utility.random.seed(int(cfg.seed))
+        if cfg.threads:
+            o3d.utility.set_max_threads(int(cfg.threads))
         self.targets = targets
         pts = np.asarray(frame.points, dtype=np.float64)
         plane = self._fit_plane(pts)

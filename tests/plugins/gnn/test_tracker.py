@@ -349,3 +349,21 @@ def test_refiner_with_crop_geometry_remembers_crops_and_uses_them(tmp_path, tiny
         assert 2 <= len(pool) <= 3 and len(pool.crops) == len(pool)
         loc, valid = pool.crops[-1]
         assert tuple(loc.shape) == (geo.crop_samples, 3) and tuple(valid.shape) == (geo.crop_samples,)
+
+
+def test_two_runs_with_alignment_are_bit_identical(tmp_path, tiny, window):
+    """num_threads=1 also sets open3d's process-wide threads: two trackers fed the same frames give
+    the very same outputs, ICP alignment included."""
+    import open3d as o3d
+
+    frames, dets = as_frames(window)
+    kw = dict(refine=True, follow=True, output="transfer", transfer_min_inliers=1, align_dist=0.015, align_rescue=0.7)
+    first = _tiny_tracker(tmp_path, tiny, **kw)  # writes the random weights both trackers load
+    runs = []
+    for trk in (first, GnnTracker(TrackerConfig(checkpoint=str(tmp_path / "gnn.pt"), model=tiny, num_threads=1, **kw))):
+        assert o3d.utility.get_max_threads() == 1
+        trk.reset(frames[0], dets[0], _targets(dets[0]))
+        runs.append([trk.update(f, d) for f, d in zip(frames[1:], dets[1:])])
+    assert any(len(o) for o in runs[0])
+    for a, b in zip(*runs):
+        assert np.array_equal(a.track_ids, b.track_ids) and np.array_equal(a.poses, b.poses)

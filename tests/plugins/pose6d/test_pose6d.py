@@ -68,3 +68,18 @@ def test_poses_are_reprojected_onto_rotations():
     T[:3, :3] += 3e-4 * np.random.default_rng(0).random((3, 3))  # drift GraspGroup would refuse
     R = _rigid(T)[:3, :3]
     assert np.abs(R.T @ R - np.eye(3)).max() < 1e-12 and np.abs(R - T[:3, :3]).max() < 1e-3
+
+
+def test_two_runs_are_bit_identical_on_one_open3d_thread():
+    """threads=1 (the default) sets open3d's process-wide thread count, and two runs on the same
+    sequence give the very same poses (on more threads open3d's ICP differs in the last bits)."""
+    import numpy as np
+    import open3d as o3d
+
+    seq = make_sequence(num_frames=6, speed=0.02, turn_deg=10.0, seed=4)
+    _, a = _run(seq)
+    assert o3d.utility.get_max_threads() == 1
+    _, b = _run(seq)
+    assert len(a) == len(b) and any(len(x) for x in a[1:])
+    for x, y in zip(a, b):
+        assert np.array_equal(x.track_ids, y.track_ids) and np.array_equal(x.poses, y.poses)
