@@ -61,6 +61,9 @@ class AntipodalDetector(tz.Detector):
         side_normals: bool = True
         #: random seed for seed sampling (frames are processed deterministically)
         seed: int = 0
+        #: open3d's threads (process-wide; 0 = its default): its seeded table RANSAC gives the
+        #: same plane from run to run only on one thread (tracking_zoo.threads)
+        threads: int = 1
 
     def __init__(self, cfg: Config) -> None:
         super().__init__(cfg)

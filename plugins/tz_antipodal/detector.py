@@ -9,6 +9,7 @@ from tracking_zoo.errors import ConfigError, InputError
 from tracking_zoo.grasps import GraspGroup
 from tracking_zoo.objects._threads import single_blas_thread
 from tracking_zoo.objects.contacts import APPROACH_DIST, WIDTH_MARGIN, boxes_below_plane
+from tracking_zoo.threads import set_open3d_threads
 
 #: Partners kept per seed (the most antipodal ones); the second, wider search when too few grasps.
 PARTNERS = 4
@@ -36,6 +37,8 @@ def check_config(cfg) -> None:
         raise ConfigError(f"detector.depth must be in (0, {FINGER_LENGTH}] m, got {cfg.depth}")
     if cfg.num_seeds < 1:
         raise ConfigError(f"detector.num_seeds must be >= 1, got {cfg.num_seeds}")
+    if cfg.threads < 0:
+        raise ConfigError(f"detector.threads must be >= 0 (0 = open3d's default), got {cfg.threads}")
 
 
 def _validate(points) -> np.ndarray:
@@ -58,6 +61,7 @@ def _table_plane(pts: np.ndarray, cfg) -> np.ndarray | None:
         return None
     rng = np.random.default_rng(cfg.seed)
     sub = pts[rng.choice(len(pts), size=min(len(pts), TABLE_SAMPLES), replace=False)]
+    set_open3d_threads(cfg.threads)
     o3d.utility.random.seed(cfg.seed)
     pcd = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(sub))
     model, inliers = pcd.segment_plane(distance_threshold=TABLE_DIST, ransac_n=3, num_iterations=100)

@@ -94,12 +94,10 @@ class GnnRuntime:
         if cfg.output == "transfer" and not cfg.follow:
             raise ConfigError("tracker.output=transfer needs tracker.follow=true")
         if cfg.num_threads:
-            import open3d as o3d
+            from tracking_zoo.threads import set_open3d_threads
 
             torch.set_num_threads(cfg.num_threads)
-            # open3d's ICP sums over its threads in no fixed order: on more than one thread the same
-            # inputs give results that differ in the last bit, and sequences drift apart from there
-            o3d.utility.set_max_threads(cfg.num_threads)
+            set_open3d_threads(cfg.num_threads)  # ICP is bit-reproducible on one thread only
         if cfg.device == "auto":
             self.device = "cuda" if torch.cuda.is_available() else "cpu"
         else:

@@ -14,6 +14,7 @@ import open3d as o3d
 import tracking_zoo as tz
 from tracking_zoo.geometry import invert_pose, rotation_angle, transform_points
 from tracking_zoo.gripper import closing_region_mask
+from tracking_zoo.threads import set_open3d_threads
 
 reg = o3d.pipelines.registration
 o3d.utility.set_verbosity_level(o3d.utility.VerbosityLevel.Error)  # RANSAC fallbacks are expected, not news
@@ -78,8 +79,7 @@ class PoseTracking:
     def __init__(self, cfg, frame: tz.Frame, targets: tz.GraspGroup) -> None:
         self.cfg = cfg
         o3d.utility.random.seed(int(cfg.seed))
-        if cfg.threads:
-            o3d.utility.set_max_threads(int(cfg.threads))
+        set_open3d_threads(cfg.threads)
         self.targets = targets
         pts = np.asarray(frame.points, dtype=np.float64)
         plane = self._fit_plane(pts)

@@ -42,7 +42,10 @@ def test_contract_on_a_rendered_scene(scene):
     # the grasps sit on the objects and a good share of them hold on the true meshes
     q = grasp_quality(g, {1: objs[0].info(), 2: objs[1].info()}, cam_poses, cam)
     assert (q.scores > 0).mean() > 0.3
-    # deterministic
+    # deterministic: open3d (the table RANSAC) runs on one thread, so the plane cannot change
+    import open3d as o3d
+
+    assert o3d.utility.get_max_threads() == 1
     assert np.array_equal(det.detect(frame).grasps.array, g.array)
 
 
@@ -74,6 +77,8 @@ def test_no_valid_grasps_gives_an_empty_group():
 def test_bad_config_is_a_config_error():
     with pytest.raises(ConfigError, match="num_grasps"):
         _det(num_grasps=0)
+    with pytest.raises(ConfigError, match="detector.threads"):
+        _det(threads=-1)
 
 
 def test_side_on_normals_find_a_lying_capsule_seen_from_above():
