@@ -88,14 +88,18 @@ def load_checkpoint(path: Path, arch: dict | None = None) -> tuple[dict, dict]:
     except Exception as exc:  # torch raises many types for corrupt files
         raise CheckpointError(f"checkpoint {path}: cannot be read ({type(exc).__name__}: {exc})") from None
     if arch is not None:
-        stored = payload.get("arch", {})
-        # an architecture option added after a checkpoint was written is absent from it and counts as
-        # off (0 / False), which is what every such option defaults to
-        diff = {k: (stored.get(k), v) for k, v in arch.items() if (stored[k] if k in stored else type(v)()) != v}
+        diff = arch_mismatch(payload.get("arch", {}), arch)
         if diff:
             desc = ", ".join(f"{k}: checkpoint {a!r} vs config {b!r}" for k, (a, b) in diff.items())
             raise CheckpointError(f"checkpoint {path} does not fit tracker.model ({desc})")
     return payload, manifest
+
+
+def arch_mismatch(stored: dict, arch: dict) -> dict:
+    """The keys of ``arch`` whose value differs from a checkpoint's ``stored`` architecture, as
+    {key: (stored value, arch value)}. An option added after a checkpoint was written is absent
+    from it and counts as off (0 / False), which is what every such option defaults to."""
+    return {k: (stored.get(k), v) for k, v in arch.items() if (stored[k] if k in stored else type(v)()) != v}
 
 
 def update_manifest(path: Path, **fields: Any) -> dict:

@@ -344,13 +344,12 @@ def train(config) -> Path:
         phases = st.get("phases", [{"data": "own", "from_step": 0}])
         print(f"resumed from {last} at step {step}")
     elif tcfg.init:
-        from .checkpoint import load_checkpoint
+        from .checkpoint import arch_mismatch, load_checkpoint
 
         if tcfg.refine_only:  # the refiner may be rebuilt (REFINER_ARCH): it then starts afresh
-            arch = {k: v for k, v in asdict(mcfg).items() if k not in REFINER_ARCH}
-            payload, man = load_checkpoint(resolve(tcfg.init), arch)
-            stored = payload.get("arch", {})
-            fresh = any((stored[k] if k in stored else 0) != getattr(mcfg, k) for k in REFINER_ARCH)
+            arch = asdict(mcfg)
+            payload, man = load_checkpoint(resolve(tcfg.init), {k: v for k, v in arch.items() if k not in REFINER_ARCH})
+            fresh = bool(arch_mismatch(payload.get("arch", {}), {k: arch[k] for k in REFINER_ARCH}))
             state = {k: v for k, v in payload["state_dict"].items() if not (fresh and k.startswith("refiner."))}
             net.load_state_dict(state, strict=not fresh)
             if fresh:
