@@ -7,9 +7,8 @@ import numpy as np
 from tracking_zoo.conventions import FINGER_LENGTH, FINGER_WIDTH, GRIPPER_HEIGHT, MAX_GRASP_WIDTH
 from tracking_zoo.errors import ConfigError, InputError
 from tracking_zoo.grasps import GraspGroup
-from tracking_zoo.objects._threads import single_blas_thread
 from tracking_zoo.objects.contacts import APPROACH_DIST, WIDTH_MARGIN, boxes_below_plane
-from tracking_zoo.threads import set_open3d_threads
+from tracking_zoo.threads import set_open3d_threads, single_blas_thread
 
 #: Partners kept per seed (the most antipodal ones); the second, wider search when too few grasps.
 PARTNERS = 4

@@ -33,7 +33,7 @@ from .contacts import (
     friction_score,
     raycasting_scene,
 )
-from ._threads import single_blas_thread
+from ..threads import single_blas_thread
 from .library import ObjectModel, mesh_hash
 
 #: Bump when the labelling rule changes: old cache files are then ignored.
