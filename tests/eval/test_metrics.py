@@ -87,17 +87,20 @@ def test_permuted_answers_switch_once_per_target():
     assert r.mgta == pytest.approx(1 - 4 / 20)
 
 
+def _absent_from(truth: SequenceTruth, target: int, frame: int) -> SequenceTruth:
+    """The truth with ``target`` absent from ``frame`` on."""
+    frames = []
+    for j, ft in enumerate(truth.frames):
+        presence = np.ones(len(ft.targets), bool)
+        presence[target] = j < frame
+        frames.append(FrameTruth(ft.object_ids, ft.object_poses, ft.point_object_ids, ft.targets, presence))
+    return SequenceTruth(frames, truth.objects)
+
+
 def test_absent_targets_are_dont_care():
     seq = make_sequence(num_frames=4)
     truth = seq.truth()
-    frames = []
-    for j, ft in enumerate(truth.frames):
-        presence = np.ones(4, bool)
-        if j >= 1:
-            presence[0] = False  # target 0 absent from frame 1 on
-        frames.append(FrameTruth(ft.object_ids, ft.object_poses, ft.point_object_ids, ft.targets, presence))
-    truth2 = SequenceTruth(frames, truth.objects)
-    ev = SequenceEvaluator(truth2, "s")
+    ev = SequenceEvaluator(_absent_from(truth, 0, 1), "s")
     far = make_pose(np.eye(3), np.array([1.0, 1.0, 1.0]))
     for j, frame in enumerate(seq.frames()):
         t = truth.frames[j].targets
@@ -107,6 +110,38 @@ def test_absent_targets_are_dont_care():
     r = ev.result()
     assert r.num_gt == 3 * 3 and r.fp == 0 and r.fn == 0 and r.mgta == 1.0
     assert r.row()["coverage"] == 1.0
+
+
+def test_target_frames_record_what_the_metrics_saw():
+    # target 0 perfect, target 1 on target 0's grasp from frame 1 (an FP and an FN each frame),
+    # target 2 lost, target 3 absent from frame 2 on with its output far off (don't-care)
+    seq = make_sequence(num_frames=4)
+    truth = seq.truth()
+    ev = SequenceEvaluator(_absent_from(truth, 3, 2), "s")
+    far = make_pose(np.eye(3), np.array([1.0, 1.0, 1.0]))
+    for j, frame in enumerate(seq.frames()):
+        t = truth.frames[j].targets
+        if j == 0:
+            ev.add(j, frame.points, t)
+            continue
+        poses = np.stack([t.poses[0], t.poses[0], t.poses[3] if j < 2 else far])
+        out = _group(poses, [0, 1, 3]).with_columns(scores=np.array([0.9, 0.4, 0.7]))
+        ev.add(j, frame.points, out)
+    r = ev.result()
+    rows = {(tf.frame, tf.target): tf for tf in r.target_frames}
+    assert len(r.target_frames) == 3 * 4  # every target is present or has an output in every counted frame
+    for j in (1, 2, 3):
+        good, wrong, lost = rows[j, 0], rows[j, 1], rows[j, 2]
+        assert good.within_gate and good.matched_to == 0 and good.score == pytest.approx(0.9) and good.on_object == 1
+        assert good.rot_err_deg < 1e-3 and good.trans_err_cm < 1e-4
+        assert wrong.output and not wrong.within_gate and wrong.matched_to == -1 and wrong.score == pytest.approx(0.4)
+        assert wrong.trans_err_cm > 0.5
+        assert lost.present and not lost.output and np.isnan(lost.score) and np.isnan(lost.rot_err_deg)
+    assert rows[1, 3].present and rows[1, 3].within_gate and rows[1, 3].matched_to == 3
+    assert not rows[2, 3].present and rows[2, 3].output and np.isnan(rows[2, 3].rot_err_deg)  # don't-care
+    # the rows agree with the totals
+    assert sum(tf.present and tf.matched_to >= 0 for tf in r.target_frames) == r.tp
+    assert sum(tf.present and tf.output and tf.matched_to < 0 for tf in r.target_frames) == r.fp
 
 
 def test_symmetric_ground_truth_is_a_set():

@@ -59,6 +59,22 @@ def test_run_writes_contract_files(experiment, tmp_path):
     assert not any(p.startswith("/test/test1") for p in paths)  # record_sequences: 1
 
 
+def test_per_output_csv_only_when_asked(experiment, tmp_path):
+    cfg = compose(experiment, [])
+    run = RunDir.create("eval_test", path=tmp_path / "plain")
+    execute(cfg, run)
+    assert not (run.path / "per_output.csv").exists()
+    run = RunDir.create("eval_test", path=tmp_path / "per_output")
+    summary = execute(compose(experiment, ["eval.per_output=true"]), run)
+    rows = list(csv.DictReader(open(run.path / "per_output.csv")))
+    s = summary["splits"]["test"]
+    present = [r for r in rows if r["present"] == "True"]
+    assert len(present) == s["num_gt"]
+    assert sum(r["matched_to"] != "-1" for r in present) == s["tp"]
+    assert {r["sequence"] for r in rows} == {"test0", "test1"} and {r["split"] for r in rows} == {"test"}
+    assert set(rows[0]) >= {"frame", "target", "score", "rot_err_deg", "within_gate", "on_object"}
+
+
 def test_second_tracker_reuses_the_detection_cache(experiment, tmp_path, data_root):
     execute(compose(experiment, []), RunDir.create("eval_test", path=tmp_path / "a"))
     files = sorted((data_root / "detections").rglob("*.npz"))

@@ -156,6 +156,32 @@ class FrameStats:
 
 
 @dataclass
+class TargetFrame:
+    """One target in one counted frame, as the metrics saw it (``per_output.csv`` rows).
+
+    present: the target is present (else its output, if any, is don't-care);
+    output: the tracker gave an output with the target's track id; score: that
+    output's score (NaN without one); trans_err_cm / rot_err_deg: the output's
+    distance to the target's own ground truth (NaN unless present and output);
+    within_gate: that distance is admissible (3 cm and 30 deg); matched_to: the
+    target whose ground truth CLEAR-MOT matched the output to (-1: a false
+    positive or don't-care); on_object: 1 / 0 when the object under the output
+    is / is not the target's, -1 when none is (or no output).
+    """
+
+    frame: int
+    target: int
+    present: bool
+    output: bool
+    score: float = float("nan")
+    trans_err_cm: float = float("nan")
+    rot_err_deg: float = float("nan")
+    within_gate: bool = False
+    matched_to: int = -1
+    on_object: int = -1
+
+
+@dataclass
 class SequenceResult:
     """Totals of one sequence over its counted frames (see :class:`FrameStats`).
 
@@ -179,6 +205,7 @@ class SequenceResult:
     object_switches: int = 0
     switched_targets: int = 0
     per_frame: list[FrameStats] = field(default_factory=list, repr=False)
+    target_frames: list[TargetFrame] = field(default_factory=list, repr=False)
 
     @property
     def mgta(self) -> float:
@@ -187,7 +214,7 @@ class SequenceResult:
 
     def row(self) -> dict:
         """A flat dict (``per_sequence.csv`` columns, without timings)."""
-        d = {k: v for k, v in asdict(self).items() if k != "per_frame"}
+        d = {k: v for k, v in asdict(self).items() if k not in ("per_frame", "target_frames")}
         d["mgta"] = self.mgta
         d["coverage"] = _ratio(self.covered, self.num_gt)
         d["detector_recall"] = _ratio(self.detected, self.num_gt)
@@ -218,6 +245,7 @@ class SequenceEvaluator:
         self._on_target = np.ones(self.K, dtype=bool)
         self._switched = np.zeros(self.K, dtype=bool)
         self._frames: list[FrameStats] = []
+        self._target_frames: list[TargetFrame] = []
         self._dt: list[float] = []
         self._dR: list[float] = []
 
@@ -247,7 +275,10 @@ class SequenceEvaluator:
 
         # Object switches (independent of presence: an output on another object is a switch).
         under = object_under(points, ft.point_object_ids, outputs)
-        for k, obj in zip(ids, under):
+        rows = {k: TargetFrame(j, k, bool(present[k]), False) for k in range(self.K)}
+        for k, obj, score in zip(ids, under, outputs.scores):
+            rows[int(k)].output, rows[int(k)].score = True, float(score)
+            rows[int(k)].on_object = -1 if obj < 0 else int(obj == self.target_objects[k])
             if obj < 0:
                 continue
             if obj == self.target_objects[k]:
@@ -272,6 +303,9 @@ class SequenceEvaluator:
             g = row_of[int(k)]
             errs_t.append(dt[g, h])
             errs_r.append(dR[g, h])
+            r = rows[int(k)]
+            r.trans_err_cm, r.rot_err_deg = float(dt[g, h] * 100.0), float(np.degrees(dR[g, h]))
+            r.within_gate = bool(np.isfinite(cost[g, h]))
         stats.covered = len(hids)
         if errs_t:
             stats.trans_err_cm = float(np.mean(errs_t) * 100.0)
@@ -288,6 +322,7 @@ class SequenceEvaluator:
             h = col_of.get(prev) if prev is not None else None
             if h is not None and np.isfinite(cost[g, h]):
                 matched_o[g] = matched_h[h] = True
+                rows[int(hids[h])].matched_to = int(k)
                 stats.tp += 1
         rest = cost.copy()
         rest[matched_o, :] = np.inf
@@ -298,6 +333,7 @@ class SequenceEvaluator:
             if k in self._mapping and self._mapping[k] != hid:
                 stats.idsw += 1
             self._mapping[k] = hid
+            rows[hid].matched_to = k
             matched_o[g] = matched_h[h] = True
         stats.fn = int((~matched_o).sum())
         stats.fp = int((~matched_h).sum())
@@ -306,11 +342,13 @@ class SequenceEvaluator:
             dt_, dR_ = detections.translations, detections.rotation_matrices
             stats.detected = sum(any_admissible(s, dt_, dR_) for s in sets)
         self._frames.append(stats)
+        self._target_frames.extend(r for r in rows.values() if r.present or r.output)
         return stats
 
     def result(self) -> SequenceResult:
         """Totals over the frames added so far."""
-        r = SequenceResult(name=self.name, frames=self._next, targets=self.K, per_frame=list(self._frames))
+        r = SequenceResult(name=self.name, frames=self._next, targets=self.K, per_frame=list(self._frames),
+                           target_frames=list(self._target_frames))
         for f in self._frames:
             r.num_gt += f.num_gt
             r.tp += f.tp

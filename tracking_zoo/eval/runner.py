@@ -6,7 +6,8 @@ tracked (timed separately: ``reset`` on frame 0, ``update`` after), and the
 metrics are accumulated frame by frame. The first detection and the first
 ``reset`` of a run are done once untimed before the timed call, so that import
 and first-call costs do not count as per-frame time. Writes ``per_sequence.csv``,
-``recording.rrd`` and, last, ``summary.json`` (the contract's keys).
+``recording.rrd``, ``per_output.csv`` (with ``eval.per_output``) and, last,
+``summary.json`` (the contract's keys).
 """
 
 from __future__ import annotations
@@ -14,6 +15,7 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Iterator
+from dataclasses import asdict
 from itertools import chain
 from pathlib import Path
 from typing import Any
@@ -32,6 +34,10 @@ CSV_COLUMNS = [
     "split", "sequence", "frames", "targets", "mgta", "num_gt", "tp", "fp", "fn", "idsw", "coverage",
     "detector_recall", "trans_err_cm", "rot_err_deg", "object_switches", "switched_targets",
     "detector_ms_per_frame", "tracker_ms_per_frame", "detections_cached",
+]
+TARGET_FRAME_COLUMNS = [
+    "split", "sequence", "frame", "target", "present", "output", "score", "trans_err_cm", "rot_err_deg",
+    "within_gate", "matched_to", "on_object",
 ]
 
 
@@ -144,7 +150,8 @@ class _SequenceRun:
 def run_tracking(cfg: DictConfig, run_dir) -> dict:
     """Evaluate ``cfg.tracker`` with ``cfg.detector`` on ``cfg.dataset``'s ``cfg.splits``.
 
-    Writes per_sequence.csv, recording.rrd (when ``eval.record``) and finally
+    Writes per_sequence.csv, recording.rrd (when ``eval.record``), per_output.csv (when
+    ``eval.per_output``) and finally
     summary.json into ``run_dir`` (a :class:`tracking_zoo.runs.RunDir`); returns the summary.
     """
     from ..config import build
@@ -171,6 +178,7 @@ def run_tracking(cfg: DictConfig, run_dir) -> dict:
 
         recorder = Recorder(run_dir.recording_path, max_points=ecfg.record_points, seed=int(cfg.seed))
     rows: list[dict] = []
+    target_rows: list[dict] = []
     splits: dict[str, dict] = {}
     warmup: dict[str, bool] = {}
     available = dataset.splits()
@@ -197,11 +205,16 @@ def run_tracking(cfg: DictConfig, run_dir) -> dict:
             summary["tracker_ms_per_frame"] = float(np.mean(trk_ms)) if trk_ms else float("nan")
             splits[split] = summary
             rows.extend(r.row() for r in runs)
+            if ecfg.per_output:
+                target_rows.extend({"split": split, "sequence": r.result.name, **asdict(tf)}
+                                   for r in runs for tf in r.result.target_frames)
             run_dir.log(f"split {split}: MGTA {summary['mgta']:.3f} over {len(seqs)} sequences")
     finally:
         if recorder is not None:
             recorder.close()
     run_dir.write_csv("per_sequence.csv", [clean(r) for r in rows], CSV_COLUMNS)
+    if ecfg.per_output:
+        run_dir.write_csv("per_output.csv", [clean(r) for r in target_rows], TARGET_FRAME_COLUMNS)
     summary = {
         "experiment": str(cfg.experiment),
         "dataset": {"name": str(cfg.dataset.name)},

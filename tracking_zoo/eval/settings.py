@@ -15,6 +15,9 @@ class EvalConfig:
     bootstrap_samples: resamples of the 95% bootstrap interval of MGTA over sequences.
     detection_cache: reuse / store detections under ``$TRACKING_ZOO_DATA/detections``.
     revolution_steps: samples of a revolution symmetry when building the ground-truth set.
+    per_output: also write ``per_output.csv``, a row per target and counted frame where the
+        target is present or has an output (:class:`tracking_zoo.eval.metrics.TargetFrame`),
+        for error analyses that need ground truth (``benchmarks/output_errors.py``).
     """
 
     record: bool = True
@@ -23,3 +26,4 @@ class EvalConfig:
     bootstrap_samples: int = 1000
     detection_cache: bool = True
     revolution_steps: int = 72
+    per_output: bool = False
