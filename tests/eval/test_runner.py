@@ -117,3 +117,20 @@ def test_cache_key_follows_config_split_and_data():
     assert key != cache_key(det, {"name": "ds", "splits": {"a": {"n": 3}, "b": {"n": 2}}}, "a", "a-123")
     assert key != cache_key({"name": "d", "num_grasps": 16}, data, "a", "a-123")
     assert key != cache_key(det, data, "a", "a-456")  # regenerated data
+
+
+def test_cache_key_follows_the_files_the_detector_names(tmp_path, synth_plugins):
+    from tracking_zoo.eval.detection_cache import DetectionCache, detector_identity
+
+    ckpt = tmp_path / "weights.pt"
+    ckpt.write_bytes(b"first training")
+    det = {"name": "fake_oracle", "num_grasps": 8, "checkpoint": str(ckpt), "note": "not a path"}
+    data = {"name": "ds"}
+    ident = detector_identity(det)
+    assert set(ident["files"]) == {str(ckpt)} and ident["version"] is not None  # registered by the fixture
+    key = DetectionCache(det, data, "a", root=tmp_path).key
+    assert DetectionCache(det, data, "a", root=tmp_path).key == key
+    ckpt.write_bytes(b"retrained, same path")
+    assert DetectionCache(det, data, "a", root=tmp_path).key != key
+    missing = dict(det, checkpoint=str(tmp_path / "absent.pt"))
+    assert detector_identity(missing)["files"] == {}
