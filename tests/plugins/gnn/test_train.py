@@ -136,3 +136,33 @@ def test_refine_only_may_rebuild_the_refiner_with_crop_geometry(tmp_path, tiny):
     assert shared and all(torch.equal(a[k], b[k]) for k in shared)
     # the old checkpoint (no refine_geometry in its arch) still loads as refine_geometry=0
     load_checkpoint(first, {**asdict(tiny), "refine_geometry": 0})
+
+
+def test_the_paper_sizes_train_and_track_from_their_configs(tmp_path, window):
+    """configs/train/gnn_paper.yaml and configs/tracker/gnn_paper.yaml: the paper's sizes train (one
+    step, small clouds), give a checkpoint over the 25 MB that may be committed, and track with it."""
+    import numpy as np
+
+    from .conftest import as_frames
+    from tracking_zoo.config import build, compose
+    from tracking_zoo.paths import project_root
+
+    small = ["tracker.model.encoder_points=256", "tracker.model.crop_points=1024"]
+    cfg = compose(project_root() / "configs/train/gnn_paper.yaml", small + [
+        f"train.out={tmp_path / 'paper.pt'}", f"train.work_dir={tmp_path / 'work'}", "train.data=own", "train.steps=1",
+        "train.targets=2", "train.grasps_per_frame=16", "train.val_windows=1", "train.val_every=1000",
+        "train.refine_after=0", "train.device=cpu"])
+    assert (cfg.tracker.model.model_dim, cfg.tracker.model.rounds, cfg.tracker.model.crop_samples,
+            cfg.tracker.model.temporal_layers, cfg.tracker.model.window) == (256, 4, 256, 12, 5)
+    path = GnnTracker.train(cfg)
+    assert path.stat().st_size > 25e6  # why these sizes are not the shipped default
+    manifest = json.loads((path.parent / "manifest.json").read_text())
+    assert manifest["config"]["model"]["temporal_dim"] == 512 and manifest["steps"] == 1 and manifest["parameters"] > 3e7
+    tcfg = compose(project_root() / "configs/experiment/table1_paper.yaml", small + [f"tracker.checkpoint={path}",
+                                                                                   "tracker.device=cpu"])
+    tracker = build("tracker", tcfg.tracker)
+    frames, dets = as_frames(window)
+    tracker.reset(frames[0], dets[0], dets[0].grasps[:3].with_columns(track_ids=np.arange(3)))
+    for f, d in zip(frames[1:], dets[1:]):
+        out = tracker.update(f, d)
+        assert set(out.track_ids.tolist()) <= {0, 1, 2}
