@@ -27,7 +27,7 @@ from typing import Any
 
 import numpy as np
 
-from ..atomic import atomic_path, atomic_write_text
+from ..atomic import atomic_path, atomic_write_text, sha256_file
 from ..grasps import GraspGroup
 from ..interfaces import Detections
 from ..paths import data_root
@@ -60,11 +60,7 @@ def _file_digest(path: Path) -> str:
     st = path.stat()
     key = (str(path), st.st_size, st.st_mtime_ns)
     if key not in _digests:
-        h = hashlib.sha256()
-        with open(path, "rb") as fh:
-            for chunk in iter(lambda: fh.read(1 << 20), b""):
-                h.update(chunk)
-        _digests[key] = h.hexdigest()
+        _digests[key] = sha256_file(path)
     return _digests[key]
 
 

@@ -20,9 +20,11 @@ from pathlib import Path
 
 import numpy as np
 
+from ..conventions import SAME_GRASP_ANGLE
 from ..errors import InputError
 
-GROSS_DEG = 30.0  # an output at least this far off in rotation counts as a gross failure
+# at least the gate's angle off (30 deg; rounded: the radian constant gives 29.999...) counts as a gross failure
+GROSS_DEG = round(float(np.degrees(SAME_GRASP_ANGLE)), 6)
 
 
 def read_per_output(path: Path) -> list[dict]:
