@@ -1,4 +1,5 @@
-"""The ``tz`` command: plugins, run, sweep, data generate, train.
+"""The ``tz`` command: plugins, run, sweep, data generate, train, and the commands in
+:mod:`tracking_zoo.commands` (one module each).
 
 Each command prints its main result (a folder or a file) as the last line of
 stdout. Bad input exits with status 2 and a one-paragraph message on stderr;
@@ -64,7 +65,25 @@ def build_parser() -> argparse.ArgumentParser:
     sp.add_argument("config", help="training file, e.g. configs/train/gnn.yaml")
     sp.add_argument("overrides", nargs="*", metavar="key=value")
     _common(sp)
+
+    for name, module in _command_modules().items():
+        sp = module.add_parser(sub)
+        _common(sp)
     return p
+
+
+def _command_modules() -> dict:
+    """``{command name: module}`` for the commands that live in :mod:`tracking_zoo.commands`.
+
+    Each such module has ``NAME`` (the command), ``add_parser(sub) -> ArgumentParser`` and
+    ``run(args) -> int``; it imports its heavy dependencies inside ``run``.
+    """
+    import importlib
+
+    from .commands import MODULES
+
+    mods = [importlib.import_module(f".commands.{m}", __package__) for m in MODULES]
+    return {m.NAME: m for m in mods}
 
 
 def cmd_plugins(args: argparse.Namespace) -> int:
@@ -151,7 +170,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     debug = getattr(args, "debug", False)
     progress.set_quiet(getattr(args, "quiet", False))
     try:
-        return COMMANDS[args.command](args)
+        handler = COMMANDS.get(args.command) or _command_modules()[args.command].run
+        return handler(args)
     except TrackingZooError as exc:
         if debug:
             traceback.print_exc()

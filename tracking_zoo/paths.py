@@ -22,3 +22,15 @@ def project_root() -> Path:
 def runs_root() -> Path:
     """``runs/`` under the current working directory."""
     return Path.cwd() / "runs"
+
+
+def resolve_path(path: str | os.PathLike, base: str | os.PathLike | None = None) -> Path:
+    """A path from a config or the command line as an absolute :class:`Path`.
+
+    ``~`` is expanded; an absolute path is kept; a relative one is taken from ``base`` (default: the
+    source checkout, :func:`project_root`, where ``checkpoints/`` and ``configs/`` live).
+    """
+    p = Path(path).expanduser()
+    if p.is_absolute():
+        return p
+    return (Path(base) if base is not None else project_root()) / p

@@ -1,0 +1,1 @@
+"""The ``contact_graspnet`` detector (being written: registers nothing yet)."""
