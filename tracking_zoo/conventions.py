@@ -42,6 +42,13 @@ MAX_GRASP_WIDTH = 0.10  # m
 SAME_GRASP_DIST = 0.03  # m
 SAME_GRASP_ANGLE = np.deg2rad(30.0)  # rad
 
+#: The published protocol's match thresholds (no flip, the angle clamped at 90 deg): see tracking_zoo.eval.published.
+PUBLISHED_MATCH_DIST = 0.10  # m
+PUBLISHED_MATCH_ANGLE = np.deg2rad(30.0)  # rad
+
+#: Presence: a contact point is visible when within this of the first surface on its line of sight.
+PRESENCE_TOL = 0.005  # m
+
 #: Correspondence-label thresholds for training (the official code's).
 CORR_LABEL_DIST = 0.03  # m
 CORR_LABEL_ANGLE = np.deg2rad(45.0)  # rad

@@ -35,10 +35,16 @@ class Detections:
 
 
 class Plugin(ABC):
-    """Common shape of every plugin: ``name``, ``Config``, ``__init__(cfg)``."""
+    """Common shape of every plugin: ``name``, ``Config``, ``__init__(cfg)``.
+
+    ``summary_keys`` names the ``Config`` fields that a run's ``summary.json`` carries beside the
+    plugin's ``name`` (and that sweep tables can tell variants apart by); None: not declared (see
+    :func:`tracking_zoo.config.plugin_summary`).
+    """
 
     name: ClassVar[str]
     Config: ClassVar[type]
+    summary_keys: ClassVar[tuple[str, ...] | None] = None
 
     def __init__(self, cfg: Any = None) -> None:
         """Keep ``cfg`` (an instance of ``Config``); None means the defaults, ``Config()``."""
@@ -48,6 +54,8 @@ class Plugin(ABC):
 class Detector(Plugin):
     """Detects grasps in one frame. ``Config`` must have ``num_grasps: int`` (M)."""
 
+    summary_keys: ClassVar[tuple[str, ...] | None] = ("num_grasps",)
+
     @abstractmethod
     def detect(self, frame: Frame) -> Detections:
         """Return at most ``cfg.num_grasps`` grasps for ``frame``, best first."""
@@ -56,10 +64,16 @@ class Detector(Plugin):
 class Tracker(Plugin):
     """Follows K target grasps through a sequence. Never receives ground truth.
 
-    ``reset`` is called once with frame 0, its detections and the targets (a
-    GraspGroup whose ``track_ids`` name the targets); ``update`` once per later
-    frame. ``update`` returns one grasp per target it still tracks, with that
-    target's track id; a target that is lost is simply absent from the result.
+    ``reset`` is called with frame 0 of each sequence, its detections and the
+    targets (a GraspGroup whose ``track_ids`` name the targets); ``update`` once
+    per later frame. ``update`` returns one grasp per target it still tracks,
+    with that target's track id; a target that is lost is simply absent from
+    the result.
+
+    Warm-up: the runner calls ``reset`` twice on the first sequence of a run,
+    once untimed (so imports and first-call costs are not timed as per-frame
+    work) and then timed. ``reset`` must therefore start afresh every time,
+    dropping all state of an earlier call.
     """
 
     @abstractmethod

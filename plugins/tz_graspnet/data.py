@@ -34,7 +34,7 @@ import numpy as np
 from tracking_zoo.atomic import atomic_path
 from tracking_zoo.conventions import FINGER_LENGTH, FINGER_WIDTH, FRICTION_COEFFS, GRIPPER_HEIGHT
 from tracking_zoo.errors import DataError
-from tracking_zoo.paths import data_root
+from tracking_zoo.paths import data_root, resolve_path
 from tracking_zoo.progress import status, track
 
 DATA_FORMAT_VERSION = 1
@@ -46,8 +46,7 @@ VISIBLE_DIST = 0.01  # m: grasp points farther than this from the object's obser
 
 def data_folder(spec: str) -> Path:
     """The training-set folder: absolute, or relative to ``$TRACKING_ZOO_DATA``."""
-    p = Path(spec).expanduser()
-    return p if p.is_absolute() else data_root() / p
+    return resolve_path(spec, base=data_root())
 
 
 @dataclass

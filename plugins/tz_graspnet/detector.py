@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-from pathlib import Path
 
 import numpy as np
 import torch
@@ -10,19 +9,14 @@ import torch
 import tracking_zoo as tz
 from tracking_zoo.errors import ConfigError
 from tracking_zoo.geometry import nms_indices
-from tracking_zoo.paths import project_root
+from tracking_zoo.devices import resolve_device
+from tracking_zoo.paths import resolve_path
 
 from . import Config
 from . import checkpoint as ckpt_io
 from .collision import collision_mask
 from .decode import pred_decode
 from .model import GraspNet
-
-
-def resolve_checkpoint(path: str) -> Path:
-    """A checkpoint path from the config: absolute, or relative to the repository root."""
-    p = Path(path).expanduser()
-    return p if p.is_absolute() else project_root() / p
 
 
 def sample_indices(n: int, k: int, rng: np.random.Generator) -> np.ndarray:
@@ -39,14 +33,12 @@ class GraspNetRuntime:
         """Load ``cfg.checkpoint``, or use ``net`` as it is (validation during training)."""
         if cfg.num_grasps <= 0:
             raise ConfigError(f"detector.num_grasps must be positive, got {cfg.num_grasps}")
-        if cfg.device.startswith("cuda") and not torch.cuda.is_available():
-            raise ConfigError(f"detector.device = '{cfg.device}' but no CUDA device is available")
         if cfg.threads > 0:
             torch.set_num_threads(cfg.threads)
         self.cfg = cfg
-        self.device = torch.device(cfg.device)
+        self.device = resolve_device(cfg.device, "detector.device")
         if net is None:
-            path = resolve_checkpoint(cfg.checkpoint)
+            path = resolve_path(cfg.checkpoint)
             blob, net_cfg, self.manifest = ckpt_io.load(path)
             net = GraspNet(net_cfg)
             ckpt_io.load_into(net, blob, str(path))

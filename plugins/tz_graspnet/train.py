@@ -21,7 +21,8 @@ import torch
 from omegaconf import DictConfig, OmegaConf
 
 from tracking_zoo.config import validate_train_block
-from tracking_zoo.paths import project_root
+from tracking_zoo.devices import resolve_device
+from tracking_zoo.paths import resolve_path
 from tracking_zoo.progress import status
 from tracking_zoo.runs import git_commit
 
@@ -35,17 +36,6 @@ from .val import average_precision, label_mu, precision_table
 
 SHIPPED = "graspnet.pt"
 LAST = "last.pt"
-
-
-def _out_folder(tc: TrainConfig) -> Path:
-    p = Path(tc.out).expanduser()
-    return p if p.is_absolute() else project_root() / p
-
-
-def _device(spec: str) -> torch.device:
-    if spec == "auto":
-        return torch.device("cuda" if torch.cuda.is_available() else "cpu")
-    return torch.device(spec)
 
 
 _INFOS: dict[str, object] = {}
@@ -136,8 +126,8 @@ def train(config: DictConfig) -> Path:
     """Run (or resume) training from a composed config with a ``train`` block; returns the shipped checkpoint path."""
     tc: TrainConfig = validate_train_block(config, TrainConfig)
     torch.set_num_threads(max(1, tc.threads))
-    device = _device(tc.device)
-    out = _out_folder(tc)
+    device = resolve_device(tc.device, "train.device")
+    out = resolve_path(tc.out)
     out.mkdir(parents=True, exist_ok=True)
     folder = data_folder(tc.data)
     if not (folder / "manifest.json").exists():

@@ -12,6 +12,7 @@ from tracking_zoo.errors import ConfigError, DataError
 from tracking_zoo.frames import Frame, FrameTruth, ObjectInfo, SequenceTruth
 from tracking_zoo.geometry import invert_pose, make_pose
 from tracking_zoo.grasps import GraspGroup
+from tracking_zoo.paths import resolve_path
 
 NUM_VIEWS = 256
 WORKSPACE_OUTLIER = 0.02  # m around the objects' bounding box in the table frame (graspnet-baseline)
@@ -21,7 +22,7 @@ META_KEYS = ("poses", "cls_indexes", "intrinsic_matrix", "factor_depth")
 
 def data_root(cfg) -> Path:
     """The configured root folder; DataError if it does not exist."""
-    root = Path(cfg.root).expanduser()
+    root = resolve_path(cfg.root, base=Path.cwd())
     if not root.is_dir():
         raise DataError(f"graspnet1b root {root} does not exist (set dataset.root)")
     return root
@@ -303,7 +304,7 @@ class GraspNetSequence:
             return self._cache["refs"]
         from scipy.spatial import cKDTree
 
-        from tz_moving_synth.references import choose_references, contacts_in_object_frame
+        from tracking_zoo.objects.references import choose_references, contacts_in_object_frame
 
         ids, poses = self._poses(0)
         coll_path = self.root / "collision_label" / f"scene_{self.scene:04d}" / "collision_labels.npz"
@@ -354,14 +355,14 @@ class GraspNetSequence:
     @staticmethod
     def _presence(contacts_cam: np.ndarray, view: dict) -> np.ndarray:
         """The contract's presence on recorded depth (no noise-free render exists for real data)."""
-        from tz_moving_synth.references import hits_from_depth, presence
+        from tracking_zoo.objects.references import hits_from_depth, presence
 
         hits = hits_from_depth(contacts_cam.reshape(-1, 3), view["depth"], view["K"]).reshape(-1, 2)
         return presence(contacts_cam, hits, view["K"], view["size"])
 
     @staticmethod
     def _contacts_cam(contacts_obj: np.ndarray, obj_of: np.ndarray, ids: np.ndarray, poses: np.ndarray) -> np.ndarray:
-        from tz_moving_synth.references import contacts_in_camera
+        from tracking_zoo.objects.references import contacts_in_camera
 
         return contacts_in_camera(contacts_obj, obj_of, {int(o): p for o, p in zip(ids, poses)})
 

@@ -17,12 +17,12 @@ import numpy as np
 from tracking_zoo.errors import ConfigError, DataError
 from tracking_zoo.geometry import invert_pose
 from tracking_zoo.grasps import GraspGroup
+from tracking_zoo.objects.references import choose_references, contacts_in_object_frame, presence
 
 from . import storage
 from .camera import intrinsics, look_at
 from .collision import Collider
 from .motion import MotionSettings, camera_path, init_bodies, place, simulate
-from .references import choose_references, contacts_in_object_frame, presence
 from .render import NoiseSettings, Renderer, make_cloud, sensor_noise
 
 MAX_ATTEMPTS = 12
@@ -247,7 +247,7 @@ def _presence(refs: GraspGroup, contacts_obj: np.ndarray, obj_cam: np.ndarray, i
     """Presence (M,) of targets in the frame just rendered (``renderer``'s last scene, noise-free)."""
     if len(refs) == 0:
         return np.zeros(0, bool)
-    from .references import contacts_in_camera
+    from tracking_zoo.objects.references import contacts_in_camera
 
     poses = {int(o): obj_cam[k] for k, o in enumerate(ids)}
     cam = contacts_in_camera(contacts_obj, refs.object_ids, poses)

@@ -21,27 +21,26 @@ def models_by_name(spec: str) -> dict:
     return {m.name: m for m in load_object_set(spec)}
 
 
-def scene_objects_for(seq, j: int) -> list:
-    """SceneObjects (with annotations) of frame j of a stored sequence."""
-    import json
+def scene_objects_for(manifest: dict, where: str, object_ids: np.ndarray, object_names: list[str],
+                      poses: np.ndarray) -> list:
+    """SceneObjects (with annotations) of one frame of a stored sequence.
 
+    manifest: the split's MANIFEST.json (read by the caller, ``where`` names it in errors);
+    object_ids (K,) and object_names (K,) of the sequence; poses (K, 4, 4) camera-from-object.
+    """
     from tracking_zoo.objects.annotation import AnnotationSettings, annotate
     from tracking_zoo.objects.library import mesh_hash
     from tracking_zoo.objects.scene_labels import SceneObject
 
-    from .storage import MANIFEST
-
-    manifest = json.loads((seq.folder / MANIFEST).read_text())
     models = models_by_name(manifest["object_set"])
     cfg = manifest["config"]
     settings = AnnotationSettings(num_points=int(cfg["annotation_points"]), num_views=int(cfg["annotation_views"]))
-    d = seq._load()
     out = []
-    for k, (oid, name) in enumerate(zip(d["object_ids"], seq.object_names)):
+    for k, (oid, name) in enumerate(zip(object_ids, object_names)):
         model = models.get(name)
         if model is None or mesh_hash(model) != manifest["objects"][name]["mesh_hash"]:
             raise DataError(
-                f"{seq.folder / MANIFEST}: object '{name}' of set '{manifest['object_set']}' no longer matches the stored mesh"
+                f"{where}: object '{name}' of set '{manifest['object_set']}' no longer matches the stored mesh"
             )
-        out.append(SceneObject(int(oid), model, annotate(model, settings), np.asarray(d["object_poses"][j][k])))
+        out.append(SceneObject(int(oid), model, annotate(model, settings), np.asarray(poses[k])))
     return out

@@ -162,7 +162,7 @@ class MovingSynthSequence:
 
     def truth(self) -> SequenceTruth:
         """Per-frame ground truth; targets follow G_k^j = T_o^j (T_o^0)^-1 G_k^0."""
-        from .references import contacts_in_camera
+        from tracking_zoo.objects.references import contacts_in_camera
 
         d = self._load()
         refs = self.references
@@ -206,7 +206,8 @@ class MovingSynthSequence:
         from tracking_zoo.objects.scene_labels import scene_grasps
 
         d = self._load()
-        objs = scene_objects_for(self, j)
+        objs = scene_objects_for(read_manifest(self.folder), str(self.folder / MANIFEST), d["object_ids"],
+                                 self.object_names, d["object_poses"][j])
         cloud = d["points"][j].astype(np.float64) * POINT_SCALE if with_cloud else None
         return scene_grasps(objs, d["camera_poses"][j], cloud=cloud, max_mu=max_mu)
 

@@ -35,6 +35,7 @@ class NearestTracker(tz.Tracker):
     """
 
     name = "nearest"
+    summary_keys = ()
 
     @dataclass
     class Config:

@@ -47,6 +47,7 @@ class Pose6DTracker(tz.Tracker):
     """
 
     name = "pose6d"
+    summary_keys = ()
 
     @dataclass
     class Config:

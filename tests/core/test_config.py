@@ -108,3 +108,23 @@ def test_sweep_file(tmp_path, experiment):
     bad = write(tmp_path / "sweep" / "bad.yaml", "base: x.yaml\nvariant: {}\n")
     with pytest.raises(ConfigError, match="Did you mean 'variants'"):
         load_sweep(bad)
+
+
+def test_plugin_summary_carries_the_declared_keys(register_plugin, fake_plugins):
+    from fakes import make_plugin_module
+    from tracking_zoo.config import plugin_summary
+
+    class Declaring(HoldTracker):
+        """HoldTracker declaring which options summaries carry."""
+
+        name = "fake_declaring"
+        summary_keys = ("max_jump_m",)
+
+    register_plugin(make_plugin_module("tests-declaring", register_trackers=[Declaring]))
+    block = OmegaConf.create({"name": "fake_declaring", "max_jump_m": 0.02, "keep": False})
+    assert plugin_summary("tracker", block) == {"name": "fake_declaring", "max_jump_m": 0.02}
+    detector = OmegaConf.create({"name": "fake_detector", "num_grasps": 7})
+    assert plugin_summary("detector", detector) == {"name": "fake_detector", "num_grasps": 7}
+    undeclared = OmegaConf.create({"name": "fake_hold", "refine": True, "keep": True})
+    assert plugin_summary("tracker", undeclared) == {"name": "fake_hold", "refine": True}
+    assert plugin_summary("tracker", OmegaConf.create({"name": "nobody"})) == {"name": "nobody"}

@@ -78,7 +78,7 @@ def detector_identity(detector_block: Mapping) -> dict:
     the block names by a path (absolute, or relative to the project root like the shipped
     checkpoints), by the path as written."""
     from .. import registry
-    from ..paths import project_root
+    from ..paths import resolve_path
 
     block = _plain(detector_block)
     info = registry.available("detector").get(str(block.get("name", "")))
@@ -86,8 +86,7 @@ def detector_identity(detector_block: Mapping) -> dict:
     for value in _strings(block):
         if not value or "\n" in value:
             continue
-        path = Path(value).expanduser()
-        path = path if path.is_absolute() else project_root() / path
+        path = resolve_path(value)
         try:
             if path.is_file():
                 files[value] = _file_digest(path)

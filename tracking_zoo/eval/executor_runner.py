@@ -19,8 +19,9 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
-from omegaconf import DictConfig, OmegaConf
+from omegaconf import DictConfig
 
+from ..config import plugin_summary
 from ..errors import ConfigError
 
 
@@ -46,17 +47,13 @@ def summarize(experiment: str, cfg: DictConfig, rows: Sequence[Mapping[str, Any]
             entry["successes"] += int(bool(r["success"]))
     walls = [float(r["wall_s"]) for r in rows]
     det, trk, ex = cfg.detector, cfg.tracker, cfg.executor
-    tracker = {"name": str(trk.name)}
-    for key in ("refine", "global_features"):
-        if key in trk:
-            tracker[key] = OmegaConf.to_container(trk)[key]
     total = count(rows)
     return {
         "experiment": experiment,
         "executor": {"name": str(ex.name), "tick_mode": str(ex.get("tick_mode", "fixed")),
                      "episodes_per_scene": int(ex.get("episodes", 0))},
-        "detector": {"name": str(det.name), **({"num_grasps": int(det.num_grasps)} if "num_grasps" in det else {})},
-        "tracker": tracker,
+        "detector": plugin_summary("detector", det),
+        "tracker": plugin_summary("tracker", trk),
         "episodes": total["episodes"],
         "successes": total["successes"],
         "success_rate": total["success_rate"],

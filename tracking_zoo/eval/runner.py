@@ -61,15 +61,6 @@ def clean(obj: Any) -> Any:
     return obj
 
 
-def plugin_summary(block: DictConfig, keys: tuple[str, ...]) -> dict:
-    """``{"name", <keys present in the block>}`` for summary.json."""
-    out = {"name": str(block.name)}
-    for key in keys:
-        if key in block:
-            out[key] = OmegaConf.to_container(block)[key]
-    return out
-
-
 class _SequenceRun:
     """Runs one sequence frame by frame (a generator yielding once per frame)."""
 
@@ -154,7 +145,7 @@ def run_tracking(cfg: DictConfig, run_dir) -> dict:
     ``eval.per_output``) and finally
     summary.json into ``run_dir`` (a :class:`tracking_zoo.runs.RunDir`); returns the summary.
     """
-    from ..config import build
+    from ..config import build, plugin_summary
     from .detection_cache import DetectionCache
 
     ecfg = eval_settings(cfg)
@@ -218,8 +209,8 @@ def run_tracking(cfg: DictConfig, run_dir) -> dict:
     summary = {
         "experiment": str(cfg.experiment),
         "dataset": {"name": str(cfg.dataset.name)},
-        "detector": plugin_summary(cfg.detector, ("num_grasps",)),
-        "tracker": plugin_summary(cfg.tracker, ("refine", "global_features")),
+        "detector": plugin_summary("detector", cfg.detector),
+        "tracker": plugin_summary("tracker", cfg.tracker),
         "splits": clean(splits),
     }
     run_dir.write_summary(summary)

@@ -8,6 +8,7 @@ Submodules (imported explicitly; they pull in trimesh / open3d):
 * :mod:`.annotation` -- GraspNet-style dense labels per object (cached).
 * :mod:`.contacts` -- the contact / antipodal / gripper-collision tests shared by labels and evaluation.
 * :mod:`.scene_labels` -- per-object labels moved into a scene and filtered.
+* :mod:`.references` -- reference grasps of a scene, their contacts and presence (every dataset).
 * :mod:`.grasp_quality` -- scoring arbitrary predicted grasps against object meshes.
 * :mod:`.detector_eval` -- the ``detector_eval`` experiment (AP at mu 0.4 / 0.8).
 * :mod:`.render` -- a minimal ray-cast depth camera for table scenes (benchmarks, tests).

@@ -22,6 +22,7 @@ import numpy as np
 
 from ..errors import DataError
 from ..frames import ObjectInfo, Symmetry
+from ..paths import resolve_path
 from .shapes import FAMILIES, NOVEL_FAMILIES, TRAIN_FAMILIES, place_in_object_frame, symmetry_for
 from .texture import orientation_texture
 
@@ -125,7 +126,7 @@ def load_object_set(spec: str) -> list[ObjectModel]:
     """
     if spec in PROCEDURAL_SETS:
         return list(_procedural_set(spec))
-    path = Path(spec).expanduser()
+    path = resolve_path(spec, base=Path.cwd())
     if not path.exists():
         raise DataError(
             f"object set '{spec}' is neither one of {', '.join(PROCEDURAL_SETS)} nor an existing folder"

@@ -93,7 +93,7 @@ def test_presence_follows_the_contract(tiny_split, helpers):
 
 def test_presence_hand_made():
     from tz_moving_synth.camera import intrinsics
-    from tz_moving_synth.references import hits_from_depth, presence
+    from tracking_zoo.objects.references import hits_from_depth, presence
 
     K = intrinsics(40, 30, 60.0)
     depth = np.full((30, 40), 0.5, np.float32)  # a wall at z = 0.5 m

@@ -1,14 +1,18 @@
-"""Reference grasps: contact points, presence (the contract's rule) and the frame-0 choice."""
+"""Reference grasps, for every dataset: contact points, presence and the frame-0 choice.
+
+The rules are stated in ``docs/definitions.md`` ("Presence", "Reference grasps"): a target is
+present when at least one of its two contacts is visible (inside the view and within
+``PRESENCE_TOL`` of the first surface on its line of sight); ``moving_synth`` measures that on the
+noise-free render, ``graspnet1b`` on the recorded depth (:func:`hits_from_depth`).
+"""
 
 from __future__ import annotations
 
 import numpy as np
 
-from tracking_zoo.conventions import SAME_GRASP_DIST
-from tracking_zoo.geometry import transform_points
-from tracking_zoo.grasps import GraspGroup
-
-PRESENCE_TOL = 0.005  # m: a contact is visible when within this of the rendered surface (contract)
+from ..conventions import PRESENCE_TOL, SAME_GRASP_DIST
+from ..geometry import transform_points
+from ..grasps import GraspGroup
 CONTACT_MARGIN = 0.005  # m: rays towards the contacts start this far outside the open fingers
 
 
