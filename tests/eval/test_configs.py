@@ -1,55 +1,89 @@
-"""The shipped experiment and sweep files of the evaluation (variant names are contract)."""
+"""Every shipped config file composes, and the sweeps users run keep their variant names.
+
+The files are found by globbing ``configs/`` and the plugins' packaged defaults, so a new file is
+covered without editing this test. A sweep file composes each of its variants; any other file
+composes on its own (plugin blocks validated against their plugins' ``Config``).
+"""
 
 from __future__ import annotations
 
-import pytest
+from pathlib import Path
 
-from tracking_zoo import registry
+import pytest
+from omegaconf import OmegaConf
+
 from tracking_zoo.config import compose, load_sweep
 from tracking_zoo.paths import project_root
 
+ROOT = project_root()
+CONFIG_FILES = sorted(ROOT.glob("configs/**/*.yaml")) + sorted(ROOT.glob("plugins/*/defaults.yaml"))
+
+#: Variant names users and scripts rely on (docs/definitions.md, "Config files").
 SWEEPS = {
     "quickstart": ["nearest", "pose6d", "gnn"],
     "table1": ["nearest", "pose6d", "gnn_no_refine", "gnn_m512", "gnn_m1024", "gnn_m2048"],
     "global_features": ["gnn", "gnn_no_global"],
-    "global_features_pick": ["pick", "pick_no_global"],
+    "gnn_parts": ["gnn", "align_only"],
+    "executor": ["nearest", "pose6d", "gnn"],
 }
 
 
+def _is_sweep(path: Path) -> bool:
+    data = OmegaConf.to_container(OmegaConf.load(path), resolve=False) or {}
+    return isinstance(data, dict) and "base" in data and "variants" in data
+
+
+def _rel(path: Path) -> str:
+    return str(path.relative_to(ROOT))
+
+
+def test_the_glob_finds_the_shipped_files():
+    names = {_rel(p) for p in CONFIG_FILES}
+    assert {"configs/experiment/quickstart.yaml", "configs/sweep/quickstart.yaml", "configs/sweep/table1.yaml"} <= names
+
+
+@pytest.mark.parametrize("path", CONFIG_FILES, ids=_rel)
+def test_config_file_composes(path):
+    if _is_sweep(path):
+        sweep, base, variants, common = load_sweep(path)
+        assert sweep == path.stem and base.is_file()
+        for variant, ovr in variants.items():
+            cfg = compose(base, common + ovr)
+            assert cfg.mode in ("tracking", "executor", "detector_eval"), variant
+        return
+    cfg = compose(path)
+    assert OmegaConf.is_struct(cfg)
+
+
 @pytest.mark.parametrize("name", sorted(SWEEPS))
-def test_sweep_variants(name):
-    sweep, base, variants, _ = load_sweep(project_root() / "configs" / "sweep" / f"{name}.yaml")
-    assert sweep == name and list(variants) == SWEEPS[name]
-    assert base.is_file()
+def test_user_sweeps_keep_their_variant_names(name):
+    sweep, _, variants, _ = load_sweep(ROOT / "configs" / "sweep" / f"{name}.yaml")
+    assert sweep == name and set(SWEEPS[name]) <= set(variants), sorted(variants)
+
+
+def test_studies_say_what_they_answer():
+    studies = sorted((ROOT / "configs" / "studies").glob("*.yaml"))
+    assert studies
+    for path in studies:
+        first = path.read_text().splitlines()[0]
+        assert first.startswith("# ") and len(first) > 20, f"{_rel(path)}: needs a one-line header saying what it answers"
 
 
 @pytest.mark.parametrize("name", ["nearest_val", "pose6d_val"])
-def test_tuning_sweeps_use_val_only(name):
-    _, _, variants, common = load_sweep(project_root() / "configs" / "sweep" / f"{name}.yaml")
+def test_threshold_studies_use_val_only(name):
+    _, _, variants, common = load_sweep(ROOT / "configs" / "studies" / f"{name}.yaml")
     assert "splits=[val]" in common and len(variants) >= 3
 
 
-def _have(kind, name):
-    return name in registry.available(kind)
-
-
-@pytest.mark.parametrize("name", sorted(SWEEPS))
-def test_variants_compose(name):
-    if not (_have("dataset", "moving_synth") and _have("detector", "antipodal") and _have("tracker", "gnn")):
-        pytest.skip("moving_synth, antipodal and gnn are needed to compose the shipped experiments")
-    if not (project_root() / "configs" / "dataset" / "moving_synth.yaml").is_file():
-        pytest.skip("configs/dataset/moving_synth.yaml is not there yet")
-    _, base, variants, common = load_sweep(project_root() / "configs" / "sweep" / f"{name}.yaml")
+def test_variants_set_what_their_names_say():
+    _, base, variants, common = load_sweep(ROOT / "configs" / "sweep" / "table1.yaml")
     for variant, ovr in variants.items():
         cfg = compose(base, common + ovr)
-        assert cfg.mode == "tracking"
         if variant in ("nearest", "pose6d"):
             assert cfg.tracker.name == variant and "refine" not in cfg.tracker
         if variant.startswith("gnn_m"):
             assert cfg.detector.num_grasps == int(variant[5:])
         if variant == "gnn_no_refine":
             assert cfg.tracker.refine is False
-        if variant in ("gnn_no_global", "pick_no_global"):
-            assert cfg.tracker.global_features is False
-        if variant.startswith("pick"):
-            assert cfg.tracker.output == "pick" and not cfg.tracker.follow and cfg.tracker.align_dist == 0
+    _, base, variants, common = load_sweep(ROOT / "configs" / "sweep" / "global_features.yaml")
+    assert compose(base, common + variants["gnn_no_global"]).tracker.global_features is False

@@ -1,5 +1,4 @@
-# Registration choices of `pose6d`, compared on the val split only:
-#   tz sweep configs/sweep/pose6d_val_registration.yaml
+# Which ICP registration settings of `pose6d` do best on val? (tz sweep configs/studies/pose6d_val_registration.yaml)
 sweep: pose6d_val_registration
 base: ../experiment/quickstart.yaml
 overrides:

@@ -1,8 +1,4 @@
-# Choosing the gnn tracker's runtime settings on the val split, never on a reported split:
-#   tz sweep configs/sweep/gnn_val.yaml
-#   tz sweep configs/sweep/gnn_val.yaml detector.name=graspnet   (Table 1's detector)
-# then set them in configs/tracker/gnn.yaml to the variant with the highest val MGTA in the
-# sweep's table.md. plugins/tz_gnn/README.md lists what each gave (and with which checkpoint).
+# Which runtime settings of `gnn` do best on val? (tz sweep configs/studies/gnn_val.yaml [detector.name=graspnet])
 sweep: gnn_val
 base: ../experiment/quickstart.yaml
 overrides:

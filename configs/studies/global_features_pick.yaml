@@ -1,5 +1,4 @@
-# Global features in the paper's pipeline: each target takes its best-matching detection (no follow,
-# no transfer, no ICP), every pick is output (the checkpoint's lost threshold). Identical objects.
+# Do global features help the paper's pick pipeline (best-matching detection, no follow, no ICP) on identical objects? (tz sweep configs/studies/global_features_pick.yaml)
 sweep: global_features_pick
 base: ../experiment/global_features.yaml
 variants:

@@ -1,8 +1,4 @@
-# Choosing the `nearest` tracker's lost threshold (tracker.max_cost) on the val
-# split, never on a reported split:
-#   tz sweep configs/sweep/nearest_val.yaml
-# then set max_cost in configs/tracker/nearest.yaml to the variant with the
-# highest val MGTA in the sweep's table.md. (cost = dt / 3 cm + dR / 30 deg.)
+# Which lost threshold (tracker.max_cost) gives `nearest` its best val MGTA? (tz sweep configs/studies/nearest_val.yaml)
 sweep: nearest_val
 base: ../experiment/quickstart.yaml
 overrides:
