@@ -15,6 +15,8 @@ SPLIT_KEYS = {
     "mgta", "mgta_ci95", "trans_err_cm", "rot_err_deg", "coverage", "detector_recall", "num_gt", "tp", "fp", "fn",
     "idsw", "object_switches", "switched_targets", "sequences", "frames", "detector_ms_per_frame", "tracker_ms_per_frame",
 }
+PUBLISHED_KEYS = {"mgta_published", "mgta_published_ci95", "trans_err_cm_published", "rot_err_deg_published",
+                  "num_gt_published", "tp_published", "fp_published", "fn_published", "idsw_published"}
 
 EXPERIMENT = """
 experiment: eval_test
@@ -44,7 +46,7 @@ def test_run_writes_contract_files(experiment, tmp_path):
     assert summary["detector"] == {"name": "fake_oracle", "num_grasps": 16}
     assert summary["tracker"] == {"name": "nearest"}
     s = summary["splits"]["test"]
-    assert set(s) == SPLIT_KEYS
+    assert set(s) == SPLIT_KEYS | PUBLISHED_KEYS | {"protocol"}
     assert s["sequences"] == 2 and s["frames"] == 10 and s["num_gt"] == 2 * 4 * 4
     assert s["detector_recall"] == 1.0  # the oracle always detects every target
     assert s["mgta"] > 0.5 and s["mgta_ci95"][0] <= s["mgta"] <= s["mgta_ci95"][1]

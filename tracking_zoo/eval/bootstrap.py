@@ -39,3 +39,17 @@ def bootstrap_mgta_ci(
     )
     lo, hi = float(res.confidence_interval.low), float(res.confidence_interval.high)
     return lo, hi
+
+
+def bootstrap_mean_ci(values: np.ndarray, samples: int = 1000, seed: int = 0, level: float = 0.95) -> tuple[float, float]:
+    """Percentile bootstrap interval of the unweighted mean of per-sequence values (S,)
+    (the published protocol's MGTA); collapses to the mean with fewer than 2 values."""
+    from scipy.stats import bootstrap
+
+    values = np.asarray(values, dtype=np.float64)
+    point = float(values.mean()) if values.size else float("nan")
+    if len(values) < 2 or not np.isfinite(point) or samples < 1 or np.ptp(values) == 0:
+        return point, point
+    res = bootstrap((values,), np.mean, n_resamples=samples, vectorized=True, confidence_level=level,
+                    method="percentile", rng=np.random.default_rng(seed))
+    return float(res.confidence_interval.low), float(res.confidence_interval.high)

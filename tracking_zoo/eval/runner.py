@@ -6,7 +6,8 @@ tracked (timed separately: ``reset`` on frame 0, ``update`` after), and the
 metrics are accumulated frame by frame. The first detection and the first
 ``reset`` of a run are done once untimed before the timed call, so that import
 and first-call costs do not count as per-frame time. Writes ``per_sequence.csv``,
-``recording.rrd``, ``per_output.csv`` (with ``eval.per_output``) and, last,
+``recording.rrd``, ``per_output.csv`` (with ``eval.per_output``), ``outputs.npz``
+(with ``eval.export``) and, last,
 ``summary.json`` (the contract's keys).
 """
 
@@ -28,12 +29,14 @@ from ..grasps import GraspGroup
 from ..interfaces import Detections
 from ..progress import track
 from .metrics import SequenceEvaluator, SequenceResult, summarize_split
+from .published import PublishedSequence, check_protocol, select_protocol, summarize_published
 from .settings import EvalConfig
 
 CSV_COLUMNS = [
     "split", "sequence", "frames", "targets", "mgta", "num_gt", "tp", "fp", "fn", "idsw", "coverage",
     "detector_recall", "trans_err_cm", "rot_err_deg", "object_switches", "switched_targets",
     "detector_ms_per_frame", "tracker_ms_per_frame", "detections_cached",
+    "mgta_published", "trans_err_cm_published", "rot_err_deg_published",
 ]
 TARGET_FRAME_COLUMNS = [
     "split", "sequence", "frame", "target", "present", "output", "score", "trans_err_cm", "rot_err_deg",
@@ -64,7 +67,10 @@ def clean(obj: Any) -> Any:
 class _SequenceRun:
     """Runs one sequence frame by frame (a generator yielding once per frame)."""
 
-    def __init__(self, seq, split: str, get_detector, tracker, cache, recorder, ecfg: EvalConfig, log, warmup: dict) -> None:
+    def __init__(self, seq, split: str, get_detector, tracker, cache, recorder, ecfg: EvalConfig, log, warmup: dict,
+                 export=None) -> None:
+        self.export = export  # an OutputsExport (eval.export) or None
+        self.published = None
         self.seq, self.split = seq, split
         self.warmup = warmup  # shared by the run: one untimed first call of detector and tracker
         self.get_detector, self.tracker = get_detector, tracker
@@ -78,6 +84,8 @@ class _SequenceRun:
         seq = self.seq
         truth = seq.truth()
         ev = SequenceEvaluator(truth, seq.name, self.ecfg.revolution_steps)
+        pub = PublishedSequence(truth.frames[0].targets.object_ids, seq.name)
+        exp = self.export.sequence(self.split, seq.name, truth, self.ecfg.revolution_steps) if self.export is not None else None
         n = seq.num_frames
         hit = self.cache.load(seq.name, n) if self.cache is not None else None
         self.cached = hit is not None
@@ -109,6 +117,9 @@ class _SequenceRun:
             if not isinstance(out, GraspGroup):
                 raise PluginError(f"tracker {tname}.update returned {type(out).__name__}, expected a GraspGroup")
             stats = ev.add(j, frame.points, out, dets.grasps)
+            pub.add(truth.frames[j], out)
+            if exp is not None:
+                exp.add(j, out)
             if self.recorder is not None:
                 ft = truth.frames[j]
                 truth_g = ft.targets[np.nonzero(np.asarray(ft.presence, bool))[0]]
@@ -124,6 +135,7 @@ class _SequenceRun:
         if hit is None and self.cache is not None and len(computed) == n:
             self.cache.save(seq.name, computed, self.det_ms)
         self.result = ev.result()
+        self.published = pub.result()
         self.log(
             f"{self.split}/{seq.name}: MGTA {self.result.mgta:.3f}, {n} frames, detections "
             f"{'from cache' if self.cached else 'computed'}, detector {np.mean(self.det_ms):.1f} ms/frame, "
@@ -134,7 +146,9 @@ class _SequenceRun:
         r = self.result.row()
         r["sequence"] = r.pop("name")
         r.update(split=self.split, detector_ms_per_frame=float(np.mean(self.det_ms)),
-                 tracker_ms_per_frame=float(np.mean(self.trk_ms)), detections_cached=self.cached)
+                 tracker_ms_per_frame=float(np.mean(self.trk_ms)), detections_cached=self.cached,
+                 mgta_published=self.published.mgta, trans_err_cm_published=self.published.trans_err_cm,
+                 rot_err_deg_published=self.published.rot_err_deg)
         return r
 
 
@@ -149,6 +163,12 @@ def run_tracking(cfg: DictConfig, run_dir) -> dict:
     from .detection_cache import DetectionCache
 
     ecfg = eval_settings(cfg)
+    check_protocol(ecfg.protocol)
+    export = None
+    if ecfg.export:
+        from .export import OutputsExport
+
+        export = OutputsExport()
     for key in ("dataset", "detector", "tracker"):
         if key not in cfg:
             raise ConfigError(f"a tracking experiment needs a '{key}' block (experiment '{cfg.experiment}')")
@@ -184,12 +204,14 @@ def run_tracking(cfg: DictConfig, run_dir) -> dict:
             runs = []
             for i, seq in enumerate(seqs):
                 rec = recorder if recorder is not None and (ecfg.record_sequences < 0 or i < ecfg.record_sequences) else None
-                runs.append(_SequenceRun(seq, split, get_detector, tracker, cache, rec, ecfg, run_dir.log, warmup))
+                runs.append(_SequenceRun(seq, split, get_detector, tracker, cache, rec, ecfg, run_dir.log, warmup, export))
             total = sum(s.num_frames for s in seqs)
             for _ in track(chain.from_iterable(r.frames() for r in runs), f"{cfg.tracker.name} on {split}", total=total):
                 pass
             results = [r.result for r in runs]
             summary = summarize_split(results, ecfg.bootstrap_samples, int(cfg.seed))
+            summary.update(summarize_published([r.published for r in runs], ecfg.bootstrap_samples, int(cfg.seed)))
+            summary = select_protocol(summary, ecfg.protocol)
             det_ms = [m for r in runs for m in r.det_ms]
             trk_ms = [m for r in runs for m in r.trk_ms]
             summary["detector_ms_per_frame"] = float(np.mean(det_ms)) if det_ms else float("nan")
@@ -206,6 +228,8 @@ def run_tracking(cfg: DictConfig, run_dir) -> dict:
     run_dir.write_csv("per_sequence.csv", [clean(r) for r in rows], CSV_COLUMNS)
     if ecfg.per_output:
         run_dir.write_csv("per_output.csv", [clean(r) for r in target_rows], TARGET_FRAME_COLUMNS)
+    if export is not None:
+        export.write(run_dir.path)
     summary = {
         "experiment": str(cfg.experiment),
         "dataset": {"name": str(cfg.dataset.name)},

@@ -18,6 +18,10 @@ class EvalConfig:
     per_output: also write ``per_output.csv``, a row per target and counted frame where the
         target is present or has an output (:class:`tracking_zoo.eval.metrics.TargetFrame`),
         for error analyses that need ground truth (``benchmarks/output_errors.py``).
+    protocol: which protocol the headline keys of ``summary.json`` report (``mgta``,
+        ``mgta_ci95``, the errors and counts): ``strict`` (this project's) or ``published``
+        (:mod:`tracking_zoo.eval.published`); both are always computed.
+    export: also write ``outputs.npz``, every frame's outputs and truths (:mod:`tracking_zoo.eval.export`).
     """
 
     record: bool = True
@@ -27,3 +31,5 @@ class EvalConfig:
     detection_cache: bool = True
     revolution_steps: int = 72
     per_output: bool = False
+    protocol: str = "strict"
+    export: bool = False
