@@ -19,6 +19,10 @@ from .geometry import check_pose, make_pose
 from .grasps import GraspGroup
 
 
+#: The colour of every point of a frame built with ``colors=None``.
+NO_COLOUR = 0.5
+
+
 def _readonly(a: np.ndarray, dtype: type) -> np.ndarray:
     a = np.array(a, dtype=dtype, copy=True)
     a.setflags(write=False)
@@ -29,13 +33,13 @@ def _readonly(a: np.ndarray, dtype: type) -> np.ndarray:
 class Frame:
     """One observation.
 
-    points (N, 3) float32 in m, camera frame; colors (N, 3) float32 in [0, 1];
-    timestamp in s; intrinsics (3, 3); camera_pose (4, 4) world-from-camera;
+    points (N, 3) float32 in m, camera frame; colors (N, 3) float32 in [0, 1]
+    (None: a cloud without colours, stored as :data:`NO_COLOUR` grey); timestamp in s; intrinsics (3, 3); camera_pose (4, 4) world-from-camera;
     image_size (width, height) in pixels; index: 0-based frame number.
     """
 
     points: np.ndarray
-    colors: np.ndarray
+    colors: np.ndarray | None
     timestamp: float
     intrinsics: np.ndarray
     camera_pose: np.ndarray
@@ -50,7 +54,8 @@ class Frame:
             raise InputError(f"frame {self.index}: the point cloud is empty")
         if not np.all(np.isfinite(pts)):
             raise InputError(f"frame {self.index}: the point cloud contains NaN or inf")
-        cols = np.asarray(self.colors)
+        # A depth-only sensor has no colours: a neutral grey keeps colour-using plugins defined.
+        cols = np.full(pts.shape, NO_COLOUR, np.float32) if self.colors is None else np.asarray(self.colors)
         if cols.shape != pts.shape:
             raise InputError(f"frame {self.index}: colors must have shape {pts.shape}, got {cols.shape}")
         if not np.all(np.isfinite(cols)):

@@ -154,9 +154,9 @@ class GraspGroup:
 
     # -- derived groups -------------------------------------------------------
     def with_columns(self, **columns: np.ndarray | float) -> GraspGroup:
-        """Copy with some columns replaced: scores, widths, heights, depths, object_ids, track_ids."""
+        """Copy with some columns replaced: scores, widths, heights, depths, object_ids, track_ids (scalars broadcast)."""
         arr = self.array.copy()
-        ids = columns.pop("track_ids", self.track_ids)
+        ids = np.broadcast_to(np.asarray(columns.pop("track_ids", self.track_ids), dtype=np.int64), (len(arr),))
         names = {"scores": SCORE, "widths": WIDTH, "heights": HEIGHT, "depths": DEPTH, "object_ids": OBJECT_ID}
         for key, value in columns.items():
             if key not in names:

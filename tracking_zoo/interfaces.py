@@ -16,6 +16,7 @@ from typing import Any, ClassVar
 
 import numpy as np
 
+from .errors import InputError
 from .frames import Frame, Sequence
 from .grasps import GraspGroup
 
@@ -32,6 +33,24 @@ class Detections:
     grasps: GraspGroup
     seed_features: np.ndarray | None = None
     global_feature: np.ndarray | None = None
+
+    def __post_init__(self) -> None:
+        # The one place detections enter the harness: a plugin's malformed output fails here,
+        # naming the field, not deep inside a tracker.
+        if not isinstance(self.grasps, GraspGroup):
+            raise InputError(f"Detections.grasps must be a GraspGroup, got {type(self.grasps).__name__}")
+        feats, glob = self.seed_features, self.global_feature
+        if feats is not None:
+            shape = tuple(np.shape(feats))
+            if len(shape) != 2 or shape[0] != len(self.grasps):
+                raise InputError(f"Detections.seed_features must have shape ({len(self.grasps)}, C), got {shape}")
+            if not np.all(np.isfinite(np.asarray(feats))):
+                raise InputError("Detections.seed_features contain NaN or inf")
+        if glob is not None:
+            if np.ndim(glob) != 1:
+                raise InputError(f"Detections.global_feature must have shape (C,), got {tuple(np.shape(glob))}")
+            if not np.all(np.isfinite(np.asarray(glob))):
+                raise InputError("Detections.global_feature contains NaN or inf")
 
 
 class Plugin(ABC):
