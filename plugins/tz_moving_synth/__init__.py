@@ -37,9 +37,14 @@ class SplitConfig:
     objects: str = "seen"  # "seen" | "similar" | "novel" or a folder of meshes
     sequences: int = 20
     frames: int = 40
-    scene_type: str = "mixed"  # "mixed": 1-6 different objects; "identical": 2-4 copies of one
+    scene_type: str = "mixed"  # "mixed": 1-6 different objects; "identical": 2-4 copies of one; "crossing": 2 copies
     min_objects: int = 1
     max_objects: int = 6
+    # stress axes (docs/stress.md); at these defaults a split's data is what it was without them
+    speed_scale: float = 1.0  # multiplies the objects' linear and rotational speeds
+    fps: float = 0.0  # camera rate in frames per second (time between frames = 1 / fps); 0: the dataset's fps
+    occlusion_frames: int = 0  # k: the objects holding targets leave the view for k frames and come back
+    occlusion_start: int = 0  # first frame of that gap; 0: a third into the sequence
 
 
 def default_splits() -> dict[str, SplitConfig]:

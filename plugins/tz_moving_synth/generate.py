@@ -31,6 +31,9 @@ GENERATOR_REVISION = 3
 PLACE_RADIUS = 0.13  # m: objects start inside this disk (identical scenes: IDENTICAL_PLACE_RADIUS)
 IDENTICAL_PLACE_RADIUS = 0.08
 IDENTICAL_MAX_GAP = 0.02  # m: copies in an identical scene must pass at least this close
+#: Stress settings of a split at which its data is what it was before they existed (left out of the hash).
+STRESS_DEFAULTS = {"speed_scale": 1.0, "fps": 0.0, "occlusion_frames": 0, "occlusion_start": 0}
+HIDDEN_OFFSET = np.array([100.0, 0.0, 0.0])  # m: where an occluded object is moved for rendering (out of every view)
 
 
 def cfg_dict(cfg) -> dict:
@@ -47,9 +50,11 @@ def split_config(cfg, split: str) -> dict:
     splits = cfg_dict(cfg)["splits"]
     if split not in splits:
         raise ConfigError(f"moving_synth has no split '{split}'; configured splits: {', '.join(splits)}")
-    sc = splits[split]
-    if sc["scene_type"] not in ("mixed", "identical"):
-        raise ConfigError(f"dataset.splits.{split}.scene_type must be 'mixed' or 'identical', got '{sc['scene_type']}'")
+    sc = {**STRESS_DEFAULTS, **splits[split]}
+    if sc["scene_type"] not in ("mixed", "identical", "crossing"):
+        raise ConfigError(f"dataset.splits.{split}.scene_type must be 'mixed', 'identical' or 'crossing', got '{sc['scene_type']}'")
+    if not sc["speed_scale"] > 0 or sc["fps"] < 0 or sc["occlusion_frames"] < 0 or sc["occlusion_start"] < 0:
+        raise ConfigError(f"dataset.splits.{split}: needs speed_scale > 0, fps >= 0, occlusion_frames >= 0 and occlusion_start >= 0")
     if sc["sequences"] < 1 or sc["frames"] < 2:
         raise ConfigError(f"dataset.splits.{split}: needs sequences >= 1 and frames >= 2")
     if not 1 <= sc["min_objects"] <= sc["max_objects"]:
@@ -61,7 +66,8 @@ def split_hash(cfg, split: str, mesh_hashes: dict[str, str]) -> str:
     """12 hex chars identifying what a split's bytes depend on: format, settings, split, meshes."""
     d = cfg_dict(cfg)
     d.pop("splits")
-    key = {"format_version": storage.FORMAT_VERSION, "generator": GENERATOR_REVISION, "config": d, "split": split_config(cfg, split), "meshes": mesh_hashes}
+    sc = {k: v for k, v in split_config(cfg, split).items() if not (k in STRESS_DEFAULTS and v == STRESS_DEFAULTS[k])}
+    key = {"format_version": storage.FORMAT_VERSION, "generator": GENERATOR_REVISION, "config": d, "split": sc, "meshes": mesh_hashes}
     return hashlib.sha256(json.dumps(key, sort_keys=True).encode()).hexdigest()[:12]
 
 
@@ -80,14 +86,21 @@ class Scene:
     target: np.ndarray
     camera_moving: bool
     identical: bool
+    crossing: bool = False  # two copies placed on either side, heading at each other
+
+
+def split_fps(cfg, sc: dict) -> float:
+    """The split's camera rate (frames per second): its own ``fps`` or the dataset's."""
+    return float(sc.get("fps") or cfg.fps)
 
 
 def sample_scene(cfg, sc: dict, models: list, rng: np.random.Generator) -> Scene:
     """Draw the objects, the still/moving flags and the camera of one sequence."""
     n = int(rng.integers(sc["min_objects"], sc["max_objects"] + 1))
-    identical = sc["scene_type"] == "identical"
+    crossing = sc["scene_type"] == "crossing"
+    identical = sc["scene_type"] == "identical" or crossing
     if identical:
-        n = max(n, 2)
+        n = 2 if crossing else max(n, 2)
         chosen = [models[int(rng.integers(len(models)))]] * n
     else:
         idx = rng.choice(len(models), size=n, replace=n > len(models))
@@ -97,7 +110,7 @@ def sample_scene(cfg, sc: dict, models: list, rng: np.random.Generator) -> Scene
         moving = [bool(rng.random() >= cfg.still_prob) for _ in range(n)]
         if not any(moving):
             moving[int(rng.integers(n))] = True
-    elif identical and n >= 3 and rng.random() < cfg.still_prob:
+    elif identical and not crossing and n >= 3 and rng.random() < cfg.still_prob:
         moving[int(rng.integers(n))] = False
     wrist = rng.random() < 0.4
     elevation = np.deg2rad(rng.uniform(72, 85) if wrist else rng.uniform(50, 75))
@@ -108,17 +121,21 @@ def sample_scene(cfg, sc: dict, models: list, rng: np.random.Generator) -> Scene
         [np.cos(elevation) * np.cos(azimuth), np.cos(elevation) * np.sin(azimuth), np.sin(elevation)]
     )
     camera_moving = bool(rng.random() < cfg.camera_motion_prob)
-    return Scene(chosen, moving, eye, target, camera_moving, identical)
+    return Scene(chosen, moving, eye, target, camera_moving, identical, crossing)
 
 
-def motion_settings(cfg, identical: bool) -> MotionSettings:
-    """The motion model's settings from a Config."""
+def motion_settings(cfg, identical: bool, sc: dict | None = None) -> MotionSettings:
+    """The motion model's settings from a Config and a split's stress settings ``sc``
+    (speed scale, camera rate; sub-steps of at most 1/20 s, the default 2 at 10 fps)."""
+    sc = {**STRESS_DEFAULTS, **(sc or {})}
+    fps, scale = split_fps(cfg, sc), float(sc["speed_scale"])
     return MotionSettings(
-        fps=float(cfg.fps),
-        min_speed=float(cfg.min_speed),
-        max_speed=float(cfg.max_speed),
-        min_rot_speed=np.deg2rad(cfg.min_rot_speed_deg),
-        max_rot_speed=np.deg2rad(cfg.max_rot_speed_deg),
+        fps=fps,
+        min_speed=float(cfg.min_speed) * scale,
+        max_speed=float(cfg.max_speed) * scale,
+        min_rot_speed=np.deg2rad(cfg.min_rot_speed_deg) * scale,
+        max_rot_speed=np.deg2rad(cfg.max_rot_speed_deg) * scale,
+        substeps=max(2, int(np.ceil(20.0 / fps - 1e-9))),
         max_tilt=np.deg2rad(cfg.max_tilt_deg),
         lift_prob=float(cfg.lift_prob),
         attract=identical,
@@ -139,17 +156,38 @@ class Motion:
     min_clearance: float
 
 
-def simulate_scene(cfg, scene: Scene, num_frames: int, rng: np.random.Generator) -> Motion:
-    """Place the objects and run their motion and the camera's. RuntimeError if no layout fits."""
+def simulate_scene(cfg, scene: Scene, num_frames: int, rng: np.random.Generator, sc: dict | None = None) -> Motion:
+    """Place the objects and run their motion and the camera's (``sc``: the split's stress
+    settings). RuntimeError if no layout fits."""
     meshes = [m.mesh for m in scene.models]
     collider = Collider(meshes, seed=int(rng.integers(2**31)))
-    settings = motion_settings(cfg, scene.identical)
+    settings = motion_settings(cfg, scene.identical, sc)
     bodies = init_bodies(meshes, scene.moving, rng, settings)
     place(bodies, collider, rng, radius=IDENTICAL_PLACE_RADIUS if scene.identical else PLACE_RADIUS)
+    if scene.crossing:
+        place_crossing(bodies, rng)
     poses, gap = simulate(bodies, collider, num_frames, rng, settings)
-    eyes = camera_path(scene.eye, scene.camera_moving, num_frames, float(cfg.fps), float(cfg.max_camera_speed), rng)
+    eyes = camera_path(scene.eye, scene.camera_moving, num_frames, settings.fps, float(cfg.max_camera_speed), rng)
     cams = np.stack([look_at(e, scene.target) for e in eyes])
     return Motion(poses, cams, gap)
+
+
+def place_crossing(bodies: list, rng: np.random.Generator) -> None:
+    """Put two bodies on either side of the centre, slightly offset sideways, heading at each other."""
+    a, b = bodies[0], bodies[1]
+    half = max(a.radius, b.radius) + 0.04
+    side = rng.uniform(0.005, 0.015)
+    a.pos, a.heading = np.array([-half, -side]), 0.0
+    b.pos, b.heading = np.array([half, side]), np.pi
+
+
+def occluded_frames(sc: dict, num_frames: int) -> set[int]:
+    """Frames in which the objects holding targets are out of the view (never frame 0)."""
+    k = int(sc.get("occlusion_frames", 0))
+    if k <= 0:
+        return set()
+    start = int(sc.get("occlusion_start", 0)) or max(1, num_frames // 3)
+    return set(range(max(start, 1), min(start + k, num_frames)))
 
 
 def quantize_points(points: np.ndarray) -> np.ndarray:
@@ -176,7 +214,7 @@ def generate_sequence(cfg, split: str, index: int, models: list, annotate_fn=Non
         rng = sequence_rng(cfg.seed, split, index, attempt)
         scene = sample_scene(cfg, sc, models, rng)
         try:
-            motion = simulate_scene(cfg, scene, T, rng)
+            motion = simulate_scene(cfg, scene, T, rng, sc)
         except RuntimeError as exc:
             last_reason = str(exc)
             continue
@@ -199,15 +237,20 @@ def generate_sequence(cfg, split: str, index: int, models: list, annotate_fn=Non
             refs, contacts = chosen
         pres = np.zeros((T, len(refs)), bool)
         pres[0] = _presence(refs, contacts, obj_cam[0], ids, render0, renderer)
+        hidden = occluded_frames(sc, T)
         for j in range(1, T):
-            r = renderer.render(motion.world_poses[j], cam_poses[j])
+            world = motion.world_poses[j]
+            if j in hidden:  # the objects holding targets are out of the view (their true poses stay the truth)
+                world = world.copy()
+                world[np.isin(ids, refs.object_ids), :3, 3] += HIDDEN_OFFSET
+            r = renderer.render(world, cam_poses[j])
             frames.append(_observe(renderer, r, cam_poses[j], cfg, noise, rng))
-            pres[j] = _presence(refs, contacts, obj_cam[j], ids, r, renderer)
+            pres[j] = _presence(refs, contacts, obj_cam[j], ids, r, renderer) & (j not in hidden)
         arrays = {
             "points": np.stack([f[0] for f in frames]),
             "colors": np.stack([f[1] for f in frames]),
             "point_object_ids": np.stack([f[2] for f in frames]).astype(np.uint8),
-            "timestamps": np.arange(T, dtype=np.float64) / float(cfg.fps),
+            "timestamps": np.arange(T, dtype=np.float64) / split_fps(cfg, sc),
             "camera_poses": cam_poses.astype(np.float64),
             "intrinsics": K.astype(np.float64),
             "image_size": np.array([W, H], dtype=np.int64),
