@@ -118,17 +118,20 @@ def _detections(targets: tz.GraspGroup, kind: str) -> tz.Detections:
     return tz.Detections(moved)
 
 
+def _track(name: str, scene, targets: tz.GraspGroup, detections: str) -> None:
+    """Reset on frame 0 with ``targets``, update on frames 1 and 2; check each answer."""
+    seq, frames, truth = scene
+    tracker = _build("tracker", name)
+    tracker.reset(frames[0], _detections(seq.references, detections), targets)
+    for j in (1, 2):
+        _check_tracked(tracker.update(frames[j], _detections(truth.frames[j].targets, detections)), targets)
+
+
 @pytest.mark.timeout(TIMEOUT)
 @pytest.mark.parametrize("detections", ["zero", "duplicated"])
 @pytest.mark.parametrize("name", TRACKERS)
 def test_tracker_survives_degenerate_detections(name, detections, scene):
-    seq, frames, truth = scene
-    tracker = _build("tracker", name)
-    refs = seq.references
-    tracker.reset(frames[0], _detections(refs, detections), refs)
-    for j in (1, 2):
-        out = tracker.update(frames[j], _detections(truth.frames[j].targets, detections))
-        _check_tracked(out, refs)
+    _track(name, scene, scene[0].references, detections)
 
 
 @pytest.mark.timeout(TIMEOUT)
@@ -149,18 +152,13 @@ def test_tracker_survives_hostile_frame(name, case, scene):
 @pytest.mark.timeout(TIMEOUT)
 @pytest.mark.parametrize("name", TRACKERS)
 def test_tracker_survives_a_target_outside_the_view(name, scene):
-    seq, frames, truth = scene
-    tracker = _build("tracker", name)
-    refs = seq.references
+    refs = scene[0].references
     far = np.eye(4)
     far[:3, 3] = [4.0, -3.0, 5.0]  # metres away from the cloud, outside the image
     behind = np.eye(4)
     behind[2, 3] = -2.0  # behind the camera
     targets = tz.GraspGroup.concat([refs[:1].transform(far), refs[1:2].transform(behind), refs[2:]])
-    tracker.reset(frames[0], _detections(refs, "moved"), targets)
-    for j in (1, 2):
-        out = tracker.update(frames[j], _detections(truth.frames[j].targets, "moved"))
-        _check_tracked(out, targets)
+    _track(name, scene, targets, "moved")
 
 
 @pytest.mark.timeout(TIMEOUT)
