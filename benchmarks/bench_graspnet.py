@@ -2,7 +2,7 @@
 
     python benchmarks/bench_graspnet.py [--checkpoint PATH] [--frames 5] [--threads 2] [--device cpu] [key=value ...]
 
-The detector is configs/detector/graspnet.yaml (the default configuration) with the
+The detector is graspnet's packaged defaults (plugins/tz_graspnet/defaults.yaml) with the
 key=value overrides (e.g. ``crop_nsample=16``); M and the device come from the options.
 
 Clouds come from the moving_synth quickstart split when it is generated (else a
@@ -50,9 +50,8 @@ def main() -> None:
     from omegaconf import OmegaConf
 
     from tracking_zoo.config import load_file
-    from tracking_zoo.paths import project_root
 
-    block = load_file(project_root() / "configs/detector/graspnet.yaml").detector
+    block = load_file("detector:graspnet").detector
     block = OmegaConf.to_container(OmegaConf.merge(block, OmegaConf.from_dotlist(args.overrides)))
     block.pop("name", None)
     import torch

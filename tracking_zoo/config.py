@@ -8,14 +8,23 @@ plugin block (``dataset``, ``detector``, ``tracker``, ``executor``) is
 validated against its plugin's ``Config`` dataclass, and filled with its
 defaults, before anything heavy is built.
 
+Plugins ship their defaults in their package (:func:`defaults_path`): a
+``defaults.yaml`` beside the module that defines the plugin class, holding
+the plugin's block under its kind (``tracker: {name: ..., ...}``). An
+``include`` entry ``<kind>:<name>`` (``detector:antipodal``) names that file;
+``configs/<kind>/<name>.yaml`` in the checkout is the fallback for plugins
+that ship none, and an include of that path that does not exist reads the
+packaged file instead.
+
 When an override changes a plugin block's ``name``, the block restarts from
-``configs/<kind>/<name>.yaml`` (or just ``{name: ...}``) so that options of
-the previous plugin do not leak into the new one.
+the new plugin's defaults (or just ``{name: ...}``) so that options of the
+previous plugin do not leak into the new one.
 """
 
 from __future__ import annotations
 
 import dataclasses
+import sys
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
@@ -72,9 +81,56 @@ def _read_yaml(path: Path) -> dict:
     return data
 
 
+def packaged_defaults(kind: str, name: str) -> Path | None:
+    """The defaults file that the registered plugin ``name`` of ``kind`` ships in its package, or None.
+
+    It is ``<folder of the module defining the class>/<cls.defaults_file>`` (``defaults.yaml`` unless
+    the class says otherwise); a file whose ``<kind>`` block names another plugin is not this one's.
+    """
+    try:
+        cls = registry.get(kind, name)
+    except TrackingZooError:
+        return None
+    module_file = getattr(sys.modules.get(cls.__module__), "__file__", None)
+    if not module_file:
+        return None
+    path = Path(module_file).resolve().parent / cls.defaults_file
+    if not path.is_file():
+        return None
+    block = (_read_yaml(path).get(kind) or {})
+    return path if isinstance(block, dict) and block.get("name", name) == name else None
+
+
+def defaults_path(kind: str, name: str) -> Path | None:
+    """Where plugin ``name``'s defaults come from: its packaged file, else ``configs/<kind>/<name>.yaml``."""
+    found = packaged_defaults(kind, name)
+    if found is not None:
+        return found
+    local = project_root() / "configs" / kind / f"{name}.yaml"
+    return local if local.is_file() else None
+
+
+def _include_path(base: Path, entry: str) -> Path:
+    """An ``include`` entry as a file: ``<kind>:<name>`` is the plugin's defaults; a path is relative to ``base``.
+
+    A missing ``.../<kind>/<name>.yaml`` (an experiment written before the plugin's defaults moved into
+    its package) reads the packaged defaults.
+    """
+    kind, sep, name = str(entry).partition(":")
+    if sep and kind in PLUGIN_KINDS and "/" not in name:
+        found = defaults_path(kind, name)
+        if found is None:
+            raise ConfigError(f"{base}: include '{entry}': {kind} '{name}' ships no defaults file")
+        return found
+    path = (base / entry).resolve()
+    if not path.is_file() and path.suffix == ".yaml" and path.parent.name in PLUGIN_KINDS:
+        return packaged_defaults(path.parent.name, path.stem) or path
+    return path
+
+
 def load_file(path: str | Path, origins: dict[str, str] | None = None, _stack: tuple[Path, ...] = ()) -> DictConfig:
     """Load one config file with its ``include`` list merged in; record each key's file in ``origins``."""
-    path = Path(path).resolve()
+    path = _include_path(Path.cwd(), str(path))
     if path in _stack:
         raise ConfigError(f"{path}: include cycle ({' -> '.join(str(p) for p in _stack + (path,))})")
     origins = {} if origins is None else origins
@@ -84,7 +140,7 @@ def load_file(path: str | Path, origins: dict[str, str] | None = None, _stack: t
         includes = [includes]
     merged = OmegaConf.create({})
     for inc in includes:
-        merged = OmegaConf.merge(merged, load_file(path.parent / inc, origins, _stack + (path,)))
+        merged = OmegaConf.merge(merged, load_file(_include_path(path.parent, inc), origins, _stack + (path,)))
     for key in _flatten(data):
         origins[key] = str(path)
     return OmegaConf.merge(merged, OmegaConf.create(data))
@@ -101,8 +157,8 @@ def _origin(origins: Mapping[str, str], key: str) -> str:
 
 # -- overrides ----------------------------------------------------------------------
 def _plugin_defaults(kind: str, name: str, origins: dict[str, str]) -> DictConfig:
-    default = project_root() / "configs" / kind / f"{name}.yaml"
-    if default.is_file():
+    default = defaults_path(kind, name)
+    if default is not None:
         block = load_file(default, sub := {})
         for k, v in sub.items():
             origins[k] = v
@@ -228,7 +284,7 @@ def compose(path: str | Path, overrides: list[str] | None = None) -> DictConfig:
     except OmegaConfBaseException as exc:
         raise ConfigError(f"{path}: cannot resolve interpolation: {str(exc).splitlines()[0]}") from None
     if "experiment" not in cfg:
-        cfg.experiment = Path(path).stem
+        cfg.experiment = Path(str(path).rpartition(":")[2]).stem
     return validate(cfg, origins)
 
 

@@ -58,12 +58,15 @@ class Plugin(ABC):
 
     ``summary_keys`` names the ``Config`` fields that a run's ``summary.json`` carries beside the
     plugin's ``name`` (and that sweep tables can tell variants apart by); None: not declared (see
-    :func:`tracking_zoo.config.plugin_summary`).
+    :func:`tracking_zoo.config.plugin_summary`). ``defaults_file`` is the plugin's packaged defaults,
+    relative to the folder of the module defining the class (see
+    :func:`tracking_zoo.config.packaged_defaults`).
     """
 
     name: ClassVar[str]
     Config: ClassVar[type]
     summary_keys: ClassVar[tuple[str, ...] | None] = None
+    defaults_file: ClassVar[str] = "defaults.yaml"
 
     def __init__(self, cfg: Any = None) -> None:
         """Keep ``cfg`` (an instance of ``Config``); None means the defaults, ``Config()``."""

@@ -3,7 +3,7 @@
 #   tz run configs/experiment/detector_eval.yaml [detector=...] [splits=[seen]]
 # Each frame's detections are judged on their own poses (contacts, antipodal test, collision
 # with every object and the table); nothing is looked up in the labels.
-include: [../dataset/moving_synth.yaml, ../detector/antipodal.yaml]
+include: [dataset:moving_synth, detector:antipodal]
 experiment: detector_eval
 mode: detector_eval
 seed: 0

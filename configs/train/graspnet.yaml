@@ -1,7 +1,7 @@
 # tz train detector configs/train/graspnet.yaml [train.device=cuda train.max_hours=... ...]
 # Builds the cached training set on first use (moving_synth scenes of the `train` objects with
 # their dense labels), then trains; resumes from <out>/last.pt; touch <out>/STOP to stop cleanly.
-include: [../detector/graspnet.yaml]
+include: [detector:graspnet]
 train:
   out: checkpoints/graspnet
   data: graspnet_train/v1

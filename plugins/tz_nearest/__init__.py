@@ -31,7 +31,7 @@ class NearestTracker(tz.Tracker):
     Cost per frame
         O(K x M) distances (K targets, M detections): well under a millisecond.
 
-    ``max_cost`` is chosen on the ``val`` split (see ``configs/tracker/nearest.yaml``).
+    ``max_cost`` is chosen on the ``val`` split (see ``defaults.yaml`` beside this module).
     """
 
     name = "nearest"

@@ -1,13 +1,24 @@
-"""Every built-in plugin loads and keeps the plugin contract (parametrized over the registry, not a list)."""
+"""Every built-in plugin loads and passes the plugin contract suite (``tracking_zoo.testing``).
 
-import dataclasses
+The suite's tests are imported here, so they run over every plugin the registry loaded, the
+built-ins included; the last tests show the suite's checks fail on plugins that break the rules.
+"""
+
+from dataclasses import dataclass
 from importlib import metadata
 
 import pytest
 
+from fakes import HoldTracker
 from tracking_zoo import registry
-
-KIND_FIELDS = {"detector": {"num_grasps"}, "executor": {"episodes"}, "tracker": set(), "dataset": set()}
+from tracking_zoo.testing.test_plugin_contract import (  # noqa: F401  (collected here)
+    test_dataset_names_its_splits,
+    test_detector_returns_at_most_m_grasps_best_first,
+    test_packaged_defaults_compose,
+    test_shape,
+    test_summary_keys_are_config_fields,
+    test_tracker_answers_for_its_targets_and_reset_starts_afresh,
+)
 
 
 def test_every_builtin_entry_point_loads():
@@ -15,17 +26,60 @@ def test_every_builtin_entry_point_loads():
     assert eps, "tracking-zoo declares its built-in plugins as entry points"
     failures = [f for f in registry.failed() if f.distribution == "tracking-zoo"]
     assert failures == [], failures
+    builtin = {info.name for kind in registry.KINDS for info in registry.available(kind).values()
+               if info.distribution == "tracking-zoo"}
+    assert {ep.name for ep in eps} <= builtin
+    assert all(info.version == metadata.version("tracking-zoo") for kind in registry.KINDS
+               for info in registry.available(kind).values() if info.distribution == "tracking-zoo")
 
 
-def _all_plugins():
-    return [info for kind in registry.KINDS for info in registry.available(kind).values() if info.distribution == "tracking-zoo"]
+class DriftingTracker(HoldTracker):
+    """Keeps state across resets: every reset moves its answers further (breaks the warm-up rule)."""
+
+    name = "fake_drifting"
+    calls = 0
+
+    def reset(self, frame, detections, targets):
+        self.calls += 1
+        self.targets = targets.transform(_shift(0.01 * self.calls))
 
 
-@pytest.mark.parametrize("info", _all_plugins(), ids=lambda i: f"{i.kind}:{i.name}")
-def test_plugin_shape(info):
-    cls = info.cls
-    assert cls.__doc__ and cls.__doc__.strip(), f"{info.name} needs a sheet docstring"
-    cfg = cls.Config()  # defaults alone must be a valid config
-    fields = {f.name for f in dataclasses.fields(cfg)}
-    assert KIND_FIELDS[info.kind] <= fields
-    assert info.version == metadata.version("tracking-zoo")
+class BadKeys(HoldTracker):
+    """Declares a summary key that is not one of its options."""
+
+    name = "fake_bad_keys"
+    summary_keys = ("no_such_option",)
+
+
+def _shift(dx):
+    import numpy as np
+
+    T = np.eye(4)
+    T[0, 3] = dx
+    return T
+
+
+def _info(cls):
+    return registry.PluginInfo("tracker", cls.name, cls, "tests", "0")
+
+
+def test_the_suite_fails_a_tracker_that_keeps_state_across_resets():
+    with pytest.raises(AssertionError, match="afresh"):
+        test_tracker_answers_for_its_targets_and_reset_starts_afresh(_info(DriftingTracker))
+    test_tracker_answers_for_its_targets_and_reset_starts_afresh(_info(HoldTracker))
+
+
+def test_the_suite_fails_undeclared_summary_keys_and_a_missing_docstring():
+    with pytest.raises(AssertionError):
+        test_summary_keys_are_config_fields(_info(BadKeys))
+
+    class NoDoc(HoldTracker):
+        name = "fake_no_doc"
+
+        @dataclass
+        class Config:
+            pass
+
+    NoDoc.__doc__ = None
+    with pytest.raises(AssertionError, match="docstring"):
+        test_shape(_info(NoDoc))

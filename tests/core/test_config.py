@@ -128,3 +128,24 @@ def test_plugin_summary_carries_the_declared_keys(register_plugin, fake_plugins)
     undeclared = OmegaConf.create({"name": "fake_hold", "refine": True, "keep": True})
     assert plugin_summary("tracker", undeclared) == {"name": "fake_hold", "refine": True}
     assert plugin_summary("tracker", OmegaConf.create({"name": "nobody"})) == {"name": "nobody"}
+
+
+def test_plugin_defaults_come_from_the_package():
+    from tracking_zoo.config import defaults_path, load_file, packaged_defaults
+    from tracking_zoo.paths import project_root
+
+    path = packaged_defaults("tracker", "nearest")
+    assert path is not None and path.name == "defaults.yaml" and path.parent.name == "tz_nearest"
+    assert defaults_path("tracker", "nearest") == path
+    assert packaged_defaults("tracker", "no_such_tracker") is None
+    by_name = load_file("tracker:nearest")
+    legacy = load_file(project_root() / "configs" / "tracker" / "nearest.yaml")  # moved: read from the package
+    assert by_name == legacy and by_name.tracker.name == "nearest" and "max_cost" in by_name.tracker
+
+
+def test_include_by_plugin_name_and_name_change_restart(tmp_path):
+    exp = write(tmp_path / "exp.yaml", "include: ['tracker:pose6d']\nexperiment: x\n")
+    cfg = compose(exp, ["tracker.name=nearest"])
+    assert cfg.tracker.name == "nearest" and "icp_dist" not in cfg.tracker and "max_cost" in cfg.tracker
+    with pytest.raises(ConfigError, match="ships no defaults"):
+        compose(write(tmp_path / "bad.yaml", "include: ['tracker:no_such_tracker']\n"))

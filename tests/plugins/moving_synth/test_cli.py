@@ -10,11 +10,10 @@ import pytest
 @pytest.mark.slow
 def test_tz_data_generate(helpers, tmp_path, monkeypatch, capsys):
     from tracking_zoo.cli import main
-    from tracking_zoo.paths import project_root
 
     monkeypatch.setenv("TRACKING_ZOO_DATA", str(tmp_path / "data"))
     meshes = helpers.write_meshes(tmp_path / "meshes")
-    args = ["data", "generate", str(project_root() / "configs/dataset/moving_synth.yaml"), "splits=[quickstart]",
+    args = ["data", "generate", "dataset:moving_synth", "splits=[quickstart]",
             f"dataset.splits.quickstart.objects={meshes}", "dataset.splits.quickstart.sequences=1",
             "dataset.splits.quickstart.frames=3", "dataset.splits.quickstart.min_objects=2",
             "dataset.width=160", "dataset.height=90", "dataset.num_points=2000",

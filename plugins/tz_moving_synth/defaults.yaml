@@ -1,5 +1,5 @@
 # The synthetic moving-object benchmark (plugin moving_synth; format: docs/data-format.md).
-#   tz data generate configs/dataset/moving_synth.yaml [splits=[seen]] [dataset.splits.seen.sequences=5]
+#   tz data generate dataset:moving_synth [splits=[seen]] [dataset.splits.seen.sequences=5]
 # A split can take its objects from a folder of meshes in metres:
 #   dataset.splits.seen.objects=/path/to/meshes
 # Data is cached under $TRACKING_ZOO_DATA/moving_synth/<split>-<config-hash>/.
