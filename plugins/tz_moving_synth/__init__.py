@@ -45,6 +45,7 @@ class SplitConfig:
     fps: float = 0.0  # camera rate in frames per second (time between frames = 1 / fps); 0: the dataset's fps
     occlusion_frames: int = 0  # k: the objects holding targets leave the view for k frames and come back
     occlusion_start: int = 0  # first frame of that gap; 0: a third into the sequence
+    scenes_from: str = ""  # draw the scenes of this split name (the points of a stress sweep share scenes); "": its own
 
 
 def default_splits() -> dict[str, SplitConfig]:

@@ -32,7 +32,7 @@ PLACE_RADIUS = 0.13  # m: objects start inside this disk (identical scenes: IDEN
 IDENTICAL_PLACE_RADIUS = 0.08
 IDENTICAL_MAX_GAP = 0.02  # m: copies in an identical scene must pass at least this close
 #: Stress settings of a split at which its data is what it was before they existed (left out of the hash).
-STRESS_DEFAULTS = {"speed_scale": 1.0, "fps": 0.0, "occlusion_frames": 0, "occlusion_start": 0}
+STRESS_DEFAULTS = {"speed_scale": 1.0, "fps": 0.0, "occlusion_frames": 0, "occlusion_start": 0, "scenes_from": ""}
 HIDDEN_OFFSET = np.array([100.0, 0.0, 0.0])  # m: where an occluded object is moved for rendering (out of every view)
 
 
@@ -211,7 +211,7 @@ def generate_sequence(cfg, split: str, index: int, models: list, annotate_fn=Non
     noise = noise_settings(cfg)
     last_reason = ""
     for attempt in range(MAX_ATTEMPTS):
-        rng = sequence_rng(cfg.seed, split, index, attempt)
+        rng = sequence_rng(cfg.seed, sc["scenes_from"] or split, index, attempt)
         scene = sample_scene(cfg, sc, models, rng)
         try:
             motion = simulate_scene(cfg, scene, T, rng, sc)
