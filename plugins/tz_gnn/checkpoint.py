@@ -96,10 +96,13 @@ def load_checkpoint(path: Path, arch: dict | None = None) -> tuple[dict, dict]:
 
 
 def arch_mismatch(stored: dict, arch: dict) -> dict:
-    """The keys of ``arch`` whose value differs from a checkpoint's ``stored`` architecture, as
+    """The keys whose value differs between a checkpoint's ``stored`` architecture and ``arch``, as
     {key: (stored value, arch value)}. An option added after a checkpoint was written is absent
-    from it and counts as off (0 / False), which is what every such option defaults to."""
-    return {k: (stored.get(k), v) for k, v in arch.items() if (stored[k] if k in stored else type(v)()) != v}
+    from it and counts as off (0 / False), which is what every such option defaults to; an option
+    the checkpoint has and this code no longer knows must be off in it (value None here)."""
+    out = {k: (stored.get(k), v) for k, v in arch.items() if (stored[k] if k in stored else type(v)()) != v}
+    out.update({k: (v, None) for k, v in stored.items() if k not in arch and v})
+    return out
 
 
 def update_manifest(path: Path, **fields: Any) -> dict:

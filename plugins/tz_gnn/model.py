@@ -24,8 +24,7 @@ class GnnNet(nn.Module):
             cfg.detector_feature_dim,
         )
         self.gnn = AttentionalGNN(cfg.model_dim, cfg.rounds, cfg.heads)
-        self.refiner = Refiner(cfg.model_dim, cfg.temporal_dim, cfg.temporal_layers, cfg.temporal_heads,
-                               geometry=cfg.refine_geometry, crop_radius=cfg.crop_radius)
+        self.refiner = Refiner(cfg.model_dim, cfg.temporal_dim, cfg.temporal_layers, cfg.temporal_heads)
 
     def match(self, fa: torch.Tensor, fb: torch.Tensor, valid_a: torch.Tensor | None = None,
               valid_b: torch.Tensor | None = None) -> torch.Tensor:

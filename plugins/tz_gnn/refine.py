@@ -9,12 +9,6 @@ itself and earlier frames only). The output is a pose update for every one of
 the L-1 frames, historical and current: rotation in the 6D representation
 (``roma.special_gramschmidt``) and a translation offset, both in the input
 grasp's frame, starting at the identity.
-
-With ``geometry > 0`` the refiner also gets the raw geometry it is to correct:
-each frame's cylinder crop (the points in the input grasp's frame) and the
-target's reference crop, each through a PointNet of its own (shared MLP +
-masked max-pool), so that what the correction needs is not lost to the grasp
-features, which the contrastive loss trains to look alike within 3 cm / 45 deg.
 """
 
 from __future__ import annotations
@@ -76,39 +70,19 @@ class TemporalLayer(nn.Module):
         return x + self.ff(self.norm2(x))
 
 
-class CropCode(nn.Module):
-    """PointNet of a crop: local points (..., S, 3) in m (grasp frame), valid (..., S) bool -> (..., dim)."""
-
-    def __init__(self, dim: int, radius: float) -> None:
-        super().__init__()
-        self.radius = radius
-        self.point = nn.Sequential(nn.Linear(3, 64), nn.ReLU(inplace=True), nn.Linear(64, 128), nn.ReLU(inplace=True))
-        self.out = nn.Linear(128, dim)
-
-    def forward(self, local: torch.Tensor, valid: torch.Tensor) -> torch.Tensor:
-        h = self.point(local / self.radius) * valid[..., None].float()  # ReLU >= 0: zeroed slots never win the max
-        return self.out(h.max(dim=-2).values)
-
-
 class Refiner(nn.Module):
     """Target-conditioned temporal refinement.
 
-    forward(ref (B, D), seq (B, T, D), R (B, T, 3, 3), t (B, T, 3), positions (T,), crops)
+    forward(ref (B, D), seq (B, T, D), R (B, T, 3, 3), t (B, T, 3), positions (T,))
     -> refined R (B, T, 3, 3), t (B, T, 3), for T = L - 1 frames ordered oldest first.
-    crops (with ``geometry > 0``, else ignored): (ref_local (B, S, 3), ref_valid (B, S),
-    seq_local (B, T, S, 3), seq_valid (B, T, S)), the target's reference crop and each
-    frame's crop at its input pose (``features.cylinder_crop``).
     """
 
-    def __init__(self, in_dim: int = 128, dim: int = 128, layers: int = 2, heads: int = 4, max_len: int = 16,
-                 geometry: int = 0, crop_radius: float = 0.05) -> None:
+    def __init__(self, in_dim: int = 128, dim: int = 128, layers: int = 2, heads: int = 4, max_len: int = 16) -> None:
         super().__init__()
         if dim % heads:
             raise ValueError(f"temporal width {dim} is not divisible by {heads} heads")
-        self.dim, self.max_len, self.geometry = dim, max_len, geometry
-        self.crop_code = CropCode(geometry, crop_radius) if geometry else None
-        fused = 2 * in_dim + 3 * geometry  # [ref, frame, ref crop, frame crop, their difference]
-        self.fuse = nn.Sequential(nn.Linear(fused, 2 * dim), nn.ReLU(inplace=True), nn.Linear(2 * dim, dim))
+        self.dim, self.max_len = dim, max_len
+        self.fuse = nn.Sequential(nn.Linear(2 * in_dim, 2 * dim), nn.ReLU(inplace=True), nn.Linear(2 * dim, dim))
         self.layers = nn.ModuleList(TemporalLayer(dim, heads, 2 * dim) for _ in range(layers))
         self.norm = nn.LayerNorm(dim)
         self.to_rot = nn.Sequential(nn.Linear(dim, dim), nn.ReLU(inplace=True), nn.Linear(dim, 6))
@@ -120,20 +94,11 @@ class Refiner(nn.Module):
 
     def forward(
         self, ref: torch.Tensor, seq: torch.Tensor, R: torch.Tensor, t: torch.Tensor, positions: torch.Tensor | None = None,
-        crops: tuple | None = None,
     ) -> tuple[torch.Tensor, torch.Tensor]:
         B, T, _ = seq.shape
         if positions is None:
             positions = torch.arange(T, device=seq.device)
-        parts = [ref[:, None, :].expand(-1, T, -1), seq]
-        if self.crop_code is not None:
-            if crops is None:
-                raise ValueError("this refiner was built with geometry > 0 and needs the crops")
-            ref_local, ref_valid, seq_local, seq_valid = crops
-            g_ref = self.crop_code(ref_local, ref_valid)[:, None, :].expand(-1, T, -1)
-            g_seq = self.crop_code(seq_local, seq_valid)
-            parts += [g_ref, g_seq, g_seq - g_ref]
-        x = self.fuse(torch.cat(parts, -1))
+        x = self.fuse(torch.cat([ref[:, None, :].expand(-1, T, -1), seq], -1))
         x = x + sinusoidal_encoding(positions.clamp(max=self.max_len - 1), self.dim)[None]
         mask = causal_mask(T, seq.device)
         for layer in self.layers:

@@ -23,8 +23,9 @@ from pathlib import Path
 import numpy as np
 
 from tracking_zoo.conventions import CORR_LABEL_ANGLE, CORR_LABEL_DIST, SAME_GRASP_ANGLE, SAME_GRASP_DIST
+from tracking_zoo.devices import resolve_device
 from tracking_zoo.geometry import pairwise_grasp_distance
-from tracking_zoo.paths import project_root
+from tracking_zoo.paths import resolve_path
 
 from .settings import ModelConfig, TrainConfig
 
@@ -37,8 +38,6 @@ DATA_DESCRIPTIONS = {
     "moving_synth": "tz_moving_synth.stream (train objects) + antipodal detector, via tz_gnn.stream_windows",
 }
 DATA_SOURCES = tuple(DATA_DESCRIPTIONS)
-#: ModelConfig fields that shape only the refiner: train.init with train.refine_only may change them
-REFINER_ARCH = ("temporal_dim", "temporal_layers", "temporal_heads", "refine_geometry")
 
 
 def window_source(tcfg: TrainConfig, mcfg: ModelConfig, seed: int):
@@ -58,12 +57,6 @@ def data_format_version(data: str) -> str:
     from .synth import FORMAT_VERSION, FORMAT_VERSION_LIBRARY
 
     return {"own": FORMAT_VERSION, "own_antipodal": FORMAT_VERSION_LIBRARY, "moving_synth": STREAM}[data]
-
-
-def resolve(path: str) -> Path:
-    """A repo-relative path (or absolute) as an absolute Path."""
-    p = Path(path).expanduser()
-    return p if p.is_absolute() else project_root() / p
 
 
 def _move(R, t, obj, poses_from, poses_to):
@@ -123,7 +116,7 @@ def make_batch(frames, mcfg: ModelConfig, tcfg: TrainConfig, rng: np.random.Gene
     A_R = np.concatenate([tR, f0.grasp_R])
     A_t = np.concatenate([tt, f0.grasp_t])
     A_obj = np.concatenate([tobj, f0.grasp_obj])
-    labels, admissible, gt_R, gt_t, place_R, place_t, in_R, in_t = [], [], [], [], [], [], [], []
+    labels, admissible, gt_R, gt_t, place_R, place_t = [], [], [], [], [], []
     for f in frames[1:]:
         mR, mt = _move(A_R, A_t, A_obj, f0.obj_poses, f.obj_poses)
         if tcfg.follow_noise_t > 0 or tcfg.follow_noise_deg > 0:
@@ -136,16 +129,10 @@ def make_batch(frames, mcfg: ModelConfig, tcfg: TrainConfig, rng: np.random.Gene
         admissible.append(same[:K] & (dt[:K] <= SAME_GRASP_DIST) & (dR[:K] <= SAME_GRASP_ANGLE))
         gt_R.append(mR[:K])
         gt_t.append(mt[:K])
-        if tcfg.refine_input == "noisy_truth":
-            nR, nt = _jitter(mR[:K], mt[:K], rng, tcfg.refine_noise_t, np.deg2rad(tcfg.refine_noise_deg))
-            in_R.append(nR)
-            in_t.append(nt)
     T = lambda a: torch.as_tensor(np.asarray(a), dtype=torch.float32)  # noqa: E731
     follow = {"place_R": T(np.stack(place_R)), "place_t": T(np.stack(place_t))} if place_R else {}
-    noisy = {"in_R": T(np.stack(in_R)), "in_t": T(np.stack(in_t))} if in_R else {}
     return {
-        **follow,  # (L-1, K+M, 3, 3), (L-1, K+M, 3): where tracker.follow would place the reference side
-        **noisy,  # (L-1, K, 3, 3), (L-1, K, 3): refine_input=noisy_truth, the refiner's inputs
+        **follow,  # (L-1, K+M, 3, 3), (L-1, K+M, 3): where the hybrid pipeline would place the reference side
         "enc": T(np.stack(enc)),
         "crop": T(np.stack(crop)),
         "R": T(np.stack([f.grasp_R for f in frames])),
@@ -184,32 +171,11 @@ def forward_window(net, b: dict, use_global: bool = True, refine: bool = True, u
     ar = torch.arange(L - 1, device=S.device)[:, None]
     pR, pt = b["R"][1:][ar, picks], b["t"][1:][ar, picks]  # (L-1, K, ...)
     out["pick_R"], out["pick_t"] = pR, pt
-    if refine and "in_R" in b:  # refine_input=noisy_truth: features at the given inputs
-        pR, pt = b["in_R"], b["in_t"]
-        later = type(scene)(scene.seed_xyz[1:], scene.seeds[1:], scene.glob[1:])
-        seq = net.features(later, crop_xyz[1:], crop_rgb[1:], pR, pt, use_global, use_pose=use_pose).transpose(0, 1)
-        rR, rt = net.refiner(ft[0], seq, pR.transpose(0, 1), pt.transpose(0, 1), crops=_refiner_crops(net, b, pR, pt))
-        out["ref_R"], out["ref_t"] = rR.transpose(0, 1), rt.transpose(0, 1)
-        out["in_R"], out["in_t"] = pR, pt
-    elif refine:
+    if refine:
         seq = fg[1:][ar, picks].transpose(0, 1)  # (K, L-1, D)
-        rR, rt = net.refiner(ft[0], seq, pR.transpose(0, 1), pt.transpose(0, 1), crops=_refiner_crops(net, b, pR, pt))
+        rR, rt = net.refiner(ft[0], seq, pR.transpose(0, 1), pt.transpose(0, 1))
         out["ref_R"], out["ref_t"] = rR.transpose(0, 1), rt.transpose(0, 1)
     return out
-
-
-def _refiner_crops(net, b: dict, R, t) -> tuple | None:
-    """The refiner's crops (``Refiner.forward``) for inputs R (L-1, K, 3, 3), t (L-1, K, 3) of a
-    window batch: the targets' reference crops and each later frame's at the inputs; None without
-    ``refine_geometry``."""
-    from .features import cylinder_crop
-
-    if not net.cfg.refine_geometry:
-        return None
-    xyz, rgb = b["crop"][..., :3], b["crop"][..., 3:]
-    ref_loc, _, ref_valid = cylinder_crop(xyz[:1], rgb[:1], b["tR"], b["tt"], **net.features.crop)
-    loc, _, valid = cylinder_crop(xyz[1:], rgb[1:], R, t, **net.features.crop)
-    return ref_loc[0], ref_valid[0], loc.transpose(0, 1), valid.transpose(0, 1)
 
 
 def evaluate(net, batches: list[dict], tcfg: TrainConfig, use_pose: bool = True) -> dict:
@@ -220,7 +186,7 @@ def evaluate(net, batches: list[dict], tcfg: TrainConfig, use_pose: bool = True)
     from .loss import contrastive_loss
 
     hits, counted, best_scores, correct = 0, 0, [], []
-    err = {"pick_t": [], "pick_r": [], "in_t": [], "in_r": [], "ref_t": [], "ref_r": []}
+    err = {"pick_t": [], "pick_r": [], "ref_t": [], "ref_r": []}
     losses = []
     net.eval()
     with torch.inference_mode():
@@ -236,11 +202,7 @@ def evaluate(net, batches: list[dict], tcfg: TrainConfig, use_pose: bool = True)
             best_scores.append(o["S"][:, :K].max(-1).values[has].flatten())
             correct.append(ok[has].flatten())
             sel = ok & has
-            if "in_R" in o:  # the refiner's inputs were noisy truth: before and after, over all targets
-                pairs = (("in", o["in_R"], o["in_t"]), ("ref", o["ref_R"], o["ref_t"]))
-                sel = torch.ones_like(sel)
-            else:
-                pairs = (("pick", o["pick_R"], o["pick_t"]), ("ref", o["ref_R"], o["ref_t"]))
+            pairs = (("pick", o["pick_R"], o["pick_t"]), ("ref", o["ref_R"], o["ref_t"]))
             if sel.any():
                 for tag, R, t in pairs:
                     dt = (t - b["gt_t"]).norm(dim=-1)[sel]
@@ -304,28 +266,17 @@ def train(config) -> Path:
     tr_block.pop("name", None)
     trk: TrackerConfig = OmegaConf.to_object(OmegaConf.merge(OmegaConf.structured(TrackerConfig), tr_block))
     mcfg = trk.model
-    if tcfg.data not in DATA_SOURCES:
-        from tracking_zoo.errors import ConfigError
-
-        raise ConfigError(f"train.data={tcfg.data!r}: choose one of {', '.join(DATA_SOURCES)}")
     if tcfg.num_threads:
         torch.set_num_threads(tcfg.num_threads)
-    device = "cuda" if tcfg.device == "auto" and torch.cuda.is_available() else ("cpu" if tcfg.device == "auto" else tcfg.device)
+    device = str(resolve_device(tcfg.device, "train.device"))
     if device != "cpu":
         print(f"note: training runs the model on {device}; batches are built on the CPU")
     torch.manual_seed(tcfg.seed)
-    work = resolve(tcfg.work_dir)
+    work = resolve_path(tcfg.work_dir)
     work.mkdir(parents=True, exist_ok=True)
-    out_path = resolve(tcfg.out)
-    if tcfg.refine_input not in ("pick", "noisy_truth"):
-        from tracking_zoo.errors import ConfigError
-
-        raise ConfigError(f"train.refine_input={tcfg.refine_input!r}: choose 'pick' or 'noisy_truth'")
+    out_path = resolve_path(tcfg.out)
     net = GnnNet(mcfg)
-    if tcfg.refine_only:  # the features and the GNN stay as they are
-        for name, prm in net.named_parameters():
-            prm.requires_grad_(name.startswith("refiner."))
-    opt = torch.optim.AdamW([q for q in net.parameters() if q.requires_grad], lr=tcfg.lr, weight_decay=tcfg.weight_decay)
+    opt = torch.optim.AdamW(net.parameters(), lr=tcfg.lr, weight_decay=tcfg.weight_decay)
     rng = np.random.default_rng(tcfg.seed)
     step, wall_before = 0, 0.0
     history: list[dict] = []
@@ -344,31 +295,16 @@ def train(config) -> Path:
         phases = st.get("phases", [{"data": "own", "from_step": 0}])
         print(f"resumed from {last} at step {step}")
     elif tcfg.init:
-        from .checkpoint import arch_mismatch, load_checkpoint
+        from .checkpoint import load_checkpoint
 
-        if tcfg.refine_only:  # the refiner may be rebuilt (REFINER_ARCH): it then starts afresh
-            arch = asdict(mcfg)
-            payload, man = load_checkpoint(resolve(tcfg.init), {k: v for k, v in arch.items() if k not in REFINER_ARCH})
-            fresh = bool(arch_mismatch(payload.get("arch", {}), {k: arch[k] for k in REFINER_ARCH}))
-            state = {k: v for k, v in payload["state_dict"].items() if not (fresh and k.startswith("refiner."))}
-            net.load_state_dict(state, strict=not fresh)
-            if fresh:
-                print("the refiner's architecture differs from the checkpoint's: it starts afresh")
-        else:
-            payload, man = load_checkpoint(resolve(tcfg.init), asdict(mcfg))
-            net.load_state_dict(payload["state_dict"])
+        payload, man = load_checkpoint(resolve_path(tcfg.init), asdict(mcfg))
+        net.load_state_dict(payload["state_dict"])
         step, wall_before = int(man.get("steps", 0)), float(man.get("wall_time_s", 0.0))
         phases = list(man.get("data", {}).get("phases", []))
         print(f"started from {tcfg.init} (step {step}, {wall_before / 3600:.2f} h of training so far)")
     phase = {"data": tcfg.data}
     if tcfg.follow_noise_t > 0 or tcfg.follow_noise_deg > 0:  # follow-style windows are a phase of their own
         phase.update(follow_noise_t=tcfg.follow_noise_t, follow_noise_deg=tcfg.follow_noise_deg)
-    if tcfg.refine_input != "pick":
-        phase.update(refine_input=tcfg.refine_input, refine_noise_t=tcfg.refine_noise_t,
-                     refine_noise_deg=tcfg.refine_noise_deg)
-    if tcfg.refine_only:
-        phase["refine_only"] = True
-        phase.update({k: getattr(mcfg, k) for k in REFINER_ARCH})
     if not phases or {k: v for k, v in phases[-1].items() if k != "from_step"} != phase:
         phases.append({**phase, "from_step": step})
     net.to(device)
@@ -431,12 +367,9 @@ def train(config) -> Path:
             use_pose = not (rng.random() < tcfg.pose_dropout)
             o = forward_window(net, b, use_global, refine=do_ref, use_pose=use_pose)
             loss_c = contrastive_loss(o["S"], b["labels"], tau=tcfg.tau)
-            if tcfg.refine_only:
-                loss_c = loss_c.detach()
             loss_rt = torch.zeros((), device=device)
             if do_ref:
-                given_t = o.get("in_t", o["pick_t"])  # what the refiner was handed
-                mask = (given_t - b["gt_t"]).norm(dim=-1) < tcfg.refine_gate
+                mask = (o["pick_t"] - b["gt_t"]).norm(dim=-1) < tcfg.refine_gate  # picks near the truth
                 loss_rt = transformation_loss(o["ref_R"], o["ref_t"], b["gt_R"], b["gt_t"], mask)
             loss = loss_c + tcfg.beta * loss_rt
             opt.zero_grad()

@@ -36,7 +36,6 @@ def collect(cfg, sequences: int | None = None) -> tuple[np.ndarray, np.ndarray, 
     cache = DetectionCache(cfg.detector, cfg.dataset, "val")
     detector = None
     tracker = build("tracker", cfg.tracker)
-    tracker._rt.threshold = float("-inf")
     scores, correct, absent, recall = [], [], 0, []
     for seq in seqs:
         frames = list(seq.frames())
@@ -58,7 +57,7 @@ def collect(cfg, sequences: int | None = None) -> tuple[np.ndarray, np.ndarray, 
         tracker.reset(frames[0], dets[0], refs)
         for j in range(1, len(frames)):
             out = tracker.update(frames[j], dets[j])
-            best = tracker._rt.last_best
+            best = tracker.last_scores
             pos = {int(k): i for i, k in enumerate(out.track_ids)}
             for k, tid in enumerate(refs.track_ids):
                 if not truth.frames[j].presence[k]:
@@ -110,7 +109,9 @@ def main() -> None:
     args = ap.parse_args()
     from tracking_zoo.config import compose
 
-    cfg = compose(args.config, ["splits=[val]", "tracker.name=gnn", *args.overrides])
+    # the paper's pipeline, never lost: every pick and its score is recorded
+    cfg = compose(args.config, ["splits=[val]", "tracker.name=gnn", "tracker.pipeline=pick", "tracker.lost_threshold=-1e9",
+                                *args.overrides])
     scores, correct, absent = collect(cfg, args.sequences)
     res = choose(scores, correct)
     res["sequences"] = args.sequences
@@ -122,12 +123,12 @@ def main() -> None:
     res["overrides"] = args.overrides
     if args.write:
         from .checkpoint import update_manifest
-        from .train import resolve
+        from tracking_zoo.paths import resolve_path
 
         # JSON has no infinity: "never output" is stored as a threshold no score reaches
         th = res["threshold"] if np.isfinite(res["threshold"]) else NEVER
         res["threshold"] = th
-        update_manifest(resolve(str(cfg.tracker.checkpoint)), lost_threshold=th, val={"moving_synth_val": res})
+        update_manifest(resolve_path(str(cfg.tracker.checkpoint)), lost_threshold=th, val={"moving_synth_val": res})
     print(json.dumps({k: (v if not isinstance(v, float) or np.isfinite(v) else str(v)) for k, v in res.items()}))
 
 

@@ -78,15 +78,6 @@ def test_nothing_to_align_keeps_the_start_with_zero_fitness():
     assert empty.fitness.tolist() == [0.0]
 
 
-def test_align_needs_transfer(tmp_path, tiny):
-    from tracking_zoo.errors import ConfigError
-
-    from .test_tracker import _tiny_tracker
-
-    with pytest.raises(ConfigError, match="align_dist"):
-        _tiny_tracker(tmp_path, tiny, align_dist=0.015)
-
-
 def test_the_table_plane_does_not_depend_on_open3d_draws_made_before():
     import open3d as o3d
 

@@ -62,3 +62,17 @@ def test_update_manifest_keeps_the_weights_valid(tmp_path, tiny):
     update_manifest(path, val={"mgta": 0.5})
     _, m = load_checkpoint(path, asdict(tiny))
     assert m["val"] == {"mgta": 0.5} and m["steps"] == 3
+
+
+@pytest.mark.parametrize("extra, loads", [({}, True), ({"refine_geometry": 0}, True), ({"refine_geometry": 8}, False)])
+def test_an_option_this_code_no_longer_has_must_be_off_in_the_checkpoint(tmp_path, tiny, extra, loads):
+    """Architecture keys a checkpoint was written with and the code has since dropped (the refiner's
+    crop geometry) load when they are off (0), as the shipped checkpoint's, and are refused when on."""
+    net = GnnNet(tiny)
+    path = tmp_path / "gnn.pt"
+    save_checkpoint(path, {"state_dict": net.state_dict(), "arch": {**asdict(tiny), **extra}}, {"steps": 1})
+    if loads:
+        load_checkpoint(path, asdict(tiny))
+    else:
+        with pytest.raises(CheckpointError, match="refine_geometry"):
+            load_checkpoint(path, asdict(tiny))

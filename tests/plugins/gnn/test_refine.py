@@ -62,46 +62,6 @@ def test_fresh_refiner_is_the_identity_and_outputs_rotations():
     assert torch.allclose(R2.transpose(-1, -2) @ R2, torch.eye(3).expand_as(R2), atol=1e-5)
 
 
-def _crops(T=4, S=8):
-    torch.manual_seed(3)
-    ref_local, seq_local = torch.randn(3, S, 3) * 0.02, torch.randn(3, T, S, 3) * 0.02
-    return ref_local, torch.ones(3, S, dtype=torch.bool), seq_local, torch.ones(3, T, S, dtype=torch.bool)
-
-
-def test_geometry_refiner_keeps_the_causal_mask_and_reads_the_crops():
-    net = Refiner(32, 32, layers=2, heads=4, geometry=16).eval()
-    _randomise_heads(net)
-    ref, seq, R, t = _inputs()
-    crops = _crops()
-    R1, t1 = net(ref, seq, R, t, crops=crops)
-    moved = list(crops)
-    moved[2] = crops[2].clone()
-    moved[2][:, -1] += 0.01  # only the current frame's crop changes
-    R2, t2 = net(ref, seq, R, t, crops=tuple(moved))
-    assert torch.allclose(R1[:, :-1], R2[:, :-1], atol=1e-6) and torch.allclose(t1[:, :-1], t2[:, :-1], atol=1e-6)
-    assert not torch.allclose(R1[:, -1], R2[:, -1])
-    # invalid crop slots are ignored: changing them changes nothing
-    masked = list(crops)
-    masked[3] = crops[3].clone()
-    masked[3][..., -2:] = False
-    base = net(ref, seq, R, t, crops=tuple(masked))
-    junk = list(masked)
-    junk[2] = crops[2].clone()
-    junk[2][..., -2:, :] += 1.0
-    assert torch.allclose(net(ref, seq, R, t, crops=tuple(junk))[0], base[0], atol=1e-6)
-
-
-def test_geometry_refiner_starts_as_the_identity_and_refuses_missing_crops():
-    import pytest
-
-    net = Refiner(32, 32, layers=1, heads=4, geometry=16)
-    ref, seq, R, t = _inputs()
-    R1, t1 = net(ref, seq, R, t, crops=_crops())
-    assert torch.allclose(R1, R, atol=1e-5) and torch.allclose(t1, t, atol=1e-6)
-    with pytest.raises(ValueError, match="needs the crops"):
-        net(ref, seq, R, t)
-
-
 def test_refiner_learns_a_correction_its_inputs_reveal():
     """The refiner is trainable: when every input pose is off by the same rotation and shift, the
     transformation loss drives it to undo most of the offset within about a hundred steps."""

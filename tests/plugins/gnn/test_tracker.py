@@ -1,9 +1,10 @@
 from dataclasses import asdict
 
 import numpy as np
-import torch
 import pytest
+import torch
 
+from tracking_zoo.errors import ConfigError
 from tracking_zoo.grasps import GraspGroup
 from tracking_zoo.paths import project_root
 from tz_gnn import GnnTracker, TrackerConfig
@@ -12,43 +13,102 @@ from tz_gnn.model import GnnNet
 
 from .conftest import as_frames
 
+PICK = dict(pipeline="pick")
+HYBRID_VOTES = dict(pipeline="hybrid", align_dist=0.0, transfer_min_inliers=1)  # the correspondence votes alone
+
 
 def _targets(det, n=5):
     return det.grasps[np.arange(n)].with_columns(track_ids=np.arange(10, 10 + n))
 
 
-def _tiny_tracker(tmp_path, tiny, **kw):
+def _weights(tmp_path, tiny, name="gnn.pt", edit=None) -> str:
+    torch.manual_seed(0)
     net = GnnNet(tiny)
-    path = tmp_path / "gnn.pt"
+    if edit is not None:
+        edit(net)
+    path = tmp_path / name if name == "gnn.pt" else tmp_path / name.removesuffix(".pt") / "gnn.pt"  # a manifest each
+    path.parent.mkdir(exist_ok=True)
     save_checkpoint(path, {"state_dict": net.state_dict(), "arch": asdict(tiny)}, {"lost_threshold": -5.0})
-    return GnnTracker(TrackerConfig(checkpoint=str(path), model=tiny, num_threads=1, **kw))
+    return str(path)
 
 
-def test_tracks_every_target_with_its_id_and_keeps_memory_bounded(tmp_path, tiny, window):
+def _tiny_tracker(tmp_path, tiny, **kw):
+    return GnnTracker(TrackerConfig(checkpoint=_weights(tmp_path, tiny), model=tiny, num_threads=1, **kw))
+
+
+def _run(trk, frames, dets, targets=None):
+    trk.reset(frames[0], dets[0], _targets(dets[0]) if targets is None else targets)
+    return [trk.update(f, d) for f, d in zip(frames[1:], dets[1:])]
+
+
+def test_python_defaults_are_the_shipped_config():
+    """TrackerConfig() and configs/tracker/gnn.yaml (through an experiment) build the same tracker, and
+    TrainConfig() is configs/train/gnn.yaml's train block."""
+    from tracking_zoo.config import compose, plugin_config, validate_train_block
+    from tz_gnn.settings import TrainConfig
+
+    cfg = compose(project_root() / "configs/experiment/quickstart.yaml")
+    assert plugin_config("tracker", cfg.tracker)[1] == TrackerConfig()
+    train = compose(project_root() / "configs/train/gnn.yaml")
+    assert validate_train_block(train, TrainConfig) == TrainConfig()
+
+
+def test_choices_are_checked_from_python_and_from_configs():
+    from tracking_zoo.config import compose
+
+    for key, value in (("pipeline", "transfer"), ("match_to", "nearest"), ("pick", "mean"), ("features", "both")):
+        with pytest.raises(ConfigError, match=key):
+            TrackerConfig(**{key: value})
+        with pytest.raises(ConfigError, match=key):
+            compose(project_root() / "configs/experiment/quickstart.yaml", [f"tracker.{key}={value}"])
+    with pytest.raises(ConfigError, match="detector_feature_dim"):
+        GnnTracker(TrackerConfig(checkpoint="", features="detector"))
+
+
+def test_pick_tracks_every_target_with_its_id_for_longer_than_its_memory(tmp_path, tiny, window):
     frames, dets = as_frames(window)
-    trk = _tiny_tracker(tmp_path, tiny, memory_size=4)
+    trk = _tiny_tracker(tmp_path, tiny, memory_size=2, lost_threshold=-1e9, **PICK)
     trk.reset(frames[0], dets[0], _targets(dets[0]))
     for _ in range(3):  # 9 updates: more than the pool holds
         for f, d in zip(frames[1:], dets[1:]):
             out = trk.update(f, d)
             assert isinstance(out, GraspGroup)
             assert sorted(out.track_ids.tolist()) == list(range(10, 15))
-    assert all(len(p) <= 4 for p in trk._rt.pools) and all(len(p) >= 2 for p in trk._rt.pools)
+            R = out.rotation_matrices
+            assert np.allclose(np.einsum("nji,njk->nik", R, R), np.eye(3), atol=1e-6)
 
 
-def test_lost_below_threshold_then_reacquired(tmp_path, tiny, window):
+def test_memory_pool_stays_bounded_and_samples_its_past_in_order():
+    from tz_gnn.core import Pool
+
+    pool = Pool(4)
+    for i in range(11):
+        pool.add(i, None, np.eye(3), np.zeros(3))
+        assert 1 <= len(pool) <= 4
+    assert pool.frames[-1] == 10 and pool.frames == sorted(pool.frames)
+    s = pool.sample(3)
+    assert s == sorted(s) and s[0] == 0 and s[-1] == len(pool) - 1
+    assert Pool(4).sample(2) == []
+
+
+def test_pick_outputs_exactly_the_targets_scoring_at_least_the_threshold(tmp_path, tiny, window):
     frames, dets = as_frames(window)
-    trk = _tiny_tracker(tmp_path, tiny, lost_threshold=1e6)  # no score reaches this
+    open_trk = _tiny_tracker(tmp_path, tiny, refine=False, lost_threshold=-1e9, **PICK)
+    open_trk.reset(frames[0], dets[0], _targets(dets[0]))
+    out = open_trk.update(frames[1], dets[1])
+    scores = open_trk.last_scores.copy()
+    assert len(out) == 5 and np.allclose(np.sort(out.scores), np.sort(scores))
+    th = float(np.median(scores))
+    trk = _tiny_tracker(tmp_path, tiny, refine=False, lost_threshold=th, **PICK)
     trk.reset(frames[0], dets[0], _targets(dets[0]))
-    assert len(trk.update(frames[1], dets[1])) == 0
-    assert all(len(p) == 0 for p in trk._rt.pools)  # nothing remembered while lost
-    trk._rt.threshold = -5.0  # the target "scores high enough" again
-    assert len(trk.update(frames[2], dets[2])) == 5
+    assert sorted(trk.update(frames[1], dets[1]).track_ids.tolist()) == sorted((10 + np.nonzero(scores >= th)[0]).tolist())
+    never = _tiny_tracker(tmp_path, tiny, lost_threshold=1e6, **PICK)
+    assert all(len(o) == 0 for o in _run(never, frames, dets))
 
 
-def test_correspondence_only_returns_detections(tmp_path, tiny, window):
+def test_pick_without_refinement_returns_detections(tmp_path, tiny, window):
     frames, dets = as_frames(window)
-    trk = _tiny_tracker(tmp_path, tiny, refine=False, global_features=False)
+    trk = _tiny_tracker(tmp_path, tiny, refine=False, global_features=False, lost_threshold=-1e9, **PICK)
     trk.reset(frames[0], dets[0], _targets(dets[0]))
     out = trk.update(frames[1], dets[1])
     det_t = dets[1].grasps.translations
@@ -56,82 +116,89 @@ def test_correspondence_only_returns_detections(tmp_path, tiny, window):
     assert all(np.min(np.linalg.norm(det_t - t, axis=1)) < 1e-9 for t in out.translations)
 
 
+def test_refinement_moves_the_picks_off_the_detections(tmp_path, tiny, window):
+    """A refiner whose heads are not the identity changes the outputs it is handed (both pipelines)."""
+    frames, dets = as_frames(window)
+
+    def heads(net):
+        for head in (net.refiner.to_rot, net.refiner.to_t):
+            torch.nn.init.normal_(head[-1].weight, std=0.1)
+
+    path = _weights(tmp_path, tiny, "heads.pt", heads)
+    for kw in (dict(lost_threshold=-1e9, **PICK), HYBRID_VOTES):
+        outs = [_run(GnnTracker(TrackerConfig(checkpoint=path, model=tiny, refine=r, **kw)), frames, dets)[0]
+                for r in (True, False)]
+        assert len(outs[0]) and outs[0].track_ids.tolist() == outs[1].track_ids.tolist()
+        assert not np.allclose(outs[0].translations, outs[1].translations)
+
+
 def test_shipped_checkpoint_loads_and_runs(window):
-    cfg = TrackerConfig(num_threads=1)
+    cfg = TrackerConfig()
     if not (project_root() / cfg.checkpoint).is_file():
         pytest.fail(f"no shipped checkpoint at {cfg.checkpoint}")
-    trk = GnnTracker(cfg)
-    assert trk._rt.manifest["steps"] > 0
     frames, dets = as_frames(window)
-    trk.reset(frames[0], dets[0], _targets(dets[0]))
-    outs = [trk.update(f, d) for f, d in zip(frames[1:], dets[1:])]
-    assert all(set(o.track_ids.tolist()) <= set(range(10, 15)) for o in outs)
-    for o in outs:
-        R = o.rotation_matrices
-        assert np.allclose(np.einsum("nji,njk->nik", R, R), np.eye(3), atol=1e-6)
+    for pipeline in ("hybrid", "pick"):
+        trk = GnnTracker(TrackerConfig(pipeline=pipeline))
+        assert trk.manifest["steps"] > 0
+        outs = _run(trk, frames, dets)
+        assert all(set(o.track_ids.tolist()) <= set(range(10, 15)) for o in outs)
+        for o in outs:
+            R = o.rotation_matrices
+            assert np.allclose(np.einsum("nji,njk->nik", R, R), np.eye(3), atol=1e-6)
 
 
 def test_max_jump_gate_loses_then_reacquires_without_gate(tmp_path, tiny, window):
     frames, dets = as_frames(window)
-    trk = _tiny_tracker(tmp_path, tiny, max_jump=1e-6)  # no detection of frame 1 sits on a target's frame-0 centre
+    trk = _tiny_tracker(tmp_path, tiny, max_jump=1e-6, lost_threshold=-1e9, **PICK)  # no frame-1 detection sits on a target
     trk.reset(frames[0], dets[0], _targets(dets[0]))
     assert len(trk.update(frames[1], dets[1])) == 0
     assert len(trk.update(frames[2], dets[2])) == 5  # after a lost frame the gate is open
 
 
-def test_match_to_previous_uses_the_last_picks_and_falls_back_to_the_reference(tmp_path, tiny, window):
+def test_match_to_previous_matches_against_the_last_picks(tmp_path, tiny, window):
+    """The first update matches both ways against the reference; from the second on, match_to=previous
+    matches against the previous picks and detections, so the scores differ."""
     frames, dets = as_frames(window)
-    trk = _tiny_tracker(tmp_path, tiny, match_to="previous", refine=False)
-    trk.reset(frames[0], dets[0], _targets(dets[0]))
-    rt = trk._rt
-    assert rt._query() is rt.ref  # nothing tracked yet: the reference side
-    trk.update(frames[1], dets[1])
-    q = rt._query()
-    assert q.shape[2] == rt.ref.shape[2] and not torch.equal(q[0, :5], rt.ref[0, :5])
-    rt.prev_feats[0] = None  # a lost target is looked for by its reference features
-    assert torch.equal(rt._query()[0, 0], rt.ref[0, 0])
-    assert len(trk.update(frames[2], dets[2])) == 5
-
-
-def test_bad_match_to_is_a_config_error(tmp_path, tiny):
-    from tracking_zoo.errors import ConfigError
-
-    with pytest.raises(ConfigError, match="match_to"):
-        _tiny_tracker(tmp_path, tiny, match_to="nearest")
+    scores = {}
+    for match_to in ("reference", "previous"):
+        trk = _tiny_tracker(tmp_path, tiny, match_to=match_to, refine=False, lost_threshold=-1e9, **PICK)
+        trk.reset(frames[0], dets[0], _targets(dets[0]))
+        scores[match_to] = []
+        for f, d in zip(frames[1:], dets[1:]):
+            assert len(trk.update(f, d)) == 5
+            scores[match_to].append(trk.last_scores.copy())
+    assert np.array_equal(scores["reference"][0], scores["previous"][0])
+    assert not np.allclose(scores["reference"][1], scores["previous"][1])
 
 
 def test_a_moved_camera_is_brought_back_to_the_reference_camera(tmp_path, tiny, window):
+    """The same observation from a camera moved by D gives the same picks, returned in the moved camera."""
     from scipy.spatial.transform import Rotation
 
     from tracking_zoo import Frame
     from tracking_zoo.geometry import make_pose
 
     frames, dets = as_frames(window)
-    trk = _tiny_tracker(tmp_path, tiny)
-    trk.reset(frames[0], dets[0], _targets(dets[0]))
-    rt = trk._rt
-    f = frames[1]
-    assert rt._to_reference_camera(f) is None  # same camera as the reference frame
-    # the same observation from a camera moved by D (points and grasps re-expressed in it)
     D = make_pose(Rotation.from_euler("xyz", [0.1, -0.2, 0.3]).as_matrix(), [0.05, -0.02, 0.03])
     Dinv = np.linalg.inv(D)
+    f = frames[1]
     moved = Frame(f.points @ Dinv[:3, :3].T + Dinv[:3, 3], f.colors, f.timestamp, f.intrinsics,
                   f.camera_pose @ D, f.image_size, f.index)
-    T = rt._to_reference_camera(moved)
-    assert np.allclose(T, D, atol=1e-9)
-    for a, b in zip(rt._clouds(f), rt._clouds(moved, T)):
-        assert torch.allclose(a, b, atol=1e-5)
-    back = dets[1].grasps.transform(Dinv).transform(T)
-    assert np.allclose(back.translations, dets[1].grasps.translations, atol=1e-9)
-    out = trk.update(moved, type(dets[1])(dets[1].grasps.transform(Dinv)))
-    assert len(out) == 5  # outputs come back in the moved camera's frame, as valid grasps
+    outs = []
+    for frame, det in ((f, dets[1]), (moved, type(dets[1])(dets[1].grasps.transform(Dinv)))):
+        trk = _tiny_tracker(tmp_path, tiny, refine=False, lost_threshold=-1e9, **PICK)
+        trk.reset(frames[0], dets[0], _targets(dets[0]))
+        outs.append((trk.update(frame, det), trk.last_scores.copy()))
+    (a, sa), (b, sb) = outs
+    assert np.allclose(sa, sb, atol=1e-4) and a.track_ids.tolist() == b.track_ids.tolist()
+    assert np.allclose(Dinv @ a.poses, b.poses, atol=1e-9)
 
 
 def test_pick_nearest_takes_the_closest_of_the_well_scoring_detections(tmp_path, tiny, window):
     from tracking_zoo.geometry import pairwise_grasp_distance
 
     frames, dets = as_frames(window)
-    plain_kw = dict(refine=False, drop_from_below=False, camera_compensation=False)  # every detection, as given
+    plain_kw = dict(refine=False, drop_from_below=False, camera_compensation=False, lost_threshold=-1e9, **PICK)
     wide = _tiny_tracker(tmp_path, tiny, pick="nearest", pick_margin=1e9, **plain_kw)  # every detection qualifies
     targets = _targets(dets[0])
     wide.reset(frames[0], dets[0], targets)
@@ -146,224 +213,107 @@ def test_pick_nearest_takes_the_closest_of_the_well_scoring_detections(tmp_path,
     for trk in (narrow, plain):
         trk.reset(frames[0], dets[0], targets)
     assert np.allclose(narrow.update(frames[1], dets[1]).translations, plain.update(frames[1], dets[1]).translations)
-    with pytest.raises(Exception, match="pick"):
-        _tiny_tracker(tmp_path, tiny, pick="mean")
 
 
 @pytest.mark.parametrize("pose_code", [True, False])
-def test_pose_code_switch_reaches_the_features(tmp_path, tiny, window, pose_code):
+def test_pose_code_switch_reaches_the_scores(tmp_path, tiny, window, pose_code):
+    """Two checkpoints that differ only in the pose MLP score alike exactly when the pose code is off."""
     frames, dets = as_frames(window)
-    trk = _tiny_tracker(tmp_path, tiny, pose_code=pose_code)
-    rt = trk._rt
-    enc, crop = rt._clouds(frames[0])
-    with torch.inference_mode():
-        scene = rt.net.features.encode(enc[..., :3], enc[..., 3:])
-        before = rt._feats(scene, crop, dets[0].grasps[:8])
-        for p in rt.net.features.pose.parameters():
-            p.add_(0.5)  # a different pose code
-        after = rt._feats(scene, crop, dets[0].grasps[:8])
-    assert torch.equal(before, after) != pose_code
+
+    def shift_pose(net):
+        with torch.no_grad():
+            for p in net.features.pose.parameters():
+                p.add_(0.5)
+
+    scores = []
+    for path in (_weights(tmp_path, tiny, "a.pt"), _weights(tmp_path, tiny, "b.pt", shift_pose)):
+        trk = GnnTracker(TrackerConfig(checkpoint=path, model=tiny, pose_code=pose_code, refine=False,
+                                       lost_threshold=-1e9, **PICK))
+        trk.reset(frames[0], dets[0], _targets(dets[0]))
+        trk.update(frames[1], dets[1])
+        scores.append(trk.last_scores.copy())
+    assert np.array_equal(scores[0], scores[1]) != pose_code
 
 
-def test_follow_matches_only_near_the_last_estimate_and_widens_while_lost(tmp_path, tiny, window):
+def test_hybrid_outputs_voted_motions_with_their_support(tmp_path, tiny, window):
     frames, dets = as_frames(window)
-    kw = dict(refine=False, drop_from_below=False, camera_compensation=False, follow=True, follow_radius=1e-3)
-    trk = _tiny_tracker(tmp_path, tiny, **kw)
-    targets = _targets(dets[0])
-    trk.reset(frames[0], dets[0], targets)
-    out = trk.update(frames[0], dets[0])  # the reference frame again: each target is a detection 0 m away
-    assert np.allclose(out.translations, targets.translations)  # the only candidate within 1 mm
-    rt = trk._rt
-    shift = np.eye(4)
-    shift[:3, 3] = 0.05
-    shifted = type(dets[0])(dets[0].grasps.transform(shift))
-    assert len(trk.update(frames[0], shifted)) == 0  # every detection moved 5 cm x sqrt(3): lost
-    assert (rt.lost_for == 1).all()
-    rt.cfg.follow_radius = 0.05  # the lost targets' window is twice this now: 10 cm > 8.7 cm
-    assert len(trk.update(frames[0], shifted)) == 5
-
-
-def test_follow_places_the_reference_pose_code_at_the_estimate(tmp_path, tiny, window):
-    """Moving a target's estimate changes its query (the pose code), not its reference parts."""
-    frames, dets = as_frames(window)
-    trk = _tiny_tracker(tmp_path, tiny, refine=False, follow=True)
-    trk.reset(frames[0], dets[0], _targets(dets[0]))
-    rt = trk._rt
-    parts = rt.ref_parts.clone()
-    with torch.inference_mode():
-        feats = lambda idx: rt.ref[:, 5:][:, torch.as_tensor(idx)]  # noqa: E731 (the context's own features)
-        _, S0, _ = rt._follow_scores(dets[0].grasps[5:], feats)
-        rt.estimate[0] = rt.estimate[0].copy()
-        rt.estimate[0][:3, 3] += [0.1, 0.0, 0.0]
-        _, S1, _ = rt._follow_scores(dets[0].grasps[5:], feats)
-    assert torch.equal(parts, rt.ref_parts)
-    assert not np.allclose(S0[0], S1[0]) and np.allclose(S0[1:], S1[1:])
-
-
-def test_transfer_needs_follow_and_moves_the_estimate(tmp_path, tiny, window):
-    from tracking_zoo.errors import ConfigError
-
-    with pytest.raises(ConfigError, match="follow"):
-        _tiny_tracker(tmp_path, tiny, output="transfer")
-    with pytest.raises(ConfigError, match="output"):
-        _tiny_tracker(tmp_path, tiny, output="detection")
-    frames, dets = as_frames(window)
-    trk = _tiny_tracker(tmp_path, tiny, refine=False, follow=True, output="transfer", transfer_min_inliers=1)
-    targets = _targets(dets[0])
-    trk.reset(frames[0], dets[0], targets)
-    out = trk.update(frames[1], dets[1])
-    rt = trk._rt
-    for g, k in zip(out, out.track_ids - 10):
-        assert np.allclose(g.poses[0], rt.estimate[k])  # the output is the new estimate
-        assert rt.lost_for[k] == 0 and rt.last_best[k] >= 1  # supported by at least one context match
-    R = out.rotation_matrices
-    assert np.allclose(np.einsum("nji,njk->nik", R, R), np.eye(3), atol=1e-9)
-
-
-def test_transfer_moves_the_estimate_without_output_below_the_output_support(tmp_path, tiny, window):
-    frames, dets = as_frames(window)
-    kw = dict(refine=False, follow=True, output="transfer", transfer_min_inliers=1)
-    trk = _tiny_tracker(tmp_path, tiny, transfer_output_inliers=10**6, **kw)
-    trk.reset(frames[0], dets[0], _targets(dets[0]))
-    before = [e.copy() for e in trk._rt.estimate]
-    assert len(trk.update(frames[1], dets[1])) == 0  # no motion has a million supporters
-    moved = [not np.allclose(a, b) for a, b in zip(before, trk._rt.estimate)]
-    assert any(moved) and (trk._rt.lost_for[np.nonzero(moved)[0]] == 0).all()
-
-
-def test_follow_detections_keeps_the_nearest_to_the_estimate(tmp_path, tiny, window):
-    frames, dets = as_frames(window)
-    trk = _tiny_tracker(tmp_path, tiny, refine=False, drop_from_below=False, camera_compensation=False, follow=True,
-                        follow_detections=3)
-    trk.reset(frames[0], dets[0], _targets(dets[0]))
-    rt = trk._rt
-    g = dets[1].grasps
-    with torch.inference_mode():
-        enc, crop = rt._clouds(frames[1])
-        full = rt._feats(rt.net.features.encode(enc[..., :3], enc[..., 3:]), crop, g)
-        asked = []
-        fd, S, local = rt._follow_scores(g, lambda idx: asked.append(idx) or full[:, torch.as_tensor(idx)])
-    near_any = set()
-    for k in range(5):
-        near = np.argsort(np.linalg.norm(g.translations - rt.estimate[k][:3, 3], axis=1))[:3]
-        assert sorted(np.nonzero(np.isfinite(S[k]))[0].tolist()) == sorted(near.tolist())
-        near_any |= set(near.tolist())
-        assert local[k][2].shape[1] == 3
-    # features only for the detections some target looks at, the others left at zero
-    assert len(asked) == 1 and sorted(asked[0].tolist()) == sorted(near_any)
-    assert torch.equal(fd[0, asked[0]], full[0, asked[0]]) and not fd[0, [i for i in range(len(g)) if i not in near_any]].any()
+    outs = _run(_tiny_tracker(tmp_path, tiny, refine=False, **HYBRID_VOTES), frames, dets)
+    assert any(len(o) for o in outs)
+    for o in outs:
+        assert set(o.track_ids.tolist()) <= set(range(10, 15))
+        assert np.all(o.scores >= 1) and np.array_equal(o.scores, np.round(o.scores))  # vote counts
+        R = o.rotation_matrices
+        assert np.allclose(np.einsum("nji,njk->nik", R, R), np.eye(3), atol=1e-9)
+    hidden = _run(_tiny_tracker(tmp_path, tiny, refine=False, transfer_output_inliers=10**6, **HYBRID_VOTES), frames, dets)
+    assert all(len(o) == 0 for o in hidden)  # the estimates move, nothing has a million supporters
 
 
 @pytest.mark.parametrize("mutual", [True, False])
-def test_transfer_votes_from_mutual_or_all_best_matches(tmp_path, tiny, window, mutual, monkeypatch):
+def test_hybrid_votes_from_mutual_or_all_best_matches(tmp_path, tiny, window, mutual, monkeypatch):
     import tz_gnn.transfer as transfer
 
     seen = []
     real = transfer.estimate_motion
     monkeypatch.setattr(transfer, "estimate_motion", lambda src, dst, *a, **k: seen.append(len(src)) or real(src, dst, *a, **k))
     frames, dets = as_frames(window)
-    trk = _tiny_tracker(tmp_path, tiny, refine=False, follow=True, output="transfer", transfer_mutual=mutual)
+    trk = _tiny_tracker(tmp_path, tiny, refine=False, transfer_mutual=mutual, follow_context=0.0, drop_from_below=False,
+                        **HYBRID_VOTES)
     trk.reset(frames[0], dets[0], _targets(dets[0]))
     trk.update(frames[1], dets[1])
-    context = len(trk._rt.ref_poses) - 5
+    context = len(dets[0].grasps)  # every reference detection is context (none dropped, none too far)
     assert len(seen) == 5 and all(n <= context for n in seen)
     assert all(n == context for n in seen) != mutual  # without mutuality every context grasp votes
 
 
-def test_follow_keeps_each_targets_last_motion_in_pick_mode_too(tmp_path, tiny, window):
-    """The estimate and its frame-to-frame motion (what follow_velocity extrapolates) are kept by one
-    rule whatever the output: after two tracked frames the motion is the step between them."""
-    frames, dets = as_frames(window)
-    trk = _tiny_tracker(tmp_path, tiny, refine=False, follow=True, follow_velocity=True)
-    trk.reset(frames[0], dets[0], _targets(dets[0]))
-    rt = trk._rt
-    trk.update(frames[1], dets[1])
-    first = [e.copy() for e in rt.estimate]
-    out = trk.update(frames[2], dets[2])
-    assert len(out) == 5
-    for k in range(5):
-        assert np.allclose(rt.motion[k], rt.estimate[k] @ np.linalg.inv(first[k]), atol=1e-9)
-
-
-def test_transfer_with_align_outputs_its_aligned_estimate(tmp_path, tiny, window):
-    frames, dets = as_frames(window)
-    kw = dict(refine=False, follow=True, output="transfer", transfer_min_inliers=1)
-    plain = _tiny_tracker(tmp_path, tiny, **kw)
-    aligned = _tiny_tracker(tmp_path, tiny, align_dist=0.015, align_min_fitness=0.0, **kw)
-    outs = []
-    for trk in (plain, aligned):
-        trk.reset(frames[0], dets[0], _targets(dets[0]))
-        outs.append(trk.update(frames[1], dets[1]))
-    assert len(outs[1]) and outs[0].track_ids.tolist() == outs[1].track_ids.tolist()  # align moves, never drops
-    for g, k in zip(outs[1], outs[1].track_ids - 10):
-        assert np.allclose(g.poses[0], aligned._rt.estimate[k])
-    assert not np.allclose(outs[0].poses, outs[1].poses)
-
-
-def test_hypotheses_are_the_motions_that_carry_matched_grasps_onto_their_detections(tmp_path, tiny, window):
-    from tracking_zoo.conventions import GRIPPER_FLIP
+def test_hybrid_follows_a_shifted_scene_by_icp_from_the_last_estimate(tmp_path, tiny, window):
+    """With no votes ever (align_only), every output is the ICP of the target's reference neighbourhood
+    from its last estimate: the reference frame moved by 8 mm gives the targets moved by 8 mm."""
+    from tracking_zoo import Detections, Frame
 
     frames, dets = as_frames(window)
-    trk = _tiny_tracker(tmp_path, tiny, refine=False, follow=True, output="transfer", align_dist=0.015,
-                        align_rescue=0.7, align_hypotheses=1)
-    trk.reset(frames[0], dets[0], _targets(dets[0]))
-    rt = trk._rt
-    det = dets[1].grasps
-    cols = np.array([3, 7, 9])
-    s_target = np.array([0.1, 0.9, 0.2])  # the target's best detection: column 1 (detection 7)
-    S_ctx = np.array([[0.0, 0.1, 0.8], [0.5, 0.2, 0.1]])  # mutual best: rows 0 -> col 2, 1 -> col 0
-    ctx_rows = np.array([5, 6])
-    hyp = rt._hypotheses(0, (None, cols, S_ctx, ctx_rows, s_target), det)
-    assert len(hyp) == 4  # one own match and one context match, each with the gripper flip both ways
-    F = np.eye(4)
-    F[:3, :3] = GRIPPER_FLIP
-    assert np.allclose(hyp[0] @ rt.ref_poses[0], det.poses[7]) and np.allclose(hyp[1] @ rt.ref_poses[0], det.poses[7] @ F)
-    assert np.allclose(hyp[2] @ rt.ref_poses[5], det.poses[9])  # the better mutual pair (score 0.8)
-    assert rt._hypotheses(0, None, det) == []
+    f0 = frames[0]
+    shift = np.array([0.008, -0.004, 0.0])
+    moved = Frame(f0.points + shift.astype(np.float32), f0.colors, 0.1, f0.intrinsics, f0.camera_pose, f0.image_size, 1)
+    shifted = dets[0].grasps.transform(np.block([[np.eye(3), shift[:, None]], [np.zeros((1, 3)), np.ones((1, 1))]]))
+    trk = _tiny_tracker(tmp_path, tiny, refine=False, transfer_min_inliers=10**6, align_rescue=0.5)
+    targets = _targets(dets[0])
+    trk.reset(f0, dets[0], targets)
+    out = trk.update(moved, Detections(shifted))
+    assert len(out) >= 3 and np.all(out.scores >= 0.5)  # ICP fitness
+    idx = out.track_ids - 10
+    assert np.allclose(out.translations, targets.translations[idx] + shift, atol=2e-3)
+    assert np.allclose(out.rotation_matrices, targets.rotation_matrices[idx], atol=0.05)
 
 
-def test_refiner_with_crop_geometry_remembers_crops_and_uses_them(tmp_path, tiny, window):
-    """model.refine_geometry: each pool entry keeps its crop (S, 3) + validity (S,), memory stays
-    bounded, and a refiner whose heads are not the identity moves the outputs it is handed."""
+def test_hybrid_with_align_moves_but_never_drops_the_voted_targets(tmp_path, tiny, window):
     frames, dets = as_frames(window)
-    geo = type(tiny)(**{**asdict(tiny), "refine_geometry": 8})
-    net = GnnNet(geo)
-    torch.manual_seed(0)
-    for head in (net.refiner.to_rot, net.refiner.to_t):
-        torch.nn.init.normal_(head[-1].weight, std=0.1)
-    path = tmp_path / "geo.pt"
-    save_checkpoint(path, {"state_dict": net.state_dict(), "arch": asdict(geo)}, {"lost_threshold": -5.0})
-    kw = dict(model=geo, num_threads=1, memory_size=3)
-    trk = GnnTracker(TrackerConfig(checkpoint=str(path), **kw))
-    plain = GnnTracker(TrackerConfig(checkpoint=str(path), refine=False, **kw))
-    for t in (trk, plain):
-        t.reset(frames[0], dets[0], _targets(dets[0]))
-    for _ in range(2):
-        for f, d in zip(frames[1:], dets[1:]):
-            out, ref = trk.update(f, d), plain.update(f, d)
-    assert sorted(out.track_ids.tolist()) == list(range(10, 15))
-    assert sorted(ref.track_ids.tolist()) == list(range(10, 15))
-    a, b = np.argsort(out.track_ids), np.argsort(ref.track_ids)
-    assert not np.allclose(out.translations[a], ref.translations[b])
-    for pool in trk._rt.pools:
-        assert 2 <= len(pool) <= 3 and len(pool.crops) == len(pool)
-        loc, valid = pool.crops[-1]
-        assert tuple(loc.shape) == (geo.crop_samples, 3) and tuple(valid.shape) == (geo.crop_samples,)
+    plain = _run(_tiny_tracker(tmp_path, tiny, refine=False, **HYBRID_VOTES), frames, dets)[0]
+    kw = {**HYBRID_VOTES, "align_dist": 0.015, "align_min_fitness": 0.0, "align_rescue": 0.0}
+    aligned = _run(_tiny_tracker(tmp_path, tiny, refine=False, **kw), frames, dets)[0]
+    assert len(aligned) and plain.track_ids.tolist() == aligned.track_ids.tolist()
+    assert not np.allclose(plain.poses, aligned.poses)
 
 
 def test_two_runs_with_alignment_are_bit_identical(tmp_path, tiny, window):
     """num_threads=1 also sets open3d's process-wide threads: two trackers fed the same frames give
-    the very same outputs, ICP alignment included."""
+    the very same outputs, ICP alignment and refinement included."""
     import open3d as o3d
 
     frames, dets = as_frames(window)
-    kw = dict(refine=True, follow=True, output="transfer", transfer_min_inliers=1, align_dist=0.015, align_rescue=0.7)
-    first = _tiny_tracker(tmp_path, tiny, **kw)  # writes the random weights both trackers load
+    kw = dict(transfer_min_inliers=1)
     runs = []
-    for trk in (first, GnnTracker(TrackerConfig(checkpoint=str(tmp_path / "gnn.pt"), model=tiny, num_threads=1, **kw))):
+    for _ in range(2):
+        trk = _tiny_tracker(tmp_path, tiny, **kw)
         assert o3d.utility.get_max_threads() == 1
-        trk.reset(frames[0], dets[0], _targets(dets[0]))
-        runs.append([trk.update(f, d) for f, d in zip(frames[1:], dets[1:])])
+        runs.append(_run(trk, frames, dets))
     assert any(len(o) for o in runs[0])
     for a, b in zip(*runs):
         assert np.array_equal(a.track_ids, b.track_ids) and np.array_equal(a.poses, b.poses)
+
+
+def test_update_before_reset_is_an_input_error(tmp_path, tiny, window):
+    from tracking_zoo.errors import InputError
+
+    frames, dets = as_frames(window)
+    with pytest.raises(InputError, match="reset"):
+        _tiny_tracker(tmp_path, tiny).update(frames[1], dets[1])

@@ -9,7 +9,7 @@ from tz_gnn import GnnTracker
 def test_trains_writes_checkpoint_and_resumes(tmp_path, tiny):
     cfg = OmegaConf.create({
         "tracker": {"name": "gnn", "model": asdict(tiny)},
-        "train": {"out": str(tmp_path / "ck" / "gnn.pt"), "work_dir": str(tmp_path / "work"), "steps": 2,
+        "train": {"data": "own", "out": str(tmp_path / "ck" / "gnn.pt"), "work_dir": str(tmp_path / "work"), "steps": 2,
                   "targets": 4, "grasps_per_frame": 32, "val_windows": 1, "val_every": 1000, "log_every": 1,
                   "refine_after": 1, "device": "cpu"},
     })
@@ -46,7 +46,7 @@ def test_moving_synth_windows_give_detections_with_labels(tiny):
 
 
 def test_follow_training_places_the_reference_side_with_one_rigid_error_per_object(tiny):
-    """train.follow_noise_*: the batch holds where tracker.follow would place the reference side
+    """train.follow_noise_*: the batch holds where the hybrid pipeline would place the reference side
     (each object's grasps moved rigidly, off by a random error), and the window runs on it."""
     import numpy as np
     import torch
@@ -73,7 +73,8 @@ def test_follow_training_places_the_reference_side_with_one_rigid_error_per_obje
     cfg = TrainConfig(targets=4, grasps_per_frame=32, follow_noise_t=0.02, follow_noise_deg=15)
     b = make_batch(frames, tiny, cfg, np.random.default_rng(0))
     assert b["place_R"].shape == (2, 4 + 32, 3, 3) and b["place_t"].shape == (2, 4 + 32, 3)
-    plain = make_batch(frames, tiny, TrainConfig(targets=4, grasps_per_frame=32), np.random.default_rng(0))
+    plain_cfg = TrainConfig(targets=4, grasps_per_frame=32, follow_noise_t=0.0, follow_noise_deg=0.0)
+    plain = make_batch(frames, tiny, plain_cfg, np.random.default_rng(0))
     assert "place_R" not in plain
     torch.manual_seed(0)
     net = GnnNet(tiny)
@@ -82,60 +83,21 @@ def test_follow_training_places_the_reference_side_with_one_rigid_error_per_obje
     assert S_follow.shape == S_plain.shape and not torch.allclose(S_follow, S_plain)
 
 
-def test_refine_only_from_a_checkpoint_trains_the_refiner_on_noisy_truth(tmp_path, tiny):
-    """train.init + refine_only + refine_input=noisy_truth: the run starts at the checkpoint's step and
-    wall time, only the refiner's weights change, and val reports the refiner's input and output errors."""
-    import torch
-
-    from tz_gnn.checkpoint import load_checkpoint
-
+def test_init_starts_from_a_checkpoint_with_its_steps_and_phases(tmp_path, tiny):
+    """train.init: a new run starts at the checkpoint's weights, step count and phases, and adds a phase
+    when its data differ."""
     base = {"tracker": {"name": "gnn", "model": asdict(tiny)},
-            "train": {"targets": 4, "grasps_per_frame": 32, "val_windows": 1, "val_every": 1000, "log_every": 1,
-                      "refine_after": 1, "device": "cpu"}}
-    cfg = OmegaConf.merge(base, {"train": {"out": str(tmp_path / "a" / "gnn.pt"), "work_dir": str(tmp_path / "wa"),
-                                           "steps": 2}})
-    first = GnnTracker.train(cfg)
-    cfg2 = OmegaConf.merge(base, {"train": {"out": str(tmp_path / "b" / "gnn.pt"), "work_dir": str(tmp_path / "wb"),
-                                            "steps": 4, "init": str(first), "refine_only": True,
-                                            "refine_input": "noisy_truth", "lr": 0.01}})
-    second = GnnTracker.train(cfg2)
-    m = json.loads((second.parent / "manifest.json").read_text())
-    assert m["steps"] == 4 and m["data"]["phases"][-1]["from_step"] == 2 and m["data"]["phases"][-1]["refine_only"]
-    assert "in_r_mean" in m["val"] and "ref_r_mean" in m["val"]
-    a = load_checkpoint(first, asdict(tiny))[0]["state_dict"]
-    b = load_checkpoint(second, asdict(tiny))[0]["state_dict"]
-    changed = {k for k in a if not torch.equal(a[k], b[k])}
-    assert changed and all(k.startswith("refiner.") for k in changed)
-
-
-def test_refine_only_may_rebuild_the_refiner_with_crop_geometry(tmp_path, tiny):
-    """train.init + refine_only with model.refine_geometry set: the checkpoint's features and GNN load,
-    the refiner starts afresh with its crop encoder, only the refiner's weights differ, and the
-    manifest's last phase records the refiner's architecture."""
-    import torch
-
-    from tz_gnn.checkpoint import load_checkpoint
-
-    base = {"tracker": {"name": "gnn", "model": asdict(tiny)},
-            "train": {"targets": 4, "grasps_per_frame": 32, "val_windows": 1, "val_every": 1000, "log_every": 1,
-                      "refine_after": 1, "device": "cpu"}}
+            "train": {"data": "own", "targets": 4, "grasps_per_frame": 32, "val_windows": 1, "val_every": 1000,
+                      "log_every": 1, "refine_after": 1, "device": "cpu"}}
     first = GnnTracker.train(OmegaConf.merge(base, {"train": {"out": str(tmp_path / "a" / "gnn.pt"),
                                                               "work_dir": str(tmp_path / "wa"), "steps": 2}}))
-    geo = {**asdict(tiny), "refine_geometry": 8}
-    cfg = OmegaConf.merge(base, {"tracker": {"model": geo},
-                                 "train": {"out": str(tmp_path / "b" / "gnn.pt"), "work_dir": str(tmp_path / "wb"),
-                                           "steps": 3, "init": str(first), "refine_only": True,
-                                           "refine_input": "noisy_truth"}})
-    second = GnnTracker.train(cfg)
+    second = GnnTracker.train(OmegaConf.merge(base, {"train": {
+        "out": str(tmp_path / "b" / "gnn.pt"), "work_dir": str(tmp_path / "wb"), "steps": 3, "init": str(first),
+        "follow_noise_t": 0.0, "follow_noise_deg": 0.0}}))
     m = json.loads((second.parent / "manifest.json").read_text())
-    assert m["data"]["phases"][-1]["refine_geometry"] == 8 and m["config"]["model"]["refine_geometry"] == 8
-    a = load_checkpoint(first, asdict(tiny))[0]["state_dict"]
-    b = load_checkpoint(second, geo)[0]["state_dict"]
-    assert any(k.startswith("refiner.crop_code.") for k in b) and not any(k.startswith("refiner.crop_code.") for k in a)
-    shared = [k for k in a if not k.startswith("refiner.")]
-    assert shared and all(torch.equal(a[k], b[k]) for k in shared)
-    # the old checkpoint (no refine_geometry in its arch) still loads as refine_geometry=0
-    load_checkpoint(first, {**asdict(tiny), "refine_geometry": 0})
+    first_phases = json.loads((first.parent / "manifest.json").read_text())["data"]["phases"]
+    assert m["steps"] == 3 and m["data"]["phases"][: len(first_phases)] == first_phases
+    assert m["data"]["phases"][-1] == {"data": "own", "from_step": 2}
 
 
 def test_the_paper_sizes_train_and_track_from_their_configs(tmp_path, window):

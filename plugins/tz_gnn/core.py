@@ -1,0 +1,293 @@
+"""The part of the gnn runtime both pipelines share: the network, the reference side, the features, the memory.
+
+At ``reset`` the reference side is computed once: the targets' grasp features and
+those of the reference frame's detections (the context), their parts without the
+pose code (the hybrid pipeline re-adds it where it places them) and their poses.
+Every ``update`` drops detections approaching from below, brings the frame into
+the reference camera's frame (``camera_compensation``), encodes it and hands the
+rest to the pipeline's ``step`` (``pick.py``, ``hybrid.py``); the answer goes
+back to the frame's camera. The memory-augmented refinement (``refine``) keeps per
+target a bounded pool of (frame index, feature, refined pose). Ground truth is
+never read.
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict
+
+import numpy as np
+
+from tracking_zoo.devices import resolve_device
+from tracking_zoo.errors import ConfigError, InputError
+from tracking_zoo.frames import Frame
+from tracking_zoo.geometry import make_pose, transform_points
+from tracking_zoo.grasps import GraspGroup
+from tracking_zoo.interfaces import Detections
+from tracking_zoo.paths import resolve_path
+
+from .settings import TrackerConfig
+
+
+class Pool:
+    """Bounded memory of one target: frame indices, features (D,), rotations (3, 3), translations (3,)."""
+
+    def __init__(self, size: int) -> None:
+        self.size = max(2, size)
+        self.frames: list[int] = []
+        self.feats: list = []
+        self.R: list = []
+        self.t: list = []
+
+    def __len__(self) -> int:
+        return len(self.frames)
+
+    def add(self, frame: int, feat, R, t) -> None:
+        """Append an entry; a full pool first drops every other entry (uniform in time, the newest kept)."""
+        if len(self.frames) >= self.size:
+            keep = list(range(len(self.frames) - 1, -1, -2))[::-1]
+            for name in ("frames", "feats", "R", "t"):
+                setattr(self, name, [getattr(self, name)[i] for i in keep])
+        self.frames.append(frame)
+        self.feats.append(feat)
+        self.R.append(R)
+        self.t.append(t)
+
+    def sample(self, n: int) -> list[int]:
+        """n pool indices spread uniformly over the stored past, oldest first, repeated when short."""
+        if not self.frames or n <= 0:
+            return []
+        return [int(i) for i in np.linspace(0, len(self.frames) - 1, n).round()]
+
+
+class GnnCore:
+    """The network, the reference side and the memory of one tracked sequence.
+
+    Subclasses implement ``step`` (one frame, in the reference camera's frame) and may extend
+    ``start`` (what the pipeline keeps from the reference frame).
+    """
+
+    def __init__(self, cfg: TrackerConfig) -> None:
+        import torch
+
+        from .checkpoint import load_checkpoint
+        from .model import GnnNet
+
+        self.cfg = cfg
+        if cfg.features == "detector" and not cfg.model.detector_feature_dim:
+            raise ConfigError("tracker.features=detector needs tracker.model.detector_feature_dim > 0 "
+                              "(and a checkpoint trained with the detector's features)")
+        if cfg.num_threads:
+            from tracking_zoo.threads import set_open3d_threads
+
+            torch.set_num_threads(cfg.num_threads)
+            set_open3d_threads(cfg.num_threads)  # ICP is bit-reproducible on one thread only
+        self.device = resolve_device(cfg.device, "tracker.device")
+        self.net = GnnNet(cfg.model)
+        self.manifest: dict = {}
+        if cfg.checkpoint:
+            payload, self.manifest = load_checkpoint(resolve_path(cfg.checkpoint), asdict(cfg.model))
+            self.net.load_state_dict(payload["state_dict"])
+        self.net.to(self.device).eval()
+        self.ref = None
+        self._started = False
+        self.L = cfg.model.window
+        self.last_scores = np.zeros(0)  # (K,) each target's score in the last update (0 / -inf when not found)
+
+    # -- interface ---------------------------------------------------------------------------
+    def reset(self, frame: Frame, detections: Detections, targets: GraspGroup) -> None:
+        """Compute the reference side once: the targets' features + the context detections' features."""
+        import torch
+
+        self._started = True
+        self.cam0 = np.asarray(frame.camera_pose, dtype=np.float64)
+        self.targets = targets
+        self.ids = targets.track_ids.copy()
+        self.pools = [Pool(self.cfg.memory_size) for _ in range(len(targets))]
+        self.last_scores = np.zeros(len(targets))
+        if len(targets) == 0:
+            self.ref = None
+            return
+        with torch.inference_mode():
+            enc, crop = self._clouds(frame)
+            scene = self._encode(enc)
+            det = detections.grasps
+            keep = self._kept(frame, det)[: self.cfg.context_grasps]
+            ds, dg = self._det_inputs(detections, keep)
+            t_seeds = None
+            if ds is not None:  # targets take the seed feature of the nearest detection
+                if len(keep) == 0:
+                    raise InputError("tracker.features=detector needs detections in the reference frame")
+                near = np.linalg.norm(targets.translations[:, None] - det.translations[keep][None], axis=-1).argmin(1)
+                t_seeds = ds[:, torch.as_tensor(near, device=self.device)]
+            poses = np.concatenate([targets.poses, det[keep].poses]) if len(keep) else targets.poses
+            seeds = None if ds is None else torch.cat([t_seeds, ds], 1)
+            R, t = self._tensor(poses[:, :3, :3]), self._tensor(poses[:, :3, 3])
+            # parts without the pose code, fixed for the sequence (the hybrid pipeline re-adds the pose code)
+            self.ref_parts = self.net.features.parts(scene, crop[..., :3], crop[..., 3:], R, t, self.cfg.global_features,
+                                                     seeds, dg)
+            self.ref_poses = poses  # (K + C, 4, 4) in the reference camera's frame
+            self.ref = self.net.features.finish(self.ref_parts, R, t, self.cfg.pose_code)  # (1, K + C, D)
+            self.ref_targets = self.ref[0, : len(targets)]
+            self.start(frame)
+
+    def update(self, frame: Frame, detections: Detections) -> GraspGroup:
+        """One grasp per target that is found, with its track id, in this frame's camera."""
+        import torch
+
+        if not self._started:
+            raise InputError("gnn tracker: update() called before reset()")
+        if self.ref is None:
+            return GraspGroup.empty()
+        det = detections.grasps
+        keep = self._kept(frame, det)
+        if len(keep) == 0:
+            return GraspGroup.empty()
+        det = det[keep]
+        T = self._to_reference_camera(frame)
+        if T is not None:
+            det = det.transform(T)
+        with torch.inference_mode():
+            enc, crop = self._clouds(frame, T)
+            scene = self._encode(enc)
+            ds, dg = self._det_inputs(detections, keep)
+            out = self.step(frame, det, scene, crop, ds, dg, T)
+        return out if T is None else out.transform(np.linalg.inv(T))
+
+    def start(self, frame: Frame) -> None:
+        """What the pipeline keeps from the reference frame (called at the end of ``reset``)."""
+
+    def step(self, frame: Frame, det: GraspGroup, scene, crop, ds, dg, T_cam: np.ndarray | None) -> GraspGroup:
+        """One frame: det (M,) the kept detections in the reference camera's frame, scene / crop this
+        frame's encoder code and crop cloud, ds / dg the detector's features of det (or None), T_cam
+        (4, 4) the move of this frame's points into the reference camera's frame (None: they are)."""
+        raise NotImplementedError
+
+    # -- helpers -----------------------------------------------------------------------------
+    def _kept(self, frame: Frame, det: GraspGroup) -> np.ndarray:
+        """Indices of the detections kept: those not approaching from below (world z up), when asked."""
+        if not self.cfg.drop_from_below:
+            return np.arange(len(det))
+        approach_world = np.einsum("ij,nj->ni", frame.camera_pose[:3, :3], det.rotation_matrices[:, :, 0])
+        return np.nonzero(~(approach_world[:, 2] > 0.0))[0]
+
+    def _encode(self, enc):
+        """The encoder's scene code of an encoder cloud (1, N, 6); None when the detector gives the features."""
+        return None if self.cfg.features == "detector" else self.net.features.encode(enc[..., :3], enc[..., 3:])
+
+    def _clouds(self, frame: Frame, T: np.ndarray | None = None):
+        """Encoder and crop clouds (1, N, 6) [xyz, rgb], optionally moved by T (4, 4)."""
+        import torch
+
+        rng = np.random.default_rng(1000 + frame.index)  # deterministic subsampling per frame
+        m = self.cfg.model
+        pts = frame.points if T is None else transform_points(T, frame.points).astype(np.float32)
+        out = []
+        for n in (m.encoder_points, m.crop_points):
+            idx = rng.choice(len(pts), n, replace=len(pts) < n)
+            out.append(torch.as_tensor(np.concatenate([pts[idx], frame.colors[idx]], 1), device=self.device)[None])
+        return out
+
+    def _to_reference_camera(self, frame: Frame) -> np.ndarray | None:
+        """T (4, 4) from this frame's camera to the reference frame's camera (None when identical or off).
+
+        Frame.camera_pose is an observation (the robot knows where its camera is); working in the
+        reference camera's frame makes a moving camera look like the fixed one the network was trained with.
+        """
+        if not self.cfg.camera_compensation:
+            return None
+        T = np.linalg.inv(self.cam0) @ frame.camera_pose
+        return None if np.allclose(T, np.eye(4), atol=1e-9) else T
+
+    def _tensor(self, a: np.ndarray):
+        import torch
+
+        return torch.as_tensor(np.asarray(a, dtype=np.float32), device=self.device)[None]
+
+    def _feats(self, scene, crop, grasps: GraspGroup, det_seeds=None, det_glob=None):
+        """Features (1, M, D) of any grasps in this frame."""
+        R, t = self._tensor(grasps.rotation_matrices), self._tensor(grasps.translations)
+        return self.net.features(scene, crop[..., :3], crop[..., 3:], R, t, self.cfg.global_features, det_seeds, det_glob,
+                                 self.cfg.pose_code)
+
+    def _det_inputs(self, detections: Detections, keep: np.ndarray):
+        """The detector's feature tensors of the kept detections ((1, M, Cd), (1, Cd)) with features=detector."""
+        if self.cfg.features != "detector":
+            return None, None
+        if detections.seed_features is None or detections.global_feature is None:
+            raise InputError("tracker.features=detector: the detector gives no seed_features / global_feature "
+                             "(graspnet and contact_graspnet do)")
+        if self.cfg.model.detector_feature_dim != detections.seed_features.shape[1]:
+            raise ConfigError(
+                f"tracker.features=detector: the detector gives {detections.seed_features.shape[1]}-d features but "
+                f"tracker.model.detector_feature_dim is {self.cfg.model.detector_feature_dim}"
+            )
+        return self._tensor(detections.seed_features[keep]), self._tensor(detections.global_feature)
+
+    def _seeds_at(self, ds, idx: np.ndarray):
+        """The detector seed features (1, F, Cd) of detections idx (F,), or None without them."""
+        import torch
+
+        return None if ds is None else ds[:, torch.as_tensor(idx, device=self.device)]
+
+    def _refine(self, frame, scene, crop, found, cur_feats, R, t, pick_seeds, dg):
+        """Refine the current poses of targets ``found`` with their memory; update the pools.
+
+        cur_feats (F, D) the poses' features; R (F, 3, 3), t (F, 3) the poses; pick_seeds
+        (1, F, Cd) their detector seed features (or None). Returns refined R, t.
+        """
+        import torch
+
+        n_hist = self.L - 2
+        groups: dict[int, list[int]] = {}
+        for j, k in enumerate(found):
+            groups.setdefault(min(len(self.pools[k]), 1) * n_hist, []).append(j)
+        R_out, t_out = R.copy(), t.copy()
+        dev = self.device
+        for h, members in groups.items():
+            ks = [int(found[j]) for j in members]
+            samples = [self.pools[k].sample(h) for k in ks]
+            seq = [torch.stack([self.pools[k].feats[i] for i in s] + [cur_feats[j]]) for k, s, j in zip(ks, samples, members)]
+            Rs = [np.stack([self.pools[k].R[i] for i in s] + [R[j]]) for k, s, j in zip(ks, samples, members)]
+            ts = [np.stack([self.pools[k].t[i] for i in s] + [t[j]]) for k, s, j in zip(ks, samples, members)]
+            rR, rt = self.net.refiner(
+                self.ref_targets[ks],
+                torch.stack(seq),
+                torch.as_tensor(np.stack(Rs), dtype=torch.float32, device=dev),
+                torch.as_tensor(np.stack(ts), dtype=torch.float32, device=dev),
+            )
+            rR, rt = rR.double().cpu().numpy(), rt.double().cpu().numpy()
+            for b, (k, s, j) in enumerate(zip(ks, samples, members)):
+                for i in dict.fromkeys(s):  # refined history replaces the pool's poses
+                    first = s.index(i)
+                    self.pools[k].R[i], self.pools[k].t[i] = orthonormal(rR[b, first]), rt[b, first]
+                R_out[j], t_out[j] = orthonormal(rR[b, -1]), rt[b, -1]
+        # the refined current grasps, with features recomputed at their refined poses, join the pools
+        fr = self._feats(scene, crop, GraspGroup.from_parts(R_out, t_out), pick_seeds, dg)[0]
+        for j, k in enumerate(found):
+            self.pools[k].add(frame.index, fr[j], R_out[j], t_out[j])
+        return R_out, t_out
+
+    def _output(self, found: np.ndarray, R: np.ndarray, t: np.ndarray, base: GraspGroup | None = None) -> GraspGroup:
+        """The output grasps of targets ``found`` (F,) at R (F, 3, 3), t (F, 3), scored by ``last_scores``;
+        the other columns (width, depth...) from ``base`` (F,) or the targets."""
+        src = self.targets[found] if base is None else base
+        return src.with_poses(poses(R, t)).with_columns(scores=self.last_scores[found], object_ids=-1,
+                                                        track_ids=self.ids[found])
+
+
+def orthonormal(R: np.ndarray) -> np.ndarray:
+    """Nearest rotation (float32 round-off from the network is removed)."""
+    U, _, Vt = np.linalg.svd(R)
+    out = U @ Vt
+    if np.linalg.det(out) < 0:
+        U[:, -1] *= -1
+        out = U @ Vt
+    return out
+
+
+def poses(R: np.ndarray, t: np.ndarray) -> np.ndarray:
+    """Poses (F, 4, 4) from rotations R (F, 3, 3), orthonormalised, and translations t (F, 3)."""
+    return make_pose(np.stack([orthonormal(r) for r in R]), t)
+
+
+__all__ = ["GnnCore", "Pool", "orthonormal", "poses"]

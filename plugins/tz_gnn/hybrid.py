@@ -1,0 +1,165 @@
+"""The default pipeline (``tracker.pipeline=hybrid``; not in the paper): correspondence votes, then ICP.
+
+Per target k and frame:
+
+1. follow: the target's reference side (itself + the reference context within
+   ``follow_context``) keeps its reference parts but gets the pose code of those
+   grasps moved onto the target's last estimate (T_k = E_k G_k^-1), so the network
+   sees one frame's displacement, not the sequence's; only the ``follow_detections``
+   detections nearest the estimate (within ``follow_radius``, widening while lost)
+   are scored, all targets in one padded, masked GNN call;
+2. transfer: the context grasps' (mutual) best matches vote for a rigid motion
+   (``transfer.py``); with at least ``transfer_min_inliers`` agreeing votes the
+   estimate moves by it;
+3. align (``align_dist`` > 0): ICP of the target's reference neighbourhood onto the
+   cloud (``align.py``) from the voted motion; a target without enough votes is
+   aligned from its last estimate and found at a fitness of ``align_rescue``;
+4. refinement (``refine``) of the result with the target's memory.
+
+The output is the (refined) estimate, scored by its vote count (the ICP fitness for
+a rescued target); a target not found keeps its estimate and is absent.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from tracking_zoo.frames import Frame
+from tracking_zoo.geometry import transform_points
+from tracking_zoo.grasps import GraspGroup
+
+from .core import GnnCore, poses
+
+
+class HybridRuntime(GnnCore):
+    """Follow + correspondence-voted motion + ICP alignment, then refinement."""
+
+    def start(self, frame: Frame) -> None:
+        K = len(self.targets)
+        self.estimate = list(self.targets.poses)  # (4, 4) each target's last estimate (kept while lost)
+        self.lost_for = np.zeros(K, dtype=int)  # frames since each target was last found
+        self.aligner = None
+        if self.cfg.align_dist > 0:
+            from .align import ReferenceAligner
+
+            c = self.cfg
+            self.aligner = ReferenceAligner(frame.points, self.targets.translations, c.align_radius, c.align_voxel,
+                                            c.align_dist, point_to_point=c.align_point_to_point)
+
+    def step(self, frame, det, scene, crop, ds, dg, T_cam) -> GraspGroup:
+        from .transfer import estimate_motion, mutual_matches
+
+        local = self._follow_scores(det, lambda idx: self._feats(scene, crop, det[idx], self._seeds_at(ds, idx), dg))
+        K = len(self.targets)
+        self.last_scores = np.zeros(K)
+        found, moved = [], []
+        for k in range(K):
+            if local[k] is None:
+                continue
+            placed, cols, Sk = local[k]
+            rows, mcols = mutual_matches(Sk) if self.cfg.transfer_mutual else (np.arange(len(Sk)), Sk.argmax(1))
+            m = estimate_motion(placed[rows, :3, 3], det[cols[mcols]].translations, self.cfg.transfer_inlier)
+            if m is None or m.inliers < self.cfg.transfer_min_inliers:
+                continue
+            found.append(k)
+            moved.append(m.T @ self.estimate[k])
+            self.last_scores[k] = m.inliers
+        if self.aligner is not None:
+            found, moved = self._align(frame, found, moved, T_cam)
+        if not found:
+            self._advance(found, None, None)
+            return GraspGroup.empty()
+        found_a = np.asarray(found)
+        R, t = np.stack(moved)[:, :3, :3], np.stack(moved)[:, :3, 3]
+        if self.cfg.refine:
+            near = np.linalg.norm(t[:, None] - det.translations[None], axis=-1).argmin(1)
+            seeds = self._seeds_at(ds, near)
+            cur = self._feats(scene, crop, GraspGroup.from_parts(R, t), seeds, dg)[0]
+            R, t = self._refine(frame, scene, crop, found_a, cur, R, t, seeds, dg)
+        self._advance(found, R, t)
+        shown = self.last_scores[found_a] >= self.cfg.transfer_output_inliers
+        if not shown.any():
+            return GraspGroup.empty()
+        return self._output(found_a[shown], R[shown], t[shown])
+
+    def _advance(self, found, R: np.ndarray | None, t: np.ndarray | None) -> None:
+        """End of a frame: targets ``found`` now sit at R (F, 3, 3), t (F, 3); the others were not found once more."""
+        self.lost_for += 1
+        for j, k in enumerate(found):
+            self.estimate[k] = poses(R[j : j + 1], t[j : j + 1])[0]
+            self.lost_for[k] = 0
+
+    def _follow_scores(self, det: GraspGroup, feats) -> list:
+        """Per target (context poses (R, 4, 4) placed at its estimate, detection indices (Mk,), the
+        context's scores against them (R, Mk)), None where no detection is near. The detections'
+        features come from ``feats(indices)``, computed only for those some target looks at."""
+        import torch
+
+        K, M = len(self.targets), len(det)
+        local: list = [None] * K
+        P = self.ref_poses
+        ctx = np.arange(K, len(P))
+        batch = []  # (target, reference rows, detection columns, placed reference poses)
+        for k in range(K):
+            T = self.estimate[k] @ np.linalg.inv(P[k])
+            rows = ctx
+            if self.cfg.follow_context > 0:
+                rows = ctx[np.linalg.norm(P[ctx, :3, 3] - P[k, :3, 3], axis=1) <= self.cfg.follow_context]
+            rows = np.concatenate([[k], rows])
+            dist = np.linalg.norm(det.translations - self.estimate[k][:3, 3], axis=1)
+            cols = np.arange(M)
+            if self.cfg.follow_radius > 0:
+                cols = np.nonzero(dist <= self.cfg.follow_radius * (1 + self.lost_for[k]))[0]
+            if 0 < self.cfg.follow_detections < len(cols):
+                cols = cols[np.argsort(dist[cols], kind="stable")[: self.cfg.follow_detections]]
+            if len(cols):
+                batch.append((k, rows, cols, T[None] @ P[rows]))
+        if not batch:
+            return local
+        D = self.ref.shape[-1]
+        fd = torch.zeros((1, M, D), device=self.device)
+        used = np.unique(np.concatenate([b[2] for b in batch]))
+        fd[:, torch.as_tensor(used, device=self.device)] = feats(used)
+        # one padded GNN call for all targets (masks keep the padding out of the attention)
+        nr, nc = max(len(b[1]) for b in batch), max(len(b[2]) for b in batch)
+        rows_i, cols_i = np.zeros((len(batch), nr), int), np.zeros((len(batch), nc), int)
+        va, vb = np.zeros((len(batch), nr), bool), np.zeros((len(batch), nc), bool)
+        placed = np.tile(np.eye(4), (len(batch), nr, 1, 1))
+        for b, (k, rows, cols, moved) in enumerate(batch):
+            rows_i[b, : len(rows)], va[b, : len(rows)], placed[b, : len(rows)] = rows, True, moved
+            cols_i[b, : len(cols)], vb[b, : len(cols)] = cols, True
+        dev = self.device
+        x = self.ref_parts[0, torch.as_tensor(rows_i, device=dev)]  # (B, nr, 4C)
+        q = self.net.features.finish(x, torch.as_tensor(placed[..., :3, :3], dtype=torch.float32, device=dev),
+                                     torch.as_tensor(placed[..., :3, 3], dtype=torch.float32, device=dev), self.cfg.pose_code)
+        Sb = self.net.match(q, fd[0, torch.as_tensor(cols_i, device=dev)], torch.as_tensor(va, device=dev),
+                            torch.as_tensor(vb, device=dev)).cpu().numpy()
+        for b, (k, rows, cols, moved) in enumerate(batch):
+            local[k] = (moved[1:], cols, Sb[b, 1 : len(rows), : len(cols)])
+        return local
+
+    def _align(self, frame, found: list, moved: list, T_cam) -> tuple[list, list]:
+        """The poses (4, 4) of targets ``found`` refined by ICP of their reference neighbourhoods (the
+        voted pose stays where the fit is poor); with ``align_rescue``, targets without enough votes are
+        aligned from their last estimate and found when the fit reaches it. Returns the found targets
+        and their poses, in target order."""
+        pts = transform_points(np.eye(4) if T_cam is None else T_cam, frame.points)  # (N, 3) float64
+        start = dict(zip(found, moved))
+        rescue = [k for k in range(len(self.targets)) if k not in start] if self.cfg.align_rescue > 0 else []
+        ks = list(start) + rescue
+        if not ks:
+            return [], []
+        init = np.stack([start.get(k, self.estimate[k]) for k in ks]) @ np.linalg.inv(self.ref_poses[ks])
+        a = self.aligner.align(pts, np.asarray(ks, dtype=int), init)
+        out = {}
+        for j, k in enumerate(ks):
+            if a.fitness[j] >= (self.cfg.align_min_fitness if k in start else self.cfg.align_rescue):
+                out[k] = a.T[j] @ self.ref_poses[k]
+                self.last_scores[k] = max(self.last_scores[k], float(a.fitness[j]))
+        for k in start:
+            out.setdefault(k, start[k])
+        order = sorted(out)
+        return order, [out[k] for k in order]
+
+
+__all__ = ["HybridRuntime"]

@@ -1,0 +1,106 @@
+"""The paper's pipeline (``tracker.pipeline=pick``, sections 4.2-4.3): each target's best-matching detection.
+
+Every frame the GNN matches the reference side (targets + reference-frame context;
+with ``match_to=previous`` each target's previous pick and the previous frame's
+detections) against all kept detections, S = <f1, f2> / d. Per target the
+best-scoring detection is the pick (``pick=nearest``: of those within
+``pick_margin`` of the best, the one nearest the last output); below
+``lost_threshold`` the target is lost (absent, memory untouched) until a
+detection scores high enough again. With ``refine`` the pick is refined with the
+target's memory (``core.GnnCore._refine``).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from tracking_zoo.frames import Frame
+from tracking_zoo.grasps import GraspGroup
+
+from .core import GnnCore
+
+
+class PickRuntime(GnnCore):
+    """Best-matching detection per target, then refinement."""
+
+    def __init__(self, cfg) -> None:
+        super().__init__(cfg)
+        threshold = cfg.lost_threshold
+        if threshold is None and cfg.checkpoint:
+            threshold = float(self.manifest.get("lost_threshold", float("-inf")))
+        self.threshold = float("-inf") if threshold is None else float(threshold)
+
+    def start(self, frame: Frame) -> None:
+        K = len(self.targets)
+        # each target's last output (R (3, 3), t (3,)), None while lost; the reference to begin with
+        self.last_pose = list(zip(self.targets.rotation_matrices, self.targets.translations))
+        self.prev_feats = [None] * K  # (D,) features of each target's last pick (match_to=previous)
+        self.prev_context = None  # (1, C, D) the previous frame's detections
+
+    def step(self, frame, det, scene, crop, ds, dg, T_cam) -> GraspGroup:
+        K = len(self.targets)
+        fd = self._feats(scene, crop, det, ds, dg)
+        S = self.net.match(self._query(), fd)[0, :K].cpu().numpy()  # (K, M)
+        if self.cfg.max_jump > 0:  # optional gate around each target's last tracked position
+            for k in range(K):
+                if self.last_pose[k] is not None:
+                    far = np.linalg.norm(det.translations - self.last_pose[k][1], axis=1) > self.cfg.max_jump
+                    S[k, far] = -np.inf
+        idx = S.argmax(-1)
+        best = S[np.arange(K), idx]
+        self.last_scores = best
+        found = np.nonzero((best >= self.threshold) & np.isfinite(best))[0]
+        last_pose, self.last_pose = self.last_pose, [None] * K
+        if len(found) == 0:
+            return GraspGroup.empty()
+        if self.cfg.pick == "nearest":
+            idx[found] = self._nearest_picks(S[found], found, det, idx[found], last_pose)
+        picked = det[idx[found]]
+        R = picked.rotation_matrices.copy()
+        t = picked.translations.copy()
+        if self.cfg.refine:
+            R, t = self._refine(frame, scene, crop, found, fd[0, idx[found]], R, t, self._seeds_at(ds, idx[found]), dg)
+        for j, k in enumerate(found):
+            self.last_pose[k] = (R[j], t[j])
+        if self.cfg.match_to == "previous":
+            self.prev_feats = [None] * K
+            for k in found:
+                self.prev_feats[k] = fd[0, idx[k]]
+            self.prev_context = fd[:, : self.cfg.context_grasps]
+        return self._output(found, R, t, base=picked)
+
+    def _query(self):
+        """The side the detections are matched against: (1, K + C, D).
+
+        match_to=reference: the targets' reference features + the reference frame's context, fixed
+        for the sequence. match_to=previous: each target tracked in the previous frame is represented
+        by its pick there (a lost one by its reference features, for re-acquisition), the context is
+        the previous frame's detections.
+        """
+        import torch
+
+        if self.cfg.match_to != "previous" or self.prev_context is None:
+            return self.ref
+        K = len(self.targets)
+        rows = [self.ref[0, k] if f is None else f for k, f in enumerate(self.prev_feats)]
+        return torch.cat([torch.stack(rows)[None], self.prev_context], 1)[:, : K + self.prev_context.shape[1]]
+
+    def _nearest_picks(self, S: np.ndarray, found: np.ndarray, det: GraspGroup, best: np.ndarray,
+                       last_pose: list) -> np.ndarray:
+        """Per row of S (F, M): among the detections scoring within ``pick_margin`` of the row's best,
+        the one nearest (dt / 3 cm + dR / 30 deg) to the target's last output; the best where the
+        target has no last output (lost, or the first frame after the reference: its reference pose)."""
+        from tracking_zoo.geometry import pairwise_grasp_cost
+
+        out = best.copy()
+        for f, k in enumerate(found):
+            if last_pose[k] is None:
+                continue
+            R, t = last_pose[k]
+            cand = np.nonzero(S[f] >= S[f, best[f]] - self.cfg.pick_margin)[0]
+            cost = pairwise_grasp_cost(t[None], R[None], det.translations[cand], det.rotation_matrices[cand])[0]
+            out[f] = cand[int(np.argmin(cost))]
+        return out
+
+
+__all__ = ["PickRuntime"]
