@@ -2,9 +2,12 @@
 
 from __future__ import annotations
 
+from collections.abc import Iterator
+from dataclasses import dataclass
+
 import numpy as np
 
-from ..frames import Frame
+from ..frames import Frame, FrameTruth, ObjectInfo, SequenceTruth, Symmetry
 from ..grasps import GraspGroup
 
 #: Camera intrinsics of the synthetic frames (640 x 360, about 70 deg horizontal field of view).
@@ -30,3 +33,54 @@ def box_grasps(shift: np.ndarray | None = None, count: int = 3) -> GraspGroup:
     R = np.column_stack([approach, closing, np.cross(approach, closing)])
     ts = np.stack([np.array([0.0, y, 0.54]) + shift for y in np.linspace(-0.012, 0.012, count)])
     return GraspGroup.from_parts(np.repeat(R[None], count, axis=0), ts, widths=0.07, track_ids=np.arange(count))
+
+
+#: The box's half extents (m) and its centre in the camera frame before any shift.
+BOX_HALF = np.array([0.03, 0.02, 0.035])
+BOX_CENTER = np.array([0.0, 0.0, 0.565])
+
+
+@dataclass
+class BoxSequence:
+    """A box sliding along the camera's x axis (the :class:`tracking_zoo.Sequence` protocol)."""
+
+    name: str
+    split: str
+    num_frames: int
+    step_m: float = 0.004
+    seed: int = 0
+
+    def _shift(self, j: int) -> np.ndarray:
+        return np.array([self.step_m * j, 0.0, 0.0])
+
+    @property
+    def references(self) -> GraspGroup:
+        """The targets in frame 0 (track ids 0..2); object ids are not part of a tracker's input."""
+        return box_grasps().with_columns(object_ids=-1)
+
+    def frames(self) -> Iterator[Frame]:
+        """The frames in order."""
+        for j in range(self.num_frames):
+            yield box_frame(self._shift(j), index=j, seed=self.seed * 1000 + j)
+
+    def truth(self) -> SequenceTruth:
+        """Ground truth: the box (object 1) and the targets moved with it, all present."""
+        corners = np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)]) * BOX_HALF
+        faces = np.array([[0, 1, 3], [0, 3, 2], [4, 6, 7], [4, 7, 5], [0, 4, 5], [0, 5, 1],
+                          [2, 3, 7], [2, 7, 6], [0, 2, 6], [0, 6, 4], [1, 5, 7], [1, 7, 3]])
+        frames = []
+        for j in range(self.num_frames):
+            shift = self._shift(j)
+            pose = np.eye(4)
+            pose[:3, 3] = BOX_CENTER + shift
+            n = len(box_frame(shift, index=j).points)
+            ids = np.zeros(n, np.int64)
+            ids[n - n // 3:] = 1
+            targets = box_grasps(shift).with_columns(object_ids=1)
+            frames.append(FrameTruth(np.array([1]), pose[None], ids, targets, np.ones(len(targets), bool)))
+        return SequenceTruth(frames, {1: ObjectInfo("box", corners, faces, Symmetry())})
+
+
+def box_sequence(name: str, split: str, num_frames: int = 5, step_m: float = 0.004, seed: int = 0) -> BoxSequence:
+    """A :class:`BoxSequence` of ``num_frames`` frames, the box moving ``step_m`` m per frame."""
+    return BoxSequence(name, split, num_frames, step_m, seed)
