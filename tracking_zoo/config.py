@@ -235,6 +235,20 @@ def _eval_schema() -> type | None:
     return EvalConfig
 
 
+def validate_plugin_block(kind: str, block: Any, origins: Mapping[str, str]) -> DictConfig:
+    """One plugin block checked against its plugin's ``Config``: ``{"name", every option}`` with
+    defaults filled in; a ConfigError naming the key (and its file) for an unknown plugin or option."""
+    if not isinstance(block, DictConfig) or "name" not in block:
+        raise ConfigError(f"'{kind}' (from {_origin(origins, kind)}) must be a mapping with a 'name'")
+    name = str(block.name)
+    try:
+        cls = registry.get(kind, name)
+    except TrackingZooError as exc:
+        raise ConfigError(f"{kind}.name = '{name}' (from {_origin(origins, kind + '.name')}): {exc}") from None
+    merged = validate_block(kind, block, cls.Config, origins, f"{kind} '{name}'")
+    return OmegaConf.merge({"name": name}, OmegaConf.to_container(merged))
+
+
 def validate(cfg: DictConfig, origins: Mapping[str, str]) -> DictConfig:
     """Check top-level keys and every plugin block; return the config with all defaults filled in."""
     for key in cfg.keys():
@@ -252,16 +266,7 @@ def validate(cfg: DictConfig, origins: Mapping[str, str]) -> DictConfig:
     for kind in PLUGIN_KINDS:
         if kind not in cfg:
             continue
-        block = cfg[kind]
-        if not isinstance(block, DictConfig) or "name" not in block:
-            raise ConfigError(f"'{kind}' (from {_origin(origins, kind)}) must be a mapping with a 'name'")
-        name = str(block.name)
-        try:
-            cls = registry.get(kind, name)
-        except TrackingZooError as exc:
-            raise ConfigError(f"{kind}.name = '{name}' (from {_origin(origins, kind + '.name')}): {exc}") from None
-        merged = validate_block(kind, block, cls.Config, origins, f"{kind} '{name}'")
-        out[kind] = OmegaConf.merge({"name": name}, OmegaConf.to_container(merged))
+        out[kind] = validate_plugin_block(kind, cfg[kind], origins)
     if "eval" in cfg or (out.mode == "tracking" and _eval_schema() is not None):
         schema = _eval_schema()
         if schema is not None:

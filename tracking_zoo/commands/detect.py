@@ -1,0 +1,40 @@
+"""``tz detect CLOUD [key=value ...]``: grasps for a user's point cloud file; prints the output folder."""
+
+from __future__ import annotations
+
+import argparse
+
+NAME = "detect"
+
+
+def add_parser(sub) -> argparse.ArgumentParser:
+    """Add ``tz detect`` to the ``tz`` sub-parsers; returns its parser."""
+    sp = sub.add_parser(
+        NAME, help="grasps for a point cloud file (grasps.npy, picture, recording); prints the output folder",
+        description="Detect grasps in one point cloud (.ply, .pcd, .npz, .npy; metres, OpenCV camera frame) with any "
+                    "registered detector (detector.name=..., default antipodal). Writes grasps.npy (graspnetAPI layout), "
+                    "grasps.png and recording.rrd into runs/<experiment>/<stamp>/. Formats and options: docs/live.md.",
+    )
+    sp.add_argument("cloud", help="point cloud file: .ply, .pcd, .npz (xyz [, rgb, camera_pose, ...]) or .npy (N x 3 or N x 6)")
+    sp.add_argument("overrides", nargs="*", metavar="key=value",
+                    help="detector.name=..., detector.<option>=..., max_extent=10, drop_nonfinite=false, picture_grasps=50, ...")
+    return sp
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run ``tz detect``; returns the exit status."""
+    from .. import progress
+    from ..live.clouds import read_cloud
+    from ..live.config import compose_live, options
+    from ..live.detect import detect_cloud
+    from ..runs import RunDir
+
+    cfg = compose_live(args.overrides, kinds=("detector",), experiment=NAME)
+    opts = options(cfg)
+    read_cloud(args.cloud, opts.max_extent, opts.drop_nonfinite)  # a bad file fails before a folder is made
+    run_dir = RunDir.create(str(cfg.experiment))
+    progress.status(f"output folder: {run_dir.path}")
+    summary = detect_cloud(args.cloud, cfg, run_dir)
+    progress.status(f"{summary['grasps']} grasps in {summary['detector_ms']:.0f} ms")
+    print(run_dir.path)
+    return 0

@@ -1,0 +1,65 @@
+"""``tz detect``'s work: one cloud file through a detector into a run folder.
+
+The folder (``runs/<experiment>/<stamp>/``) holds ``grasps.npy`` (graspnet layout, best first,
+as graspnetAPI's ``GraspGroup.save_npy`` writes it), ``grasps.png`` (the best grasps over the
+cloud), ``recording.rrd``, ``config.yaml``, ``plugins.json``, ``log.txt`` and, last,
+``summary.json``.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from omegaconf import DictConfig
+
+from ..atomic import atomic_path
+from ..config import build
+from ..experiment import seed_everything
+from ..runs import RunDir
+from .clouds import read_cloud, to_frame
+from .config import options
+from .picture import draw_grasps
+from .recording import LiveRecorder
+from .session import timed
+
+GRASPS = "grasps.npy"
+PICTURE = "grasps.png"
+
+
+def camera_source(cloud) -> str:
+    """Where a cloud's camera pose comes from: ``file``, or ``estimated`` (:mod:`tracking_zoo.live.camera`)."""
+    return "file" if cloud.camera_pose is not None else "estimated"
+
+
+def detect_cloud(path: str | Path, cfg: DictConfig, run_dir: RunDir) -> dict:
+    """Detect grasps in the cloud file ``path`` with ``cfg.detector``; writes the run folder
+    (module docstring) and returns its summary."""
+    opts = options(cfg)
+    cloud = read_cloud(path, opts.max_extent, opts.drop_nonfinite)  # bad files fail before anything is written
+    run_dir.write_config(cfg)
+    run_dir.write_plugins()
+    seed_everything(opts.seed)
+    frame = to_frame(cloud)
+    run_dir.log(f"cloud {cloud.path}: {len(cloud.points)} points, camera pose from {camera_source(cloud)}")
+    detector = build("detector", cfg.detector)
+    dets, ms = timed(detector.detect, frame)
+    grasps = dets.grasps
+    run_dir.log(f"detector {cfg.detector.name}: {len(grasps)} grasps in {ms:.1f} ms")
+    with atomic_path(run_dir.path / GRASPS, suffix=".npy") as tmp:
+        grasps.save_npy(tmp)
+    best = grasps[: opts.picture_grasps]
+    draw_grasps(run_dir.path / PICTURE, frame, best, f"{Path(path).name}: best {len(best)} of {len(grasps)} grasps "
+                f"({cfg.detector.name}; yellow = best score)", opts.seed)
+    rec = LiveRecorder(run_dir.recording_path, opts.record_points, opts.seed)
+    try:
+        rec.cloud(frame)
+        rec.detections(best)
+    finally:
+        rec.close()
+    summary = {
+        "experiment": str(cfg.experiment), "cloud": str(Path(path).resolve()), "points": len(cloud.points),
+        "camera_pose": camera_source(cloud), "detector": {"name": str(cfg.detector.name), "num_grasps": int(cfg.detector.num_grasps)},
+        "grasps": len(grasps), "best_score": float(grasps.scores[0]) if len(grasps) else None, "detector_ms": ms,
+    }
+    run_dir.write_summary(summary)
+    return summary
