@@ -35,6 +35,10 @@ class DataError(TrackingZooError):
     """A data file or folder is missing, incomplete, corrupt or from a newer format."""
 
 
+class DataWarning(UserWarning):
+    """Something in the user's data was skipped or repaired, and the run goes on (named in the message)."""
+
+
 class InputError(TrackingZooError):
     """An array given to the library is malformed (shape, NaN, non-orthonormal rotation)."""
 

@@ -337,10 +337,10 @@ def prepare_split(cfg, split: str, progress: bool = True) -> Path:
     from tracking_zoo.objects.library import mesh_hash
     from tracking_zoo.progress import track
 
-    from .objects_io import annotation_settings, models_by_name
+    from .objects_io import annotation_settings, models_by_name, objects_needed
 
     sc = split_config(cfg, split)
-    models = list(models_by_name(sc["objects"]).values())
+    models = list(models_by_name(sc["objects"], objects_needed(sc)).values())
     hashes = {m.name: mesh_hash(m) for m in models}
     final = folder_for(cfg, split, hashes)
     if (final / storage.MANIFEST).is_file():

@@ -14,11 +14,16 @@ def annotation_settings(cfg):
     return AnnotationSettings(num_points=int(cfg.annotation_points), num_views=int(cfg.annotation_views))
 
 
-def models_by_name(spec: str) -> dict:
-    """{name: ObjectModel} of an object set (``load_object_set``)."""
+def models_by_name(spec: str, min_objects: int = 1) -> dict:
+    """{name: ObjectModel} of an object set (``load_object_set``; refused below ``min_objects``)."""
     from tracking_zoo.objects.library import load_object_set
 
-    return {m.name: m for m in load_object_set(spec)}
+    return {m.name: m for m in load_object_set(spec, min_objects)}
+
+
+def objects_needed(sc: dict) -> int:
+    """Distinct objects a split's scenes need: ``min_objects`` for mixed scenes, one for identical ones."""
+    return 1 if sc.get("scene_type") in ("identical", "crossing") else int(sc["min_objects"])
 
 
 def scene_objects_for(manifest: dict, where: str, object_ids: np.ndarray, object_names: list[str],

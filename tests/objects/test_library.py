@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 import trimesh
 
-from tracking_zoo.errors import DataError
+from tracking_zoo.errors import DataError, DataWarning
 from tracking_zoo.objects.library import PROCEDURAL_SETS, load_object_set, make_procedural, mesh_hash
 from tracking_zoo.objects.shapes import FAMILIES, NOVEL_FAMILIES, TRAIN_FAMILIES
 
@@ -128,13 +128,59 @@ def test_folder_of_meshes_loads_and_repairs(tmp_path):
         assert o.mesh.is_watertight and abs(o.mesh.bounds[0, 2]) < 1e-9
 
 
-def test_folder_rejects_unrepairable_mesh_naming_it(tmp_path):
-    trimesh.creation.box(extents=(0.05, 0.04, 0.03)).export(tmp_path / "fine.stl")
-    sheet = trimesh.Trimesh(
+def _open_sheet() -> trimesh.Trimesh:
+    """A surface with no inside: nothing can repair it."""
+    return trimesh.Trimesh(
         [[0, 0, 0], [0.05, 0, 0], [0, 0.05, 0], [0.05, 0.05, 0.01], [0.1, 0.0, 0.02]],
         [[0, 1, 2], [1, 3, 2], [1, 4, 3]], process=False,
     )
-    sheet.export(tmp_path / "open_sheet.ply")
+
+
+def _imperfect_folder(folder):
+    """A folder as a user might bring it: a good box, a sphere with a hole wider than trimesh fills,
+    two boxes sharing only an edge (non-manifold) and an open sheet."""
+    trimesh.creation.box(extents=(0.05, 0.04, 0.03)).export(folder / "good_box.stl")
+    sphere = trimesh.creation.icosphere(3, radius=0.03)
+    holed = trimesh.Trimesh(sphere.vertices, sphere.faces[sphere.triangles_center[:, 2] < 0.0295], process=False)
+    holed.export(folder / "holed_sphere.ply")
+    a = trimesh.creation.box(extents=(0.04, 0.04, 0.04))
+    b = trimesh.creation.box(extents=(0.04, 0.04, 0.04))
+    b.apply_translation([0.04, 0.04, 0.0])
+    bowtie = trimesh.util.concatenate([a, b])
+    bowtie.merge_vertices()
+    bowtie.export(folder / "edge_touching_boxes.obj")
+    _open_sheet().export(folder / "open_sheet.ply")
+    return {"holed": holed, "bowtie": bowtie}
+
+
+def test_imperfect_folder_is_repaired_and_the_broken_mesh_skipped_with_one_warning(tmp_path):
+    made = _imperfect_folder(tmp_path)
+    assert not made["holed"].is_watertight and not made["bowtie"].is_watertight
+    with pytest.warns(DataWarning) as caught:
+        objs = load_object_set(str(tmp_path), min_objects=3)
+    messages = [str(w.message) for w in caught if issubclass(w.category, DataWarning)]
+    assert len(messages) == 1
+    assert "open_sheet.ply" in messages[0] and "no inside" in messages[0]
+    assert "holed_sphere" not in messages[0] and "edge_touching_boxes" not in messages[0]
+    by_name = {o.name: o for o in objs}
+    assert sorted(by_name) == ["edge_touching_boxes", "good_box", "holed_sphere"]
+    for o in objs:
+        assert o.mesh.is_watertight and o.mesh.volume > 0 and abs(o.mesh.bounds[0, 2]) < 1e-9
+    # The remesh keeps the scale: extents within a few mm, volume within 10 %.
+    assert np.allclose(by_name["holed_sphere"].mesh.extents, made["holed"].extents, atol=0.004)
+    assert by_name["holed_sphere"].mesh.volume == pytest.approx(4 / 3 * np.pi * 0.03**3, rel=0.1)
+    assert np.allclose(by_name["edge_touching_boxes"].mesh.extents, made["bowtie"].extents, atol=0.004)
+    assert by_name["edge_touching_boxes"].mesh.volume == pytest.approx(2 * 0.04**3, rel=0.1)
+
+
+def test_folder_with_too_few_usable_meshes_is_refused_naming_them(tmp_path):
+    _imperfect_folder(tmp_path)
+    with pytest.raises(DataError, match=r"only 3 of 4 meshes are usable.*at least 4.*open_sheet.ply: "):
+        load_object_set(str(tmp_path), min_objects=4)
+
+
+def test_folder_rejects_unrepairable_mesh_naming_it(tmp_path):
+    _open_sheet().export(tmp_path / "open_sheet.ply")
     with pytest.raises(DataError, match="open_sheet.ply"):
         load_object_set(str(tmp_path))
 

@@ -15,14 +15,16 @@ from __future__ import annotations
 
 import functools
 import hashlib
+import warnings
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
-from ..errors import DataError
+from ..errors import DataError, DataWarning
 from ..frames import ObjectInfo, Symmetry
 from ..paths import resolve_path
+from .repair import repair_mesh
 from .shapes import FAMILIES, NOVEL_FAMILIES, TRAIN_FAMILIES, place_in_object_frame, symmetry_for
 from .texture import orientation_texture
 
@@ -117,12 +119,13 @@ def _procedural_set(spec: str) -> tuple[ObjectModel, ...]:
     return tuple(objects)
 
 
-def load_object_set(spec: str) -> list[ObjectModel]:
+def load_object_set(spec: str, min_objects: int = 1) -> list[ObjectModel]:
     """Objects of a set: "seen" | "similar" | "novel" | "train" (procedural, deterministic) or a
     path to a folder of .obj / .stl / .ply / .glb meshes in metres.
 
-    Folder meshes are repaired (merged vertices, filled holes, fixed normals) or rejected with a
-    :class:`DataError` naming the file; they are placed on z = 0, centred in x/y.
+    Folder meshes are repaired where a robust method can (:mod:`.repair`) and placed on z = 0,
+    centred in x/y. Files that stay broken are skipped with one :class:`DataWarning` naming each
+    file and why; a :class:`DataError` when fewer than ``min_objects`` usable meshes remain.
     """
     if spec in PROCEDURAL_SETS:
         return list(_procedural_set(spec))
@@ -136,7 +139,30 @@ def load_object_set(spec: str) -> list[ObjectModel]:
     files = sorted(p for p in path.iterdir() if p.suffix.lower() in MESH_SUFFIXES)
     if not files:
         raise DataError(f"object folder {path} holds no mesh files ({', '.join(MESH_SUFFIXES)})")
-    return [load_mesh_file(p) for p in files]
+    stamp = tuple((p.name, p.stat().st_size, p.stat().st_mtime_ns) for p in files)
+    models, skipped = _folder_set(str(path), stamp)
+    reasons = "; ".join(skipped)
+    if len(models) < max(min_objects, 1):
+        raise DataError(
+            f"object folder {path}: only {len(models)} of {len(files)} meshes are usable, and the split needs "
+            f"at least {max(min_objects, 1)}. Skipped: {reasons}"
+        )
+    if skipped:
+        warnings.warn(f"object folder {path}: skipped {len(skipped)} of {len(files)} meshes that could not be "
+                      f"repaired: {reasons}", DataWarning, stacklevel=2)
+    return list(models)
+
+
+@functools.lru_cache(maxsize=4)
+def _folder_set(folder: str, stamp: tuple) -> tuple[tuple[ObjectModel, ...], tuple[str, ...]]:
+    """(usable models, "file: why" per skipped file) of a folder; ``stamp`` (names, sizes, mtimes) keys the cache."""
+    models, skipped = [], []
+    for name, _, _ in stamp:
+        try:
+            models.append(load_mesh_file(Path(folder) / name))
+        except DataError as exc:
+            skipped.append(f"{name}: {str(exc).removeprefix(str(Path(folder) / name) + ': ')}")
+    return tuple(models), tuple(skipped)
 
 
 def load_mesh_file(path: str | Path) -> ObjectModel:
@@ -158,12 +184,7 @@ def load_mesh_file(path: str | Path) -> ObjectModel:
         raise DataError(f"{path}: largest extent is {extent:.1f}, too large for metres (millimetres?)")
     if extent < 0.005:
         raise DataError(f"{path}: largest extent is {extent * 1000:.2f} mm, too small to grasp")
-    if not mesh.is_watertight:
-        mesh.merge_vertices()
-        trimesh.repair.fill_holes(mesh)
-        trimesh.repair.fix_normals(mesh)
-        if not mesh.is_watertight:
-            raise DataError(f"{path}: mesh is not watertight and could not be repaired (holes or non-manifold edges)")
+    mesh, _ = repair_mesh(mesh, str(path))
     place_in_object_frame(mesh)
     mesh = _finish(mesh, str(path))
     seed = int.from_bytes(hashlib.sha256(path.name.encode()).digest()[:4], "little")
