@@ -9,8 +9,10 @@ executor:
   num_multi: 6             # Table 4 analogue: 6 multi-object scenes
   max_speed_mps: 0.10      # object speed limit (10 cm/s)
   max_yaw_rate_dps: 45.0   # object yaw-rate limit (45 deg/s)
-  tick_s: 0.1              # perception tick (the paper's 10 Hz)
-  tick_mode: fixed         # fixed | measured (simulated time advances by the measured latency)
+  motion: physics          # physics (objects under gravity on a moving tray, friction carries them) | held (driven, gravity off)
+  tray_friction: 0.6       # physics: friction coefficient of the tray's surface
+  tick_mode: measured      # measured (a command acts for detect + track's wall time) | fixed (tick_s per perception)
+  tick_s: 0.1              # fixed tick (the paper's 10 Hz)
   pregrasp_back_m: 0.02    # pre-grasp: 2 cm back along the approach axis
   exec_xy_m: 0.01          # execute when XY < 1 cm,
   exec_dist_m: 0.04        #   3D < 4 cm,
@@ -19,3 +21,4 @@ executor:
   hold_s: 1.0              #   held for 1 s
   max_tracking_s: 15.0     # timeout of the tracking phase (simulated seconds)
   record: true             # per-episode rerun recordings under recordings/
+  pictures: true           # per-episode wrist-camera strips episodes/<n>.png (detection, pre-grasp, close, lift)

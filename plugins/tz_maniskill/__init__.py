@@ -34,8 +34,10 @@ class ManiSkillExecutor(tz.Executor):
         objects_per_multi_scene: int = 3
         max_speed_mps: float = 0.10
         max_yaw_rate_dps: float = 45.0
+        motion: str = "physics"  # physics (objects under gravity on a moving tray) | held (driven, gravity off)
+        tray_friction: float = 0.6  # physics: friction coefficient of the tray's surface
         tick_s: float = 0.1
-        tick_mode: str = "fixed"  # fixed | measured
+        tick_mode: str = "measured"  # measured (a command acts for detect + track's wall time) | fixed (tick_s)
         pregrasp_back_m: float = 0.02
         exec_xy_m: float = 0.01
         exec_dist_m: float = 0.04
@@ -73,10 +75,13 @@ class ManiSkillExecutor(tz.Executor):
         coacd_threshold: float = 0.05
         record: bool = True
         record_image_every: int = 5
+        pictures: bool = True  # episodes/<n>.png: wrist-camera strip at detection, pre-grasp, close, lift
         episode_limit: int = 0  # > 0: stop after this many episodes in total (CI smoke runs)
 
     def __init__(self, cfg: Config) -> None:
         super().__init__(cfg)
+        if cfg.motion not in ("physics", "held"):
+            raise ConfigError(f"executor.motion must be 'physics' or 'held', got '{cfg.motion}'")
         if cfg.tick_mode not in ("fixed", "measured"):
             raise ConfigError(f"executor.tick_mode must be 'fixed' or 'measured', got '{cfg.tick_mode}'")
         if cfg.scenes not in ("single", "multi", "all"):

@@ -9,11 +9,15 @@ The scene (which objects, their convex parts and visual meshes, see :mod:`.asset
 [[dx, dy, dyaw], ...]}``: the objects' places on a virtual tray and the tray's smooth planar
 motion (see :mod:`.motion`; the caller samples it from its seed).
 
-**Motion.** The objects are dynamic rigid bodies. While driven, every physics sub-step commands
-their velocities (feed-forward along the trajectory plus a proportional correction; gravity is
-off and the height is held at the resting height, so the table's friction does not fight the
-commanded velocity). :meth:`release` stops the driving and turns gravity back on: from then on
-an object moves only by contact, so a lift is a real lift.
+**Motion** (``motion_mode``). ``physics`` (the default): the objects are dynamic rigid bodies
+under gravity standing on a kinematic tray, a thin box larger than the camera's workspace that
+every physics sub-step moves to the trajectory's next pose (a kinematic target, so its contacts
+see its velocity). Only friction carries the objects: they slip when the tray jerks, roll when
+round, turn with it, and are lifted off it by the gripper while it moves on. ``held``: no tray;
+while driven, every physics sub-step commands the objects' velocities (feed-forward along the
+trajectory plus a proportional correction; gravity off and the height held at the resting
+height, so the table's friction does not fight the commanded velocity). :meth:`release` stops
+the driving and turns gravity back on: from then on an object moves only by contact.
 
 **Success conditions.** Not decided here: the closed loop (:mod:`.loop`) judges a lift.
 """
@@ -34,9 +38,16 @@ from .motion import TrayMotion
 
 ENV_ID = "TZMovingGrasp-v1"
 ROBOT_BASE = (-0.615, 0.0, 0.0)
-#: Proportional gains of the object drive (1/s).
+#: Proportional gains of the object drive (1/s), ``held`` mode.
 KP_POS = 20.0
 KP_YAW = 20.0
+MOTION_MODES = ("physics", "held")
+#: The tray of ``physics`` mode: side (m; it covers the workspace crop however it turns) and thickness (m).
+TRAY_SIZE = 0.9
+TRAY_THICKNESS = 0.01
+#: Start pose of the arm: the hand straight down 0.4 m above the table centre, where the loop's
+#: ready pose is (ManiSkill's rest pose holds the hand at 0.17 m, inside a tall object).
+START_QPOS = (0.0, 0.15, 0.0, -1.7, 0.0, 1.85, np.pi / 4, 0.04, 0.04)
 
 
 @register_env(ENV_ID, max_episode_steps=1_000_000)
@@ -46,7 +57,13 @@ class MovingGraspEnv(BaseEnv):
     SUPPORTED_ROBOTS = ["panda_wristcam"]
 
     def __init__(self, *args: Any, scene_objects: list | tuple = (), robot_uids: str = "panda_wristcam",
-                 object_density: float = 500.0, object_friction: float = 1.0, **kwargs: Any) -> None:
+                 object_density: float = 500.0, object_friction: float = 1.0, motion_mode: str = "physics",
+                 tray_friction: float = 0.6, **kwargs: Any) -> None:
+        if motion_mode not in MOTION_MODES:
+            raise ValueError(f"motion_mode must be one of {MOTION_MODES}, got {motion_mode!r}")
+        self.motion_mode = motion_mode
+        self.tray_friction = float(tray_friction)
+        self.tray = None
         self.scene_objects = [dict(o) for o in scene_objects]
         self.object_density = float(object_density)
         self.object_friction = float(object_friction)
@@ -66,6 +83,14 @@ class MovingGraspEnv(BaseEnv):
         self.table_scene = TableSceneBuilder(self, robot_init_qpos_noise=0.0)
         self.table_scene.build()
         material = sapien.physx.PhysxMaterial(self.object_friction, self.object_friction, 0.0)
+        self.tray = None
+        if self.motion_mode == "physics":
+            half = [TRAY_SIZE / 2, TRAY_SIZE / 2, TRAY_THICKNESS / 2]
+            builder = self.scene.create_actor_builder()
+            builder.add_box_collision(half_size=half, material=sapien.physx.PhysxMaterial(self.tray_friction, self.tray_friction, 0.0))
+            builder.add_box_visual(half_size=half, material=sapien.render.RenderMaterial(base_color=[0.55, 0.58, 0.62, 1.0]))
+            builder.initial_pose = sapien.Pose(p=[0.0, 0.0, TRAY_THICKNESS / 2])
+            self.tray = builder.build_kinematic(name="tray")
         self.objects = []
         for i, spec in enumerate(self.scene_objects):
             builder = self.scene.create_actor_builder()
@@ -84,27 +109,44 @@ class MovingGraspEnv(BaseEnv):
 
     def _initialize_episode(self, env_idx: torch.Tensor, options: dict) -> None:
         self.table_scene.initialize(env_idx)
+        self.agent.reset(torch.tensor([START_QPOS], dtype=torch.float32))
         n = len(self.objects)
         self.motion = TrayMotion.from_dict(options["motion"]) if "motion" in options else None
         self.offsets = np.asarray(options.get("offsets", np.zeros((n, 3))), dtype=np.float64).reshape(n, 3)
-        self.rest_z = np.full(n, 1e-3)  # object frames sit on their base: the table top plus 1 mm
+        # Object frames sit on their base: the support's top (table or tray) plus 1 mm.
+        self.rest_z = np.full(n, self.support_top() + 1e-3)
         self.sim_time = 0.0
+        physics = self.motion_mode == "physics"
+        if self.tray is not None:
+            self.tray.set_pose(self._tray_pose(0.0))
         for i, actor in enumerate(self.objects):
             x, y, yaw = self._reference(i)[0]
             actor.set_pose(Pose.create_from_pq(torch.tensor([[x, y, self.rest_z[i]]]), torch.tensor([_yaw_quat(yaw)])))
             actor.set_linear_velocity(torch.zeros(1, 3))
             actor.set_angular_velocity(torch.zeros(1, 3))
             for body in actor._bodies:
-                body.disable_gravity = True
-        self.driving = self.motion is not None
+                body.disable_gravity = not physics
+        self.driving = self.motion is not None and not physics
 
     def _reference(self, i: int) -> tuple[np.ndarray, np.ndarray]:
         if self.motion is None:
             return np.array([0.0, 0.0, 0.0]), np.zeros(3)
         return self.motion.object_pose(self.sim_time, self.offsets[i]), self.motion.object_velocity(self.sim_time, self.offsets[i])
 
+    def support_top(self) -> float:
+        """Height (m, world) of the surface the objects stand on: the tray's top, or the table's."""
+        return TRAY_THICKNESS if self.motion_mode == "physics" else 0.0
+
+    def _tray_pose(self, t: float) -> sapien.Pose:
+        x, y, yaw = self.motion.pose(t) if self.motion is not None else (0.0, 0.0, 0.0)
+        return sapien.Pose(p=[float(x), float(y), TRAY_THICKNESS / 2], q=_yaw_quat(float(yaw)))
+
     # -- driving -------------------------------------------------------------------------
     def _before_simulation_step(self) -> None:
+        if self.tray is not None:
+            # Where the tray is at the end of this sub-step; physx gives it the velocity to get there.
+            self.tray._bodies[0].set_kinematic_target(self._tray_pose(self.sim_time + 1.0 / self.sim_freq))
+            return
         if not self.driving:
             return
         for i, actor in enumerate(self.objects):
@@ -121,7 +163,8 @@ class MovingGraspEnv(BaseEnv):
         self.sim_time += 1.0 / self.sim_freq
 
     def release(self) -> None:
-        """Stop driving the objects and give them gravity (called when the gripper closes)."""
+        """``held`` mode: stop driving the objects and give them gravity (called when the gripper
+        closes). ``physics`` mode: nothing changes, the tray moves on."""
         if not self.driving:
             return
         self.driving = False

@@ -1,11 +1,13 @@
 """The closed loop of the paper's protocol (section 5.4), one episode at a time.
 
 1. Ready pose; first frame: detect, take the best reachable grasp as the target, reset the tracker.
-2. Every perception tick (0.1 s of simulated time, or the measured latency in ``measured`` mode):
+2. Every perception tick (the measured detect + track latency in ``measured`` mode, or 0.1 s of
+   simulated time in ``fixed`` mode):
    observe, detect, track; keep the TCP at the pre-grasp pose, ``pregrasp_back_m`` back along the
    tracked grasp's approach axis.
 3. Execute when, together, XY < ``exec_xy_m``, 3D < ``exec_dist_m`` and rotation < ``exec_rot_deg``
-   between the TCP and the pre-grasp pose: approach, close (the objects stop being driven), lift.
+   between the TCP and the pre-grasp pose: approach, close (following the estimated motion while
+   the support moves on; in ``held`` mode the objects stop being driven), lift.
 4. Success: the target object (not another one) is ``lift_m`` up and held there for ``hold_s``.
 
 Faults are counted and end the episode with a reason, never with a crash: ``no_grasps``,
@@ -30,7 +32,8 @@ from tracking_zoo.gripper import closing_region_mask
 from tracking_zoo.grasps import GraspGroup
 
 from . import frames
-from .observation import Observation, make_observation
+from .observation import Observation, camera_view, make_observation
+from .pictures import EpisodeStrip, Panel
 from .recording import EpisodeRecorder
 
 #: Panda's largest opening (m).
@@ -59,12 +62,14 @@ class EpisodeStats:
     close_err_m: float = float("nan")  # TCP to commanded grasp pose when the gripper closes
     finger_gap_m: float = float("nan")  # finger opening after closing (0: closed on nothing)
     lift_m: float = 0.0
+    latency_ms: list = field(default_factory=list)  # simulated time each perception's command acted
 
     def row(self) -> dict:
         """Flat dict for the CSV (timings as means in ms)."""
-        out = {k: v for k, v in self.__dict__.items() if k not in ("detect_ms", "track_ms")}
-        out["detect_ms"] = float(np.mean(self.detect_ms)) if self.detect_ms else 0.0
-        out["track_ms"] = float(np.mean(self.track_ms)) if self.track_ms else 0.0
+        lists = ("detect_ms", "track_ms", "latency_ms")
+        out = {k: v for k, v in self.__dict__.items() if k not in lists}
+        for k in lists:
+            out[k] = float(np.mean(getattr(self, k))) if getattr(self, k) else 0.0
         return out
 
 
@@ -72,11 +77,15 @@ class Episode:
     """One closed-loop episode on a reset environment (``env`` is the unwrapped MovingGraspEnv)."""
 
     def __init__(self, env: Any, cfg: Any, detector: Any, tracker: Any, object_names: list[str],
-                 rng: np.random.Generator, recorder: EpisodeRecorder) -> None:
+                 rng: np.random.Generator, recorder: EpisodeRecorder, strip: EpisodeStrip | None = None) -> None:
         self.env, self.cfg, self.detector, self.tracker = env, cfg, detector, tracker
         self.names = object_names
         self.rng = rng
         self.rec = recorder
+        self.strip = strip
+        # Objects stand on a support that keeps moving (physics) or stop when the gripper closes (held).
+        self.support_moves = getattr(env, "motion_mode", "held") == "physics"
+        self.floor = float(env.support_top()) if hasattr(env, "support_top") else 0.0
         self.stats = EpisodeStats()
         self.ctrl_dt = 1.0 / env.control_freq
         self.base = frames.sapien_pose_to_matrix(env.agent.robot.pose.p[0].numpy(), env.agent.robot.pose.q[0].numpy())
@@ -174,7 +183,7 @@ class Episode:
             return "tilt"
         if width > PANDA_MAX_WIDTH:
             return "width"
-        if tcp[2, 3] < self.cfg.min_tcp_height_m:
+        if tcp[2, 3] < self.floor + self.cfg.min_tcp_height_m:
             return "low"
         if np.linalg.norm(tcp[:2, 3] - self.base[:2, 3]) > self.cfg.max_reach_m:
             return "far"
@@ -235,6 +244,7 @@ class Episode:
             t0 = time.perf_counter()
             det = self.detector.detect(ob.frame)
             st.detect_ms.append(1e3 * (time.perf_counter() - t0))
+            search_wait = self.wait_for(time.perf_counter() - t0)
             if len(det.grasps) == 0:
                 st.no_grasp_ticks += 1
             else:
@@ -244,16 +254,17 @@ class Episode:
                 else:
                     target = det.grasps[i].with_columns(track_ids=np.array([0]))
                     self.tracker.reset(ob.frame, det, target)
+                    self.picture("detection", ob, target, ready_cam)
                     break
             self.rec.tick(self.k, env.sim_time, ob.image, ob.world_points, ob.frame.colors, None, self.tcp(), None, "search")
             self.k += 1
-            self.advance(cfg.tick_s)
+            self.advance(search_wait)
         target_obj = self.object_under(ob, target)
         st.object = self.names[target_obj] if target_obj >= 0 else "none"
         was_on_target = target_obj >= 0
         tracked, tracked_t, vel = target, env.sim_time, np.zeros(3)
         last_grasp = target  # the last tracked grasp, where re-acquisition looks
-        interval = cfg.tick_s  # simulated time between perceptions (measured mode: the last latency)
+        interval = cfg.tick_s if cfg.tick_mode == "fixed" else search_wait  # simulated time between perceptions
         last_seen = env.sim_time
         lost_since = None
         ik_fail_since = None
@@ -292,7 +303,8 @@ class Episode:
                     if (errors[0] < cfg.exec_xy_m and errors[1] < cfg.exec_dist_m
                             and errors[2] < np.deg2rad(cfg.exec_rot_deg)):
                         st.time_to_execute_s = float(now - t_start)
-                        self.execute(tcp_goal, vel if cfg.predict else np.zeros(3), target_obj)
+                        self.execute(tcp_goal, vel if cfg.predict else np.zeros(3), target_obj,
+                                     float(tracked.widths[0]), float(tracked.depths[0]))
                         return
             else:
                 goal = self.hover_pose()
@@ -347,7 +359,8 @@ class Episode:
                     st.object_switches += 1
                 was_on_target = under == target_obj
             # Simulated time runs on by the tick, or (measured mode) by the perception's measured latency.
-            interval = cfg.tick_s if cfg.tick_mode == "fixed" else max(self.ctrl_dt, math.ceil(latency / self.ctrl_dt) * self.ctrl_dt)
+            interval = self.wait_for(latency)
+            st.latency_ms.append(1e3 * interval)
             self.advance(interval)
             t_obs = now
             if new is not None:
@@ -356,6 +369,7 @@ class Episode:
                     vel = 0.5 * vel + 0.5 * v if np.linalg.norm(v) < cfg.max_object_speed_est_mps else vel
                 tracked, tracked_t, last_grasp = new, t_obs, new
                 last_seen, lost_since = t_obs, None
+                self.picture("pre-grasp", ob, new, ready_cam)
             else:
                 st.lost_ticks += 1
                 tracked = None
@@ -363,6 +377,39 @@ class Episode:
                 if env.sim_time - last_seen > cfg.lost_timeout_s:
                     st.reason = "target_lost"
                     return
+
+    def wait_for(self, latency: float) -> float:
+        """Simulated seconds the last command acts while a perception runs: ``tick_s`` (fixed), or
+        ``latency`` (wall s, measured) rounded up to whole control steps."""
+        if self.cfg.tick_mode == "fixed":
+            return float(self.cfg.tick_s)
+        return max(self.ctrl_dt, math.ceil(latency / self.ctrl_dt - 1e-9) * self.ctrl_dt)
+
+    def picture(self, name: str, ob: Observation | None, grasp: GraspGroup | np.ndarray | None,
+                ready_cam: np.ndarray | None = None, depth: float = 0.0, width: float = 0.0) -> None:
+        """Set panel ``name`` of the episode's strip: the camera view of ``ob`` (None: render now)
+        with ``grasp`` drawn (a one-row group in the ready camera frame, or a world TCP pose (4, 4))."""
+        if self.strip is None:
+            return
+        if ob is not None:
+            image, K, cam, t = ob.image, np.asarray(ob.frame.intrinsics, dtype=np.float64), ob.camera_pose, ob.frame.timestamp
+        else:
+            (image, K, cam), t = camera_view(self.env.observe()), self.env.sim_time
+        drawn = None
+        if isinstance(grasp, GraspGroup):
+            drawn = (ready_cam @ grasp.poses[0], float(grasp.widths[0]), float(grasp.depths[0]))
+        elif grasp is not None:
+            drawn = (frames.tcp_to_grasp(grasp, depth), width, depth)
+        self.strip.add(name, Panel(image, K, cam, drawn, f"t={t:.1f}s"))
+
+    def follow(self, goal: np.ndarray, seconds: float, velocity: np.ndarray, lead: np.ndarray) -> None:
+        """Carry ``goal`` (4, 4, in place) along ``velocity`` (3,) m/s for ``seconds``, commanding it shifted by ``lead`` (3,)."""
+        for _ in range(max(1, int(round(seconds / self.ctrl_dt)))):
+            goal[:3, 3] += velocity * self.ctrl_dt
+            pose = goal.copy()
+            pose[:3, 3] += lead
+            self.set_command(pose)
+            self.env.advance(None, 1)
 
     def observe_pose(self) -> np.ndarray:
         """World-from-camera (OpenCV) of the wrist camera now (the ready pose when called there)."""
@@ -376,13 +423,13 @@ class Episode:
         pose[2, 3] = min(self.cfg.ready_height_m, pose[2, 3] + self.cfg.hover_up_m)
         return pose
 
-    def execute(self, tcp_goal: np.ndarray, vel: np.ndarray, target_obj: int) -> None:
+    def execute(self, tcp_goal: np.ndarray, vel: np.ndarray, target_obj: int, width: float = 0.0, depth: float = 0.0) -> None:
         """Approach, close, lift, hold; sets the outcome."""
         cfg, st, env = self.cfg, self.stats, self.env
         follow = vel.copy()
         follow[2] = 0.0
         goal = tcp_goal.copy()
-        goal[2, 3] = max(goal[2, 3], cfg.min_tcp_height_m)
+        goal[2, 3] = max(goal[2, 3], self.floor + cfg.min_tcp_height_m)
         # The pre-grasp was aimed at "now + one tick"; the approach carries on along the estimated motion.
         # The arm's position loop lags a moving goal; the commands lead it by arm_lag_s along the motion.
         lead = follow * cfg.arm_lag_s
@@ -396,16 +443,17 @@ class Episode:
         while env.sim_time < t_settle:
             if frames.pose_errors(self.tcp(), goal)[1] < cfg.settle_tol_m:
                 break
-            goal[:3, 3] += follow * self.ctrl_dt
-            pose = goal.copy()
-            pose[:3, 3] += lead
-            self.set_command(pose)
-            self.env.advance(None, 1)
+            self.follow(goal, self.ctrl_dt, follow, lead)
         st.close_err_m = frames.pose_errors(self.tcp(), goal)[1]
-        env.release()  # the objects stop when the gripper closes
+        env.release()  # held mode: the objects stop when the gripper closes
         self.gripper_open = -1.0
-        self.set_command(self.command)
-        self.advance(cfg.close_s)
+        if self.support_moves:
+            # The support moves on under the closing fingers: keep following it.
+            self.follow(goal, cfg.close_s, follow, lead)
+        else:
+            self.set_command(self.command)
+            self.advance(cfg.close_s)
+        self.picture("close", None, goal, depth=depth, width=width)
         st.finger_gap_m = float(env.agent.robot.get_qpos()[0, -2:].sum())
         z0 = env.object_poses()[:, 2, 3].copy()
         up = self.command.copy()
@@ -425,6 +473,7 @@ class Episode:
                     break
             else:
                 held_from = None
+        self.picture("lift", None, self.command, depth=depth, width=width)
         rise = env.object_poses()[:, 2, 3] - z0
         st.lift_m = float(rise[target_obj]) if target_obj >= 0 else float(rise.max(initial=0.0))
         if target_obj >= 0 and held_from is not None and env.sim_time - held_from >= cfg.hold_s - 1e-6:

@@ -40,6 +40,16 @@ def camera_pose_cv(obs: dict, camera: str = "hand_camera") -> np.ndarray:
     return obs["sensor_param"][camera]["cam2world_gl"][0].cpu().numpy().astype(np.float64) @ GL_TO_CV
 
 
+def camera_view(obs: dict, camera: str = "hand_camera") -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(image (H, W, 3) uint8, intrinsics (3, 3), world-from-camera (OpenCV) (4, 4)) of ``camera``."""
+    rgb = obs["pointcloud"]["rgb"][0].cpu().numpy()
+    K = obs["sensor_param"][camera]["intrinsic_cv"][0].cpu().numpy().astype(np.float64)
+    h = int(round(K[1, 2] * 2))
+    w = len(rgb) // max(h, 1)
+    image = rgb.reshape(h, w, 3).astype(np.uint8) if h * w == len(rgb) else np.zeros((1, 1, 3), np.uint8)
+    return image, K, camera_pose_cv(obs, camera)
+
+
 def make_observation(
     obs: dict,
     ready_pose: np.ndarray,
@@ -60,10 +70,8 @@ def make_observation(
     xyzw = pc["xyzw"][0].cpu().numpy()
     rgb = pc["rgb"][0].cpu().numpy()
     seg = pc["segmentation"][0, :, 0].cpu().numpy().astype(np.int64)
-    K = obs["sensor_param"][camera]["intrinsic_cv"][0].cpu().numpy()
-    h = int(round(K[1, 2] * 2))
-    w = len(rgb) // max(h, 1)
-    image = rgb.reshape(h, w, 3).astype(np.uint8) if h * w == len(rgb) else np.zeros((1, 1, 3), np.uint8)
+    image, K, cam_pose = camera_view(obs, camera)
+    h, w = image.shape[:2]
     lo, hi = workspace
     keep = (xyzw[:, 3] > 0) & ~np.isin(seg, exclude_ids)
     keep &= np.all((xyzw[:, :3] >= lo) & (xyzw[:, :3] <= hi), axis=1)
@@ -83,4 +91,4 @@ def make_observation(
         image_size=(w, h),
         index=index,
     )
-    return Observation(frame, seg[idx], world, image, camera_pose_cv(obs, camera))
+    return Observation(frame, seg[idx], world, image, cam_pose)

@@ -17,8 +17,9 @@ from tracking_zoo import progress
 from .scenes import scene_list, tray_offsets
 
 
-def make_env(cfg: Any, scene_objects: list[dict]) -> Any:
-    """``gym.make`` of the task on the CPU simulator and renderer, with the wrist camera of ``cfg``."""
+def make_env(cfg: Any, scene_objects: list[dict], render: bool = True) -> Any:
+    """``gym.make`` of the task on the CPU simulator and renderer, with the wrist camera of ``cfg``
+    (``render=False``: physics only, state observations, no renderer to start)."""
     os.environ.setdefault("MS_SKIP_ASSET_DOWNLOAD_PROMPT", "1")
     warnings.filterwarnings("ignore", module="mani_skill")
     logging.getLogger("mani_skill").setLevel(logging.ERROR)
@@ -28,11 +29,13 @@ def make_env(cfg: Any, scene_objects: list[dict]) -> Any:
 
     return gym.make(
         _env.ENV_ID,
-        obs_mode="pointcloud",
+        obs_mode="pointcloud" if render else "state",
         sim_backend="physx_cpu",
-        render_backend="cpu",
+        render_backend="cpu" if render else "none",
         control_mode="pd_ee_pose",
         scene_objects=scene_objects,
+        motion_mode=cfg.motion,
+        tray_friction=cfg.tray_friction,
         sensor_configs=dict(hand_camera=dict(width=cfg.camera_width, height=cfg.camera_height,
                                              fov=float(np.deg2rad(cfg.camera_fov_deg)), near=0.01, far=2.0)),
     )
@@ -48,6 +51,7 @@ def run_episodes(cfg: Any, detector: Any, tracker: Any, run_dir: Path, seed: int
     from . import assets
     from .loop import Episode
     from .motion import sample_motion
+    from .pictures import EpisodeStrip
     from .recording import EpisodeRecorder
 
     models = assets.load_models(cfg.objects)
@@ -84,16 +88,22 @@ def run_episodes(cfg: Any, detector: Any, tracker: Any, run_dir: Path, seed: int
         rec_path = run_dir / "recordings" / f"episode_{n:03d}.rrd" if cfg.record else None
         recorder = EpisodeRecorder(rec_path, f"episode_{n:03d}", cfg.record_image_every)
         names = [models[i].name for i in scene.objects]
-        stats = Episode(env.unwrapped, cfg, detector, tracker, names, rng, recorder).run()
+        strip = EpisodeStrip() if cfg.pictures else None
+        stats = Episode(env.unwrapped, cfg, detector, tracker, names, rng, recorder, strip).run()
         row = {"episode": n, "scene": scene.name, "kind": scene.kind, "scene_episode": e, "seed": s}
         row.update(stats.row())
         if row["object"] in ("", "none") and scene.kind == "single":
             row["object"] = names[0]
         row["wall_s"] = time.perf_counter() - t_wall
+        picture = run_dir / "episodes" / f"{n}.png"
+        if strip is not None:
+            strip.save(picture, f"episode {n} {scene.name} #{e}: {row['reason']} (tracker {tracker.name}, {cfg.motion}, {cfg.tick_mode} tick)")
         row["setup_s"] = setup_s
         row["tick_mode"] = cfg.tick_mode
+        row["motion"] = cfg.motion
         row["max_speed_mps"] = cfg.max_speed_mps
         row["recording"] = str(rec_path.relative_to(run_dir)) if rec_path else ""
+        row["picture"] = str(picture.relative_to(run_dir)) if strip is not None else ""
         rows.append(row)
         progress.status(f"episode {n} {scene.name}: {row['reason']} ({row['wall_s']:.1f} s)")
     if env is not None:

@@ -4,7 +4,7 @@ Writes ``episodes.csv`` (one row per episode: outcome, reason, fault counts, tim
 ``recording.rrd`` (the episodes' recordings merged, each under ``/episode_NNN``; the per-episode
 files stay under ``recordings/``) and, last, ``summary.json``::
 
-    {"experiment", "executor": {"name", "tick_mode", "episodes_per_scene"}, "detector": {"name", "num_grasps"},
+    {"experiment", "executor": {"name", "motion", "tick_mode", "episodes_per_scene"}, "detector": {"name", "num_grasps"},
      "tracker": {"name", ...}, "episodes", "successes", "success_rate", "object_switches",
      "per_object": {"<object>": {"episodes", "successes"}},
      "by_kind": {"single" | "multi": {"episodes", "successes", "success_rate"}},
@@ -50,7 +50,8 @@ def summarize(experiment: str, cfg: DictConfig, rows: Sequence[Mapping[str, Any]
     total = count(rows)
     return {
         "experiment": experiment,
-        "executor": {"name": str(ex.name), "tick_mode": str(ex.get("tick_mode", "fixed")),
+        "executor": {"name": str(ex.name), "motion": str(ex.get("motion", "physics")),
+                     "tick_mode": str(ex.get("tick_mode", "measured")),
                      "episodes_per_scene": int(ex.get("episodes", 0))},
         "detector": plugin_summary("detector", det),
         "tracker": plugin_summary("tracker", trk),

@@ -18,11 +18,12 @@ REASONS = {"success", "no_grasps", "target_lost", "ik_failure", "out_of_reach", 
 
 
 @pytest.mark.slow
-def test_one_real_episode_with_the_nearest_tracker(tmp_path, data_root, topdown_detector):
+def test_one_real_episode_under_physics_lifts_the_object_10_cm(tmp_path, data_root, topdown_detector):
     cfg = validate(OmegaConf.create({
         "experiment": "executor_ci", "mode": "executor", "seed": 0,
         "detector": {"name": "topdown_test"}, "tracker": {"name": "nearest"},
-        "executor": {"name": "maniskill", "episodes": 1, "scenes": "single", "episode_limit": 1, "objects": "seen"},
+        "executor": {"name": "maniskill", "episodes": 1, "scenes": "single", "episode_limit": 1, "objects": "seen",
+                     "motion": "physics", "tick_mode": "fixed"},
     }), {})
     run = RunDir(tmp_path / "run")
     summary = execute(cfg, run)
@@ -36,9 +37,15 @@ def test_one_real_episode_with_the_nearest_tracker(tmp_path, data_root, topdown_
     assert int(row["ticks"]) > 0 and float(row["detect_ms"]) > 0
     assert float(row["wall_s"]) < 90.0
     # Fixed tick: physics, rendering and the detector are seeded, so the outcome is reproducible;
-    # this scene and seed are grasped and lifted (a real lift: gravity is on once the gripper closes).
+    # this scene and seed are grasped off the moving tray and lifted 10 cm (gravity is on throughout).
+    assert row["motion"] == "physics" and on_disk["executor"]["motion"] == "physics"
     assert summary["successes"] == 1, row
     assert float(row["lift_m"]) >= 0.10
+    # The episode's picture strip: four wrist-camera panels side by side.
+    import matplotlib.image
+
+    strip = matplotlib.image.imread(run.path / "episodes" / "0.png")
+    assert row["picture"] == "episodes/0.png" and strip.shape[1] > 3 * strip.shape[0]
     # The recording holds the camera image, the cloud, the tracked grasp and the TCP.
     from rerun.chunk import RrdReader
 
@@ -49,15 +56,15 @@ def test_one_real_episode_with_the_nearest_tracker(tmp_path, data_root, topdown_
 
 
 @pytest.mark.slow
-def test_objects_follow_their_trajectory_and_fall_once_released(data_root):
+def test_held_objects_follow_their_trajectory_and_fall_once_released(data_root):
     from tz_maniskill import ManiSkillExecutor, assets
     from tz_maniskill.motion import sample_motion
     from tz_maniskill.runner import make_env
 
-    cfg = ManiSkillExecutor.Config()
+    cfg = ManiSkillExecutor.Config(motion="held")
     obj = assets.prepare(assets.primitive_models()[2])  # a 5 cm cube
     spec = dict(obj.__dict__)
-    env = make_env(cfg, [spec])
+    env = make_env(cfg, [spec], render=False)
     try:
         m = sample_motion(np.random.default_rng(1), (0.0, 0.0), 0.10, np.deg2rad(45), 0.03)
         env.reset(seed=1, options=dict(motion=m.to_dict(), offsets=[[0.0, 0.0, 0.0]]))
@@ -76,5 +83,34 @@ def test_objects_follow_their_trajectory_and_fall_once_released(data_root):
         u.release()
         u.advance(None, 20)
         assert u.object_poses()[0, 2, 3] < 0.01
+    finally:
+        env.close()
+
+
+@pytest.mark.slow
+def test_objects_under_physics_ride_the_tray_by_friction_alone(data_root):
+    from tz_maniskill import ManiSkillExecutor, assets
+    from tz_maniskill.env import TRAY_THICKNESS
+    from tz_maniskill.motion import sample_motion
+    from tz_maniskill.runner import make_env
+
+    obj = assets.prepare(assets.primitive_models()[2])  # a 5 cm cube
+    env = make_env(ManiSkillExecutor.Config(motion="physics"), [dict(obj.__dict__), dict(obj.__dict__, name="cube2")], render=False)
+    try:
+        m = sample_motion(np.random.default_rng(1), (0.0, 0.0), 0.10, np.deg2rad(45), 0.12)
+        offsets = np.array([[0.0, 0.0, 0.0], [0.09, 0.0, 0.5]])
+        env.reset(seed=1, options=dict(motion=m.to_dict(), offsets=offsets.tolist()))
+        u = env.unwrapped
+        assert u.support_top() == TRAY_THICKNESS and not u.driving
+        start = u.object_poses()[:, :2, 3].copy()
+        errs = []
+        for _ in range(40):  # 2 s
+            u.advance(None, 1)
+            ref = np.stack([m.object_pose(u.sim_time, o)[:2] for o in offsets])
+            errs.append(np.linalg.norm(u.object_poses()[:, :2, 3] - ref, axis=1).max())
+        moved = np.linalg.norm(u.object_poses()[:, :2, 3] - start, axis=1)
+        assert moved.min() > 0.02  # carried along
+        assert max(errs) < 0.005  # by friction, with the tray (no drive: they only slip a little at the start)
+        assert np.allclose(u.object_poses()[:, 2, 3], TRAY_THICKNESS, atol=2e-3)  # standing on it
     finally:
         env.close()

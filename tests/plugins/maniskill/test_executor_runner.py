@@ -77,5 +77,7 @@ def test_bad_executor_options_are_config_errors():
 
     with pytest.raises(ConfigError, match="tick_mode"):
         ManiSkillExecutor(ManiSkillExecutor.Config(tick_mode="sometimes"))
+    with pytest.raises(ConfigError, match="executor.motion"):
+        ManiSkillExecutor(ManiSkillExecutor.Config(motion="floating"))
     with pytest.raises(ConfigError, match="scenes"):
         ManiSkillExecutor(ManiSkillExecutor.Config(scenes="some"))

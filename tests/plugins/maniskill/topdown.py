@@ -13,8 +13,8 @@ from tracking_zoo.geometry import invert_pose, make_pose, transform_points
 class TopDownDetector(tz.Detector):
     """One vertical grasp per point cluster above the table, closing across the cluster's narrow side.
 
-    Clusters come from open3d DBSCAN on the points more than 8 mm above the table plane (the
-    world plane z = 0, through ``frame.camera_pose``).
+    Clusters come from open3d DBSCAN on the points more than 8 mm above the support (the world
+    height, through ``frame.camera_pose``, that most points lie at: the table or the tray).
     """
 
     name = "topdown_test"
@@ -30,7 +30,9 @@ class TopDownDetector(tz.Detector):
 
         T = np.asarray(frame.camera_pose)
         world = transform_points(T, frame.points)
-        above = world[world[:, 2] > 0.008]
+        counts, edges = np.histogram(world[:, 2], bins=np.arange(world[:, 2].min(), world[:, 2].min() + 0.1, 0.002))
+        support = float(edges[np.argmax(counts)] + 0.001)
+        above = world[world[:, 2] > support + 0.008]
         if len(above) < 20:
             return tz.Detections(tz.GraspGroup.empty())
         pcd = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(above))
