@@ -16,3 +16,9 @@ test: setup
 
 clean-runs:
 	rm -rf runs
+
+# Regenerate every table in README.md, plugins/*/README.md and docs/ from the command named beside
+# it (scripts/tables.py; the sweeps take what they take: Table 1 is hours on 2 cores).
+.PHONY: tables
+tables:
+	@.venv/bin/python scripts/tables.py

@@ -1,0 +1,121 @@
+"""Regenerate the tables of the project's Markdown files from the commands that make them (``make tables``).
+
+A table sits between two markers, the first naming its command::
+
+    <!-- table: tz sweep configs/sweep/quickstart.yaml -->
+    | ... the table ... |
+    <!-- /table -->
+
+The command runs in the repository root (``.venv/bin`` first on ``PATH``). When the last line it
+prints is a folder holding ``table.md`` (a sweep folder), that file, less its ``# title`` line, is
+spliced in; otherwise the lines of its output that start with ``|``. A command named by several
+markers runs once. A failing command stops the script and leaves every file as it was.
+
+    python scripts/tables.py [--only TEXT] [--list] [FILE ...]
+
+FILE defaults to README.md, plugins/*/README.md and docs/**/*.md; ``--only`` runs just the markers
+whose command contains TEXT; ``--list`` prints the commands without running them.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import re
+import subprocess
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+MARKER = re.compile(r"^<!-- table: (?P<command>.+?) -->\n(?P<body>.*?)^<!-- /table -->$", re.M | re.S)
+
+
+class TableError(Exception):
+    """A command that failed or gave no table."""
+
+
+def commands(text: str) -> list[str]:
+    """The commands named by the markers of ``text``, in order."""
+    return [m.group("command") for m in MARKER.finditer(text)]
+
+
+def table_of(output: str, cwd: Path = ROOT) -> str:
+    """The table a command's stdout stands for: its last line's ``table.md`` or its ``|`` lines."""
+    lines = output.strip().splitlines()
+    if lines:
+        folder = Path(lines[-1].strip())
+        folder = folder if folder.is_absolute() else cwd / folder
+        if (folder / "table.md").is_file():
+            body = (folder / "table.md").read_text().strip().splitlines()
+            if body and body[0].startswith("# "):
+                body = body[1:]
+            return "\n".join(body).strip() + "\n"
+    rows = [line for line in lines if line.startswith("|")]
+    if not rows:
+        raise TableError("it printed neither a folder with table.md nor a Markdown table")
+    return "\n".join(rows) + "\n"
+
+
+def run(command: str, cwd: Path = ROOT) -> str:
+    """Run ``command`` in ``cwd`` and return its table."""
+    env = dict(os.environ, PATH=os.pathsep.join([str(ROOT / ".venv" / "bin"), os.environ.get("PATH", "")]))
+    out = subprocess.run(command, shell=True, cwd=cwd, env=env, capture_output=True, text=True)
+    if out.returncode != 0:
+        raise TableError(f"'{command}' exited with {out.returncode}: {out.stderr.strip()[-2000:]}")
+    try:
+        return table_of(out.stdout, cwd)
+    except TableError as exc:
+        raise TableError(f"'{command}': {exc}") from None
+
+
+def splice(text: str, tables: dict[str, str]) -> str:
+    """``text`` with the body of every marker whose command is in ``tables`` replaced by its table."""
+    def replace(m: re.Match) -> str:
+        command = m.group("command")
+        if command not in tables:
+            return m.group(0)
+        return f"<!-- table: {command} -->\n{tables[command]}<!-- /table -->"
+
+    return MARKER.sub(replace, text)
+
+
+def default_files(root: Path = ROOT) -> list[Path]:
+    """README.md, plugins/*/README.md and docs/**/*.md under ``root``."""
+    found = [root / "README.md", *sorted(root.glob("plugins/*/README.md")), *sorted(root.glob("docs/**/*.md"))]
+    return [p for p in found if p.is_file()]
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Regenerate the tables; returns the exit status."""
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("files", nargs="*", type=Path)
+    ap.add_argument("--only", default=None, help="run only the markers whose command contains this text")
+    ap.add_argument("--list", action="store_true", help="print the commands, run nothing")
+    args = ap.parse_args(argv)
+    files = args.files or default_files()
+    texts = {path: path.read_text() for path in files}
+    wanted = [c for text in texts.values() for c in commands(text) if args.only is None or args.only in c]
+    wanted = list(dict.fromkeys(wanted))
+    if args.list:
+        print("\n".join(wanted))
+        return 0
+    tables = {}
+    for command in wanted:
+        print(f"running: {command}", file=sys.stderr, flush=True)
+        try:
+            tables[command] = run(command)
+        except TableError as exc:
+            print(f"tables: {exc}", file=sys.stderr)
+            return 1
+    for path, text in texts.items():
+        new = splice(text, tables)
+        if new != text:
+            tmp = path.with_name(f".{path.name}.tmp")
+            tmp.write_text(new)
+            tmp.replace(path)
+            print(f"updated {path.relative_to(ROOT) if path.is_relative_to(ROOT) else path}", file=sys.stderr)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,66 @@
+"""scripts/tables.py (make tables): markers name a command; its table is spliced in, the rest kept."""
+
+from __future__ import annotations
+
+import importlib.util
+import sys
+
+import pytest
+
+from tracking_zoo.paths import project_root
+
+_spec = importlib.util.spec_from_file_location("tables", project_root() / "scripts" / "tables.py")
+tables = importlib.util.module_from_spec(_spec)
+sys.modules["tables"] = tables
+_spec.loader.exec_module(tables)
+
+DOC = """# Title
+
+Text before.
+
+<!-- table: printf '| a |\\n|---|\\n| 1 |\\n' -->
+| a |
+|---|
+| old |
+<!-- /table -->
+
+Between.
+
+<!-- table: SWEEP -->
+stale
+<!-- /table -->
+After.
+"""
+
+
+def test_splices_stdout_tables_and_sweep_folders(tmp_path):
+    sweep = tmp_path / "sweep"
+    sweep.mkdir()
+    (sweep / "table.md").write_text("# quickstart\n\n| Method | MGTA |\n|---|---|\n| gnn | 0.93 |\n")
+    doc = DOC.replace("SWEEP", f"echo progress; echo {sweep}")
+    cmds = tables.commands(doc)
+    assert len(cmds) == 2
+    found = {c: tables.run(c, cwd=tmp_path) for c in cmds}
+    out = tables.splice(doc, found)
+    assert "| 1 |" in out and "| old |" not in out
+    assert "| gnn | 0.93 |" in out and "stale" not in out and "# quickstart" not in out
+    assert out.startswith("# Title\n\nText before.\n") and "\nBetween.\n" in out and out.endswith("After.\n")
+    assert tables.splice(out, found) == out  # idempotent
+
+
+def test_a_failing_or_tableless_command_changes_nothing(tmp_path):
+    path = tmp_path / "README.md"
+    path.write_text(DOC.replace("SWEEP", "echo no table here"))
+    assert tables.main([str(path)]) == 1
+    assert path.read_text() == DOC.replace("SWEEP", "echo no table here")
+    with pytest.raises(tables.TableError, match="exited with 3"):
+        tables.run("exit 3", cwd=tmp_path)
+
+
+def test_main_rewrites_only_the_markers_it_ran(tmp_path):
+    path = tmp_path / "README.md"
+    doc = DOC.replace("SWEEP", "exit 9")
+    path.write_text(doc)
+    assert tables.main([str(path), "--only", "printf"]) == 0
+    text = path.read_text()
+    assert "| 1 |" in text and "stale" in text  # the exit-9 marker was not selected, so not run
