@@ -11,13 +11,19 @@ Layout read
     ``collision_label/scene_XXXX/collision_labels.npz`` (``arr_i`` per object, in the order of
     ``scenes/scene_XXXX/object_id_list.txt`` when present, else of the first view's ``cls_indexes``).
 Sequences
-    ``frames`` consecutive views (every ``stride``-th, from ``start``) of one scene and camera;
-    scenes 100-129 are ``seen``, 130-159 ``similar``, 160-189 ``novel``.
+    ``layout: published`` (the default, as the published results are scored): 17 sequences per scene
+    and camera, views ``1 + 15k`` to ``7 + 15k`` for k = 0..16 (``sequences_per_scene`` caps k);
+    ``layout: scenes``: one sequence per scene, ``frames`` views (every ``stride``-th, from ``start``).
+    Scenes 100-129 are ``seen``, 130-159 ``similar``, 160-189 ``novel``.
 Ground truth
     Object poses from the meta files, per-point ids from the label images, 10 reference grasps
-    chosen in the first view from the dense labels (mu <= 0.4, collision-free, near the observed
-    cloud, present, 3 cm apart, spread over objects) and their presence per view (the contract's
+    chosen in the first view from the dense labels and their presence per view (docs/definitions.md's
     rule, applied to the recorded depth since no noise-free render exists).
+    ``references: published`` (the default): the published recipe as far as labels stand in for
+    the detector: feasible (0 < mu <= 1.2) collision-free label grasps within 1 cm of the observed
+    cloud, NMS (3 cm, 30 deg), the 50 best, of those the 10 with the largest mu (the published
+    descending sort), the best repeated when fewer remain. ``references: labels``: mu <= 0.4,
+    present, 3 cm apart, spread over the objects.
 """
 
 from __future__ import annotations
@@ -47,6 +53,9 @@ class Config:
     reference_max_mu: float = 0.4
     max_candidates_per_object: int = 20000
     seed: int = 0
+    layout: str = "published"  # "published": 7-view sequences 1+15k..7+15k; "scenes": one per scene (start, stride, frames)
+    sequences_per_scene: int = 17  # published layout: k = 0..sequences_per_scene-1
+    references: str = "published"  # "published" recipe or "labels" (see the module docstring)
     splits: dict[str, list[int]] = field(default_factory=default_scene_ranges)
 
 
@@ -67,7 +76,7 @@ class GraspNet1BDataset(tz.Dataset):
         return check_split(self.cfg, split)
 
     def sequences(self, split: str) -> list[tz.Sequence]:
-        """One sequence per scene of the split, in scene order."""
+        """The split's sequences in scene (then first-view) order."""
         from .reader import split_sequences
 
         return split_sequences(self.cfg, split)

@@ -9,3 +9,7 @@ dataset:
   frames: 40
   num_points: 20000
   num_references: 10
+  # published: 17 sequences of 7 views (1+15k .. 7+15k) per scene, as the published results are
+  # scored; scenes: one sequence per scene of `frames` views from `start` every `stride`
+  layout: published
+  references: published   # the published reference recipe; labels: mu <= 0.4, present, spread over objects

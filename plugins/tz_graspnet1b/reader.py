@@ -18,6 +18,11 @@ NUM_VIEWS = 256
 WORKSPACE_OUTLIER = 0.02  # m around the objects' bounding box in the table frame (graspnet-baseline)
 CLOUD_GATE = 0.01  # m: a reference's centre must lie this close to an observed point
 META_KEYS = ("poses", "cls_indexes", "intrinsic_matrix", "factor_depth")
+PUBLISHED_VIEWS = 7  # views per sequence of the published layout: 1 + 15k + i, i = 0..6
+PUBLISHED_STEP = 15
+PUBLISHED_MAX_SEQUENCES = 17
+PUBLISHED_MAX_MU = 1.2  # the force-closure check's largest friction coefficient
+PUBLISHED_TOP = 50  # best grasps kept after NMS before the final sort
 
 
 def data_root(cfg) -> Path:
@@ -43,30 +48,69 @@ def camera_folder(root: Path, scene: int, camera: str) -> Path:
     return root / "scenes" / f"scene_{scene:04d}" / camera
 
 
-def check_split(cfg, split: str) -> Path:
-    """Check every scene folder of a split and its views; return the root."""
-    if cfg.camera not in ("realsense", "kinect"):
-        raise ConfigError(f"dataset.camera must be 'realsense' or 'kinect', got '{cfg.camera}'")
-    root = data_root(cfg)
+def sequence_views(cfg) -> list[list[int]]:
+    """The views of each sequence of a scene: the published layout's ``[1 + 15k + i for i < 7]``
+    for k < ``sequences_per_scene``, or one sequence ``start + stride * i`` for i < ``frames``."""
+    if cfg.layout not in ("published", "scenes"):
+        raise ConfigError(f"dataset.layout must be 'published' or 'scenes', got '{cfg.layout}'")
+    if cfg.references not in ("published", "labels"):
+        raise ConfigError(f"dataset.references must be 'published' or 'labels', got '{cfg.references}'")
+    if cfg.layout == "published":
+        n = int(cfg.sequences_per_scene)
+        if not 1 <= n <= PUBLISHED_MAX_SEQUENCES:
+            raise ConfigError(f"dataset.sequences_per_scene must be in 1..{PUBLISHED_MAX_SEQUENCES}, got {n}")
+        return [[1 + PUBLISHED_STEP * k + i for i in range(PUBLISHED_VIEWS)] for k in range(n)]
     last = cfg.start + cfg.stride * (cfg.frames - 1)
     if cfg.frames < 1 or cfg.stride < 1 or cfg.start < 0 or last >= NUM_VIEWS:
         raise ConfigError(f"graspnet1b: views start={cfg.start}, stride={cfg.stride}, frames={cfg.frames} leave 0..{NUM_VIEWS - 1}")
+    return [[cfg.start + cfg.stride * i for i in range(cfg.frames)]]
+
+
+def check_split(cfg, split: str) -> Path:
+    """Check every scene folder of a split and the first view of each sequence; return the root."""
+    if cfg.camera not in ("realsense", "kinect"):
+        raise ConfigError(f"dataset.camera must be 'realsense' or 'kinect', got '{cfg.camera}'")
+    root = data_root(cfg)
+    firsts = [views[0] for views in sequence_views(cfg)]
     for scene in scene_ids(cfg, split):
         folder = camera_folder(root, scene, cfg.camera)
         for name in ("camK.npy", "camera_poses.npy", "cam0_wrt_table.npy"):
             if not (folder / name).is_file():
                 raise DataError(f"{folder / name}: missing")
-        for sub, ext in (("rgb", "png"), ("depth", "png"), ("label", "png"), ("meta", "mat")):
-            path = folder / sub / f"{cfg.start:04d}.{ext}"
-            if not path.is_file():
-                raise DataError(f"{path}: missing")
+        for view in firsts:
+            for sub, ext in (("rgb", "png"), ("depth", "png"), ("label", "png"), ("meta", "mat")):
+                path = folder / sub / f"{view:04d}.{ext}"
+                if not path.is_file():
+                    raise DataError(f"{path}: missing")
     return root
 
 
 def split_sequences(cfg, split: str) -> list[GraspNetSequence]:
-    """One sequence per scene of the split."""
+    """The split's sequences: per scene, one per entry of :func:`sequence_views`."""
     root = check_split(cfg, split)
-    return [GraspNetSequence(cfg, root, scene, split) for scene in scene_ids(cfg, split)]
+    layouts = sequence_views(cfg)
+    return [GraspNetSequence(cfg, root, scene, split, views if cfg.layout == "published" else None)
+            for scene in scene_ids(cfg, split) for views in layouts]
+
+
+def published_references(cands: GraspGroup, near: np.ndarray, num: int) -> np.ndarray:
+    """Indices into ``cands`` (camera frame, score = 1.1 - mu) of ``num`` references by the published
+    recipe: near the observed cloud, NMS (3 cm, 30 deg), the PUBLISHED_TOP best, then sorted by
+    descending mu (the published sort of graspnetAPI scores) and the first ``num`` taken, the best
+    repeated when fewer remain. Empty when no candidate is near the cloud."""
+    from tracking_zoo.geometry import nms_indices
+
+    idx = np.nonzero(near)[0]
+    if idx.size == 0:
+        return idx
+    order = idx[np.argsort(-cands.scores[idx], kind="stable")][: 100 * PUBLISHED_TOP]  # NMS keeps the best first
+    kept = order[nms_indices(cands.scores[order], cands.translations[order], cands.rotation_matrices[order])]
+    top = kept[:PUBLISHED_TOP]
+    mu = 1.1 - cands.scores[top]
+    chosen = top[np.argsort(-mu, kind="stable")][:num]
+    if len(chosen) < num:
+        chosen = np.concatenate([chosen, np.full(num - len(chosen), chosen[0])])
+    return chosen
 
 
 # -- file readers -------------------------------------------------------------
@@ -220,14 +264,15 @@ def workspace_mask(cloud_table: np.ndarray, seg: np.ndarray) -> np.ndarray:
 class GraspNetSequence:
     """Consecutive views of one GraspNet-1Billion scene and camera (the Sequence protocol)."""
 
-    def __init__(self, cfg, root: Path, scene: int, split: str) -> None:
+    def __init__(self, cfg, root: Path, scene: int, split: str, views: list[int] | None = None) -> None:
         self.cfg = cfg
         self.root = root
         self.scene = scene
         self.split = split
-        self.name = f"scene_{scene:04d}_{cfg.camera}"
+        self.published = views is not None  # published layout: named after its first view
+        self.name = f"scene_{scene:04d}_{cfg.camera}" + (f"_{views[0]:04d}" if self.published else "")
         self.folder = camera_folder(root, scene, cfg.camera)
-        self.views = [cfg.start + cfg.stride * i for i in range(cfg.frames)]
+        self.views = list(views) if self.published else [cfg.start + cfg.stride * i for i in range(cfg.frames)]
         self._cache: dict = {}
 
     @property
@@ -310,12 +355,14 @@ class GraspNetSequence:
         coll_path = self.root / "collision_label" / f"scene_{self.scene:04d}" / "collision_labels.npz"
         order = self._collision_order(ids)
         coll = read_npz(coll_path, tuple(f"arr_{order[int(o)]}" for o in ids))
-        rng = np.random.default_rng([self.cfg.seed, self.scene, 7])
+        published = self.cfg.references == "published"
+        rng = np.random.default_rng([self.cfg.seed, self.scene, 7] + ([self.views[0]] if self.published else []))
+        max_mu = PUBLISHED_MAX_MU if published else float(self.cfg.reference_max_mu)
         cands, contacts = [], []
         for k, oid in enumerate(ids):
             path = self.root / "grasp_label" / f"{oid - 1:03d}_labels.npz"
             label = read_npz(path, ("points", "offsets", "scores"))
-            g = object_grasps(label, coll[f"arr_{order[int(oid)]}"], int(oid), float(self.cfg.reference_max_mu),
+            g = object_grasps(label, coll[f"arr_{order[int(oid)]}"], int(oid), max_mu,
                               int(self.cfg.max_candidates_per_object), rng, path)
             if len(g) == 0:
                 continue
@@ -327,9 +374,14 @@ class GraspNetSequence:
         contacts_obj = np.concatenate(contacts)
         v0 = self._view(0)
         near = cKDTree(v0["points"]).query(cands_g.translations)[0] <= CLOUD_GATE
-        cam_contacts = self._contacts_cam(contacts_obj, cands_g.object_ids, ids, poses)
-        present = near & self._presence(cam_contacts, v0)
-        pick = choose_references(cands_g, present, {int(o) for o in ids}, rng, int(self.cfg.num_references))
+        if published:
+            pick = published_references(cands_g, near, int(self.cfg.num_references))
+            if len(pick) == 0:
+                raise DataError(f"{self.folder}: no feasible grasp label near the cloud of view {self.views[0]:04d}")
+        else:
+            cam_contacts = self._contacts_cam(contacts_obj, cands_g.object_ids, ids, poses)
+            present = near & self._presence(cam_contacts, v0)
+            pick = choose_references(cands_g, present, {int(o) for o in ids}, rng, int(self.cfg.num_references))
         refs = cands_g[pick].with_columns(track_ids=np.arange(len(pick), dtype=np.int64))
         self._cache["refs"] = (refs, contacts_obj[pick])
         return self._cache["refs"]
@@ -354,7 +406,7 @@ class GraspNetSequence:
 
     @staticmethod
     def _presence(contacts_cam: np.ndarray, view: dict) -> np.ndarray:
-        """The contract's presence on recorded depth (no noise-free render exists for real data)."""
+        """Presence (docs/definitions.md) on recorded depth (no noise-free render exists for real data)."""
         from tracking_zoo.objects.references import hits_from_depth, presence
 
         hits = hits_from_depth(contacts_cam.reshape(-1, 3), view["depth"], view["K"]).reshape(-1, 2)

@@ -32,8 +32,8 @@ def _box():
     return box
 
 
-def write_fixture(root):
-    """One scene (scene_0100, realsense, 3 views) with three boxes, labels and collision labels."""
+def write_fixture(root, views: int = VIEWS):
+    """One scene (scene_0100, realsense, ``views`` views) with three boxes, labels and collision labels."""
     import scipy.io
     from PIL import Image
 
@@ -44,7 +44,7 @@ def write_fixture(root):
     for sub in ("rgb", "depth", "label", "meta", "annotations"):
         (cam_dir / sub).mkdir(parents=True)
     K = intrinsics(W, H, 70.0)
-    eyes = [np.array([0.25 * np.cos(a), 0.25 * np.sin(a), 0.45]) for a in np.linspace(0.2, 0.5, VIEWS)]
+    eyes = [np.array([0.25 * np.cos(a), 0.25 * np.sin(a), 0.45]) for a in np.linspace(0.2, 0.2 + 0.15 * (views - 1), views)]
     table_from_cam = [look_at(e, np.array([0.0, 0.0, 0.03])) for e in eyes]
     cam0_wrt_table = table_from_cam[0]
     camera_poses = np.tile(np.eye(4), (256, 1, 1))
@@ -55,7 +55,7 @@ def write_fixture(root):
     np.save(cam_dir / "cam0_wrt_table.npy", cam0_wrt_table.astype(np.float32))
     # the float32 files are what the reader sees: build the images from them
     table_from_cam = [np.load(cam_dir / "cam0_wrt_table.npy").astype(np.float64) @ np.load(cam_dir / "camera_poses.npy")[i].astype(np.float64)
-                      for i in range(VIEWS)]
+                      for i in range(views)]
     world_obj = []
     for x, y in PLACES:
         T = np.eye(4)
@@ -63,7 +63,7 @@ def write_fixture(root):
         world_obj.append(T)
     mesh = _box()
     r = Renderer([_Grey(mesh)] * 3, [o + 1 for o in OBJ_IDS], K, W, H)
-    for i in range(VIEWS):
+    for i in range(views):
         res = r.render(np.stack(world_obj), table_from_cam[i])
         depth_mm = np.where(np.isfinite(res.depth), np.round(res.depth * 1000), 0).astype(np.uint16)
         Image.fromarray(depth_mm).save(cam_dir / "depth" / f"{i:04d}.png")
@@ -115,7 +115,8 @@ def fixture_root(tmp_path_factory):
 def _dataset(root, **kw):
     from tz_graspnet1b import Config, GraspNet1BDataset
 
-    cfg = Config(root=str(root), frames=VIEWS, num_points=2000, num_references=3, splits={"seen": [SCENE, SCENE]}, **kw)
+    kw = {"layout": "scenes", "references": "labels", "frames": VIEWS, "num_references": 3} | kw
+    cfg = Config(root=str(root), num_points=2000, splits={"seen": [SCENE, SCENE]}, **kw)
     return GraspNet1BDataset(cfg)
 
 
@@ -181,3 +182,47 @@ def test_missing_and_corrupt_files(fixture_root, tmp_path):
     (cam / "meta" / "0000.mat").unlink()
     with pytest.raises(DataError, match=r"meta/0000.mat: missing"):
         _dataset(root).prepare("seen")
+
+
+@pytest.fixture(scope="module")
+def published_root(tmp_path_factory):
+    return write_fixture(tmp_path_factory.mktemp("graspnet-published"), views=23)  # views 0..22: k = 0, 1
+
+
+def test_published_layout_and_reference_recipe(published_root):
+    from scipy.spatial import cKDTree
+
+    from tracking_zoo.eval.published import published_presence
+
+    ds = _dataset(published_root, layout="published", references="published", sequences_per_scene=2, num_references=10)
+    seqs = ds.sequences("seen")
+    assert [s.name for s in seqs] == ["scene_0100_realsense_0001", "scene_0100_realsense_0016"]
+    assert [s.views for s in seqs] == [list(range(1, 8)), list(range(16, 23))]
+    for seq in seqs:
+        refs, truth = seq.references, seq.truth()
+        assert len(refs) == 10 and list(refs.track_ids) == list(range(10))
+        mu = 1.1 - refs.scores
+        assert np.all((mu > 0) & (mu <= 1.2 + 1e-6)) and 1.0 in np.round(mu, 6)  # mu up to 1.2 passes
+        assert np.all(np.diff(mu) <= 1e-9)  # the published descending sort of mu
+        first = next(iter(seq.frames()))
+        assert np.all(cKDTree(first.points).query(refs.translations)[0] <= 0.01)  # on the observed cloud
+        distinct = np.unique(refs.array, axis=0)
+        repeats = len(refs) - len(distinct)
+        assert repeats == 0 or np.all(refs.array[-repeats:] == refs.array[0])  # the best repeated
+        dt = np.linalg.norm(distinct[:, None, 13:16] - distinct[None, :, 13:16], axis=-1)
+        R = distinct[:, 4:13].reshape(-1, 3, 3)
+        tr = np.einsum("aji,bjk->abik", R, R)
+        flip = np.maximum(np.trace(tr, axis1=2, axis2=3), tr[..., 0, 0] - tr[..., 1, 1] - tr[..., 2, 2])
+        same = (dt < 0.03) & (flip > 2 * np.cos(np.deg2rad(30)) + 1)
+        assert not same[~np.eye(len(distinct), dtype=bool)].any()  # NMS-separated
+        assert len(truth.frames) == 7
+        assert all(published_presence(ft, truth.frames[0].targets.object_ids).all() for ft in truth.frames)
+
+
+def test_published_layout_needs_its_views(fixture_root):
+    with pytest.raises(DataError, match=r"0016.png: missing|0016.mat: missing"):
+        _dataset(fixture_root, layout="published", sequences_per_scene=2).prepare("seen")
+    from tracking_zoo.errors import ConfigError
+
+    with pytest.raises(ConfigError, match="dataset.layout"):
+        _dataset(fixture_root, layout="paper").prepare("seen")
