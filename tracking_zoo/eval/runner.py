@@ -130,7 +130,8 @@ class _SequenceRun:
                     "detector_ms": ms, "tracker_ms": self.trk_ms[-1],
                 }
                 self.recorder.frame(self.split, seq.name, j, frame.points, frame.colors,
-                                    seq.references if j == 0 else None, truth_g, out, scalars)
+                                    seq.references if j == 0 else None, truth_g, out, scalars,
+                                    intrinsics=frame.intrinsics, image_size=frame.image_size)
             yield
         if hit is None and self.cache is not None and len(computed) == n:
             self.cache.save(seq.name, computed, self.det_ms)

@@ -1,9 +1,16 @@
 """Comparison tables of a sweep: ``table.md`` (laid out like the paper's Table 1)
-and ``table.csv`` (the contract's columns), from the variants' summaries.
+and ``table.csv`` (the columns of docs/definitions.md), from the variants' summaries.
 
 Tracking summaries (with ``splits``) give one row per variant and split;
 executor summaries (with ``success_rate``) one row per variant. Both kinds may
 appear in one sweep; the CSV then has the union of the columns.
+
+Columns beyond those appear only when needed: with several seeds,
+``seeds`` and, for each of :data:`SEED_COLUMNS`, ``<metric>_seed_mean`` and
+``<metric>_seed_std`` (mean and standard deviation over seeds, beside the
+bootstrap interval over every sequence of every seed); when a variant
+failed (its summary is ``{"failed": reason, "planned_splits": [...]}``),
+``status`` (``ok`` or ``failed: <reason>``) with empty metrics on its rows.
 """
 
 from __future__ import annotations
@@ -19,6 +26,8 @@ TRACKING_COLUMNS = [
     "detector_recall", "idsw", "object_switches", "switched_targets", "detector_ms_per_frame", "tracker_ms_per_frame",
 ]
 EXECUTOR_COLUMNS = ["variant", "tracker", "detector", "episodes", "successes", "success_rate", "object_switches"]
+#: metrics given as mean and std over seeds
+SEED_COLUMNS = ("mgta", "trans_err_cm", "rot_err_deg", "coverage")
 #: per-kind success rates, when an executor summary has ``by_kind`` (the paper's Tables 3 / 4)
 EXECUTOR_KINDS = ("single", "multi")
 
@@ -32,20 +41,46 @@ def is_tracking(summary: Mapping) -> bool:
     return isinstance(summary.get("splits"), Mapping)
 
 
+def is_failed(summary: Mapping) -> bool:
+    """Whether a table entry stands for a failed variant (``{"failed": reason, ...}``)."""
+    return "failed" in summary and "splits" not in summary
+
+
 def tracking_rows(summaries: Mapping[str, Mapping]) -> list[dict]:
-    """One row per (variant, split) with :data:`TRACKING_COLUMNS`."""
+    """One row per (variant, split) with :data:`TRACKING_COLUMNS` (and the seed columns when
+    a summary has ``seeds``); a failed variant gives rows with only ``status``."""
     rows = []
     for variant, s in summaries.items():
+        if is_failed(s):
+            for split in s.get("planned_splits") or [""]:
+                rows.append({"variant": variant, "split": split, "status": str(s["failed"])})
+            continue
         if not is_tracking(s):
             continue
         for split, m in s["splits"].items():
             ci = m.get("mgta_ci95") or [None, None]
-            row = {"variant": variant, "split": split, "mgta_ci95_lo": ci[0], "mgta_ci95_hi": ci[1]}
+            row = {"variant": variant, "split": split, "mgta_ci95_lo": ci[0], "mgta_ci95_hi": ci[1], "status": "ok"}
             for col in TRACKING_COLUMNS:
                 if col not in row:
                     row[col] = m.get(col)
+            seeds = m.get("seeds")
+            if isinstance(seeds, Mapping):
+                row["seeds"] = len(seeds.get("seeds") or [])
+                for col in SEED_COLUMNS:
+                    stats = seeds.get(col) or {}
+                    row[f"{col}_seed_mean"], row[f"{col}_seed_std"] = stats.get("mean"), stats.get("std")
             rows.append(row)
     return rows
+
+
+def extra_columns(rows: list[dict]) -> list[str]:
+    """The columns beyond the defined ones that some row needs (seeds, then status)."""
+    out = []
+    if any("seeds" in r for r in rows):
+        out += ["seeds"] + [f"{c}_seed_{k}" for c in SEED_COLUMNS for k in ("mean", "std")]
+    if any(str(r.get("status", "ok")) != "ok" for r in rows):
+        out.append("status")
+    return out
 
 
 def executor_rows(summaries: Mapping[str, Mapping]) -> list[dict]:
@@ -53,7 +88,7 @@ def executor_rows(summaries: Mapping[str, Mapping]) -> list[dict]:
     rows = []
     for variant, s in summaries.items():
         if is_tracking(s) or "success_rate" not in s:
-            continue
+            continue  # failed variants are listed with the tracking rows
         rows.append({
             "variant": variant, "tracker": _name(s.get("tracker")), "detector": _name(s.get("detector")),
             "episodes": s.get("episodes"), "successes": s.get("successes"), "success_rate": s.get("success_rate"),
@@ -70,6 +105,7 @@ def to_csv(summaries: Mapping[str, Mapping]) -> str:
     """``table.csv`` text."""
     t_rows, e_rows = tracking_rows(summaries), executor_rows(summaries)
     columns = list(TRACKING_COLUMNS) if t_rows or not e_rows else []
+    columns += [c for c in extra_columns(t_rows) if c not in columns]
     if e_rows:
         columns += [c for c in EXECUTOR_COLUMNS if c not in columns]
         columns += [f"{k}_success_rate" for k in EXECUTOR_KINDS if any(f"{k}_success_rate" in r for r in e_rows)]
@@ -89,11 +125,33 @@ def _f(v: Any, digits: int = 2) -> str:
     return f"{float(v):.{digits}f}"
 
 
+def _seed_table(tracking: Mapping[str, Mapping], splits: list[str]) -> list[str]:
+    """Mean ± std over seeds of :data:`SEED_COLUMNS`, for the variants run over several seeds."""
+    rows = []
+    for variant, s in tracking.items():
+        for sp in splits if not is_failed(s) else []:
+            seeds = (s["splits"].get(sp) or {}).get("seeds")
+            if isinstance(seeds, Mapping):
+                cells = [variant, sp, str(len(seeds.get("seeds") or []))]
+                for col in SEED_COLUMNS:
+                    st = seeds.get(col) or {}
+                    cells.append(f"{_f(st.get('mean'))} ± {_f(st.get('std'))}")
+                rows.append("| " + " | ".join(cells) + " |")
+    if not rows:
+        return []
+    head = ["Method", "split", "seeds", "MGTA", "cm", "deg", "coverage"]
+    return ["| " + " | ".join(head) + " |", "|" + "---|" * len(head), *rows, "",
+            "Mean ± standard deviation over seeds; the MGTA interval above is the bootstrap over every "
+            "sequence of every seed.", ""]
+
+
 def _splits_in_order(summaries: Mapping[str, Mapping]) -> list[str]:
     seen: list[str] = []
     for s in summaries.values():
         if is_tracking(s):
             seen.extend(k for k in s["splits"] if k not in seen)
+        elif is_failed(s):
+            seen.extend(k for k in s.get("planned_splits") or [] if k not in seen)
     return seen
 
 
@@ -102,11 +160,14 @@ def to_markdown(summaries: Mapping[str, Mapping], title: str = "") -> str:
     then per-split details (coverage, detector recall, switches, ms per frame), then executor results."""
     lines: list[str] = [f"# {title}", ""] if title else []
     splits = _splits_in_order(summaries)
-    tracking = {v: s for v, s in summaries.items() if is_tracking(s)}
+    tracking = {v: s for v, s in summaries.items() if is_tracking(s) or is_failed(s)}
     if tracking:
         head = ["Method"] + [h for sp in splits for h in (f"{sp} MGTA ↑", "cm ↓", "deg ↓")]
         lines += ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
         for variant, s in tracking.items():
+            if is_failed(s):
+                lines.append(f"| {variant} | {s['failed']} |" + " |" * (len(head) - 2))
+                continue
             cells = [variant]
             for sp in splits:
                 m = s["splits"].get(sp)
@@ -122,7 +183,7 @@ def to_markdown(summaries: Mapping[str, Mapping], title: str = "") -> str:
                 "detector ms/frame", "tracker ms/frame", "sequences", "frames"]
         lines += ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
         for variant, s in tracking.items():
-            for sp in splits:
+            for sp in splits if not is_failed(s) else []:
                 m = s["splits"].get(sp)
                 if m is None:
                     continue
@@ -132,6 +193,7 @@ def to_markdown(summaries: Mapping[str, Mapping], title: str = "") -> str:
                     _f(m.get("tracker_ms_per_frame"), 1), _f(m.get("sequences")), _f(m.get("frames")),
                 ]) + " |")
         lines.append("")
+        lines += _seed_table(tracking, splits)
     e_rows = executor_rows(summaries)
     if e_rows:
         kinds = [k for k in EXECUTOR_KINDS if any(f"{k}_success_rate" in r for r in e_rows)]
