@@ -120,13 +120,16 @@ def cmd_run(args: argparse.Namespace) -> int:
 
 
 def cmd_sweep(args: argparse.Namespace) -> int:
-    from .eval.sweep import run_sweep
+    from .eval.sweep import failures, run_sweep
 
     if args.resume is not None and not args.resume.is_dir():
         raise ConfigError(f"--resume: no such sweep folder: {args.resume}")
     folder = run_sweep(Path(args.sweep), list(args.overrides), args.resume)
+    failed = failures(folder)
+    for variant, reason in failed.items():
+        print(f"tz sweep: {variant}: {reason}", file=sys.stderr)
     print(folder)
-    return 0
+    return EXIT_INTERNAL if failed else 0
 
 
 def cmd_data(args: argparse.Namespace) -> int:
