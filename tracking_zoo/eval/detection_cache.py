@@ -21,6 +21,8 @@ from __future__ import annotations
 
 import hashlib
 import json
+import warnings
+import zipfile
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
@@ -28,6 +30,7 @@ from typing import Any
 import numpy as np
 
 from ..atomic import atomic_path, atomic_write_text, sha256_file
+from ..errors import DataWarning, InputError
 from ..grasps import GraspGroup
 from ..interfaces import Detections
 from ..paths import data_root
@@ -143,8 +146,11 @@ class DetectionCache:
                     feats = z[f"features_{j}"] if f"features_{j}" in z else None
                     glob = z[f"global_{j}"] if f"global_{j}" in z else None
                     out.append(Detections(GraspGroup(z[f"grasps_{j}"]), feats, glob))
-        except (OSError, ValueError, KeyError):
-            return None  # a damaged file is recomputed, not trusted
+        except (OSError, ValueError, KeyError, zipfile.BadZipFile, InputError) as exc:
+            # A damaged file (bad zip CRC, flipped bytes giving NaN or a non-rotation) is recomputed, not trusted.
+            warnings.warn(f"{path}: damaged detection cache file ({type(exc).__name__}: {exc}); detecting again",
+                          DataWarning, stacklevel=2)
+            return None
         return out, ms
 
     def save(self, sequence: str, detections: list[Detections], ms: list[float]) -> Path:
