@@ -63,16 +63,6 @@ def test_the_shipped_checkpoints_are_found():
 
 @pytest.mark.timeout(300)
 @pytest.mark.parametrize("kind,name", PLUGINS)
-def test_truncated_checkpoint_is_refused_naming_the_file(kind, name, tmp_path):
-    ckpt = _copy(kind, name, tmp_path)
-    data = ckpt.read_bytes()
-    ckpt.write_bytes(data[: len(data) // 2])
-    with pytest.raises(CheckpointError, match=str(ckpt).replace(".", r"\.")):
-        _exercise(kind, name, ckpt)
-
-
-@pytest.mark.timeout(300)
-@pytest.mark.parametrize("kind,name", PLUGINS)
 def test_manifest_with_a_wrong_sha256_is_refused_naming_the_file(kind, name, tmp_path):
     ckpt = _copy(kind, name, tmp_path)
     edited = 0
@@ -87,13 +77,18 @@ def test_manifest_with_a_wrong_sha256_is_refused_naming_the_file(kind, name, tmp
         _exercise(kind, name, ckpt)
 
 
-@pytest.mark.timeout(300)
-@pytest.mark.parametrize("kind,name", PLUGINS)
-def test_flipped_bytes_in_a_checkpoint_are_refused(kind, name, tmp_path):
-    ckpt = _copy(kind, name, tmp_path)
-    data = bytearray(ckpt.read_bytes())
+def _damage(data: bytes, how: str) -> bytes:
+    if how == "truncated":
+        return data[: len(data) // 2]
     mid = len(data) // 2
-    data[mid : mid + 8] = bytes(b ^ 0xFF for b in data[mid : mid + 8])
-    ckpt.write_bytes(bytes(data))
+    return data[:mid] + bytes(b ^ 0xFF for b in data[mid : mid + 8]) + data[mid + 8 :]
+
+
+@pytest.mark.timeout(300)
+@pytest.mark.parametrize("how", ["truncated", "flipped_bytes"])
+@pytest.mark.parametrize("kind,name", PLUGINS)
+def test_damaged_checkpoint_is_refused_naming_the_file(kind, name, how, tmp_path):
+    ckpt = _copy(kind, name, tmp_path)
+    ckpt.write_bytes(_damage(ckpt.read_bytes(), how))
     with pytest.raises(CheckpointError, match=str(ckpt).replace(".", r"\.")):
         _exercise(kind, name, ckpt)
