@@ -1,4 +1,4 @@
-"""Detector recall (the contract's definition) on a sample of a moving_synth split, by object family.
+"""Detector recall (docs/definitions.md) on a sample of a moving_synth split, by object family.
 
     python benchmarks/bench_detector_recall.py similar [--sequences 10] [--frames 1,13,26,39] [key=value ...]
 

@@ -134,7 +134,7 @@ class FrameTruth:
     point_object_ids (N,) int64, one per ``Frame.points`` row (0 = table or
     background); targets: the K_t reference grasps moved to this frame
     (G_k^j = T_o^j (T_o^1)^-1 G_k^1, track ids 0..K_t-1, object ids set);
-    presence (K_t,) bool as the contract defines it; contacts (K_t, 2, 3) m.
+    presence (K_t,) bool as docs/definitions.md defines it; contacts (K_t, 2, 3) m.
     """
 
     object_ids: np.ndarray

@@ -1,6 +1,6 @@
 """Rigid transforms, the project's grasp distance, and grasp NMS.
 
-The grasp distance is the contract's: translation dt = ||t1 - t2|| and rotation
+The grasp distance of docs/definitions.md: translation dt = ||t1 - t2|| and rotation
 dR = min(angle(R1^T R2), angle(R1^T R2 F)) with F = diag(1, -1, -1) (the gripper
 flip). Metrics, NMS, the ``nearest`` tracker and the labels all use it.
 """
@@ -93,7 +93,7 @@ def grasp_rotation_distance(R1: np.ndarray, R2: np.ndarray) -> np.ndarray:
 def grasp_distance(
     t1: np.ndarray, R1: np.ndarray, t2: np.ndarray, R2: np.ndarray
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Contract grasp distance between broadcastable grasp stacks.
+    """The grasp distance (docs/definitions.md) between broadcastable grasp stacks.
 
     Takes translations (..., 3) and rotations (..., 3, 3); returns (dt (...) in m,
     dR (...) in rad).
@@ -115,7 +115,7 @@ def pairwise_grasp_distance(
 
 
 def pairwise_grasp_cost(t1: np.ndarray, R1: np.ndarray, t2: np.ndarray, R2: np.ndarray) -> np.ndarray:
-    """All-pairs matching cost dt / 3 cm + dR / 30 deg (the contract's): (N,3),(N,3,3) x (M,3),(M,3,3) -> (N, M)."""
+    """All-pairs matching cost dt / 3 cm + dR / 30 deg (docs/definitions.md): (N,3),(N,3,3) x (M,3),(M,3,3) -> (N, M)."""
     dt, dR = pairwise_grasp_distance(t1, R1, t2, R2)
     return dt / SAME_GRASP_DIST + dR / SAME_GRASP_ANGLE
 
@@ -127,7 +127,7 @@ def nms_indices(
     dist: float = SAME_GRASP_DIST,
     angle: float = SAME_GRASP_ANGLE,
 ) -> np.ndarray:
-    """Greedy grasp NMS on the contract distance; returns kept indices, best score first.
+    """Greedy grasp NMS on the grasp distance; returns kept indices, best score first.
 
     A grasp is suppressed when a kept, higher-scoring grasp lies within ``dist``
     (m) AND ``angle`` (rad). Vectorised per kept grasp: O(N * kept).

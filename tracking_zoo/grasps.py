@@ -186,7 +186,7 @@ class GraspGroup:
         return self[np.argsort(-self.scores, kind="stable")]
 
     def nms(self, dist: float | None = None, angle: float | None = None) -> GraspGroup:
-        """Greedy NMS on the contract distance (defaults 3 cm, 30 deg); sorted by score."""
+        """Greedy NMS on the grasp distance (defaults 3 cm, 30 deg); sorted by score."""
         kwargs = {k: v for k, v in (("dist", dist), ("angle", angle)) if v is not None}
         return self[nms_indices(self.scores, self.translations, self.rotation_matrices, **kwargs)]
 

@@ -49,7 +49,7 @@ class SplitConfig:
 
 
 def default_splits() -> dict[str, SplitConfig]:
-    """The contract's splits with their default sizes."""
+    """The splits (docs/definitions.md) with their default sizes."""
     return {
         "quickstart": SplitConfig(objects="seen", sequences=3, frames=12, min_objects=3, max_objects=5),
         "val": SplitConfig(objects="seen", sequences=10, frames=40),

@@ -18,7 +18,7 @@ class NearestTracker(tz.Tracker):
     State kept
         Each target's last output grasp (the reference at the start).
     Per frame
-        For each target, the detection with the smallest contract cost
+        For each target, the detection with the smallest matching cost
         ``dt / 3 cm + dR / 30 deg`` (flip-symmetric dR) to the target's previous
         output becomes its output, with the target's track id; several targets
         may pick the same detection.

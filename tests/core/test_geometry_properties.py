@@ -1,4 +1,4 @@
-"""Property tests of the contract's grasp distance: symmetric, flip-invariant, zero on itself."""
+"""Property tests of the grasp distance (docs/definitions.md): symmetric, flip-invariant, zero on itself."""
 
 from __future__ import annotations
 

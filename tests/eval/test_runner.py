@@ -36,7 +36,7 @@ def experiment(tmp_path, synth_plugins, data_root):
     return path
 
 
-def test_run_writes_contract_files(experiment, tmp_path):
+def test_run_writes_the_defined_files(experiment, tmp_path):
     cfg = compose(experiment, [])
     run = RunDir.create("eval_test", path=tmp_path / "run1")
     summary = execute(cfg, run)

@@ -107,7 +107,7 @@ def tiny_dataset(register_plugin):
     return _TinyDataset
 
 
-def test_run_detector_eval_writes_the_contract_summary(tiny_dataset, tmp_path):
+def test_run_detector_eval_writes_the_defined_summary(tiny_dataset, tmp_path):
     from tracking_zoo.progress import set_quiet
 
     set_quiet(True)

@@ -33,7 +33,7 @@ def _block(cfg: DictConfig, key: str) -> DictConfig:
 
 
 def summarize(experiment: str, cfg: DictConfig, rows: Sequence[Mapping[str, Any]]) -> dict:
-    """The contract's executor summary (plus breakdowns) from the episode rows."""
+    """The executor summary (docs/definitions.md) (plus breakdowns) from the episode rows."""
     def count(sel: Sequence[Mapping[str, Any]]) -> dict:
         n, s = len(sel), sum(bool(r["success"]) for r in sel)
         return {"episodes": n, "successes": s, "success_rate": (s / n) if n else 0.0}

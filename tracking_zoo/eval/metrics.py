@@ -1,9 +1,9 @@
-"""Tracking metrics as the contract defines them: MGTA (CLEAR-MOT over targets),
+"""Tracking metrics as docs/definitions.md defines them: MGTA (CLEAR-MOT over targets),
 coverage, detector recall, translation / rotation errors and object switches,
 per frame (:class:`FrameStats`), per sequence (:class:`SequenceEvaluator` ->
 :class:`SequenceResult`) and per split (:func:`summarize_split`).
 
-Definitions (see the contract, "Metrics"):
+Definitions (docs/definitions.md, "Metrics"):
 
 * Grasp distance: :func:`tracking_zoo.geometry.pairwise_grasp_distance`
   (flip-symmetric rotation angle). For a symmetric object the ground truth is
@@ -374,7 +374,7 @@ def _nanmean(values: list[float]) -> float:
 
 
 def summarize_split(results: list[SequenceResult], bootstrap_samples: int = 1000, seed: int = 0) -> dict:
-    """The contract's per-split metrics (without timings) from per-sequence results.
+    """The per-split metrics (docs/definitions.md) (without timings) from per-sequence results.
 
     Returns a dict with mgta, mgta_ci95 [lo, hi], trans_err_cm, rot_err_deg
     (means over sequences that have an error), coverage, detector_recall, num_gt,

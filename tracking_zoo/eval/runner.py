@@ -8,7 +8,7 @@ metrics are accumulated frame by frame. The first detection and the first
 and first-call costs do not count as per-frame time. Writes ``per_sequence.csv``,
 ``recording.rrd``, ``per_output.csv`` (with ``eval.per_output``), ``outputs.npz``
 (with ``eval.export``) and, last,
-``summary.json`` (the contract's keys).
+``summary.json`` (its keys: docs/definitions.md).
 """
 
 from __future__ import annotations

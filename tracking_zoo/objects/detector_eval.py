@@ -10,7 +10,7 @@ Per frame, as graspnetAPI's ``eval_grasp`` / ``eval_scene``:
 4. precision@k = #{0 < mu_i <= mu, i in the top k by predicted score} / k for k = 1..50 (the
    denominator stays k when fewer grasps exist), and AP at one mu = the mean over k.
 
-A split's AP is the mean over its frames. The summary holds the contract keys; per-frame values
+A split's AP is the mean over its frames. The summary holds the keys of docs/definitions.md; per-frame values
 go to ``detector_eval_frames.csv`` and the AP at every mu to ``detector_eval.json``.
 """
 

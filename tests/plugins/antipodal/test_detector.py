@@ -1,4 +1,4 @@
-"""The antipodal detector's contract: shapes, sorted scores, exactly M, errors, no valid grasps."""
+"""What the antipodal detector promises: shapes, sorted scores, exactly M, errors, no valid grasps."""
 
 from __future__ import annotations
 
@@ -27,7 +27,7 @@ def test_registered_under_its_name():
     assert registry.get("detector", "antipodal") is AntipodalDetector
 
 
-def test_contract_on_a_rendered_scene(scene):
+def test_promises_on_a_rendered_scene(scene):
     objs, _, cam, cam_poses, pts, _ = scene
     frame = tz.Frame(pts, np.full_like(pts, 0.5), 0.0, K, cam)
     det = _det(num_grasps=64)

@@ -1,4 +1,4 @@
-"""run_executor: builds the plugins by name, writes episodes.csv and the contract's summary.json."""
+"""run_executor: builds the plugins by name, writes episodes.csv and summary.json (docs/definitions.md)."""
 
 import csv
 import json
@@ -14,7 +14,7 @@ from tracking_zoo.errors import ConfigError
 from tracking_zoo.eval.executor_runner import run_executor, summarize
 from tracking_zoo.runs import RunDir
 
-CONTRACT_KEYS = {"experiment", "executor", "detector", "tracker", "episodes", "successes", "success_rate",
+SUMMARY_KEYS = {"experiment", "executor", "detector", "tracker", "episodes", "successes", "success_rate",
                  "object_switches", "per_object"}
 
 
@@ -45,14 +45,14 @@ def _cfg(**executor):
     }), {})
 
 
-def test_run_executor_writes_episodes_and_contract_summary(tmp_path, register_plugin):
+def test_run_executor_writes_episodes_and_summary(tmp_path, register_plugin):
     register_plugin(make_plugin_module("tests-exec", register_detectors=[FakeDetector], register_trackers=[HoldTracker],
                                        register_executors=[ScriptedExecutor]))
     run_dir = RunDir(tmp_path / "run")
     summary = run_executor(_cfg(episodes=2), run_dir)
     on_disk = json.loads((tmp_path / "run" / "summary.json").read_text())
     assert on_disk == json.loads(json.dumps(summary))
-    assert CONTRACT_KEYS <= set(on_disk)
+    assert SUMMARY_KEYS <= set(on_disk)
     assert on_disk["executor"]["name"] == "scripted_test"
     assert on_disk["detector"]["name"] == "fake_detector" and on_disk["tracker"]["name"] == "fake_hold"
     assert (on_disk["episodes"], on_disk["successes"]) == (3, 2)

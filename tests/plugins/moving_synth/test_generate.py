@@ -96,7 +96,7 @@ def test_unknown_split_and_bad_split_settings(helpers, tmp_path):
         ds.prepare("tiny")
 
 
-def test_config_accepts_contract_overrides():
+def test_config_accepts_the_defined_overrides():
     from omegaconf import OmegaConf
 
     from tz_moving_synth import Config, MovingSynthDataset

@@ -1,4 +1,4 @@
-"""Ground truth: targets move exactly with their objects; presence follows the contract."""
+"""Ground truth: targets move exactly with their objects; presence follows docs/definitions.md."""
 
 from __future__ import annotations
 
@@ -79,7 +79,7 @@ def _ray_presence(seq, helpers, j):
     return vis.reshape(-1, 2).any(axis=1)
 
 
-def test_presence_follows_the_contract(tiny_split, helpers):
+def test_presence_follows_the_definition(tiny_split, helpers):
     _, _, seqs, _ = tiny_split
     agree, total = 0, 0
     for seq in seqs:
