@@ -25,6 +25,9 @@ SWEEPS = {
     "global_features": ["gnn", "gnn_no_global"],
     "gnn_parts": ["gnn", "align_only"],
     "executor": ["nearest", "pose6d", "gnn"],
+    "stress_speed": ["nearest", "pose6d", "gnn"],
+    "stress_rate": ["nearest", "pose6d", "gnn"],
+    "stress_occlusion": ["nearest", "pose6d", "gnn"],
 }
 
 
@@ -87,3 +90,16 @@ def test_variants_set_what_their_names_say():
             assert cfg.tracker.refine is False
     _, base, variants, common = load_sweep(ROOT / "configs" / "sweep" / "global_features.yaml")
     assert compose(base, common + variants["gnn_no_global"]).tracker.global_features is False
+
+
+@pytest.mark.parametrize("axis,key", [("speed", "speed_scale"), ("rate", "fps"), ("occlusion", "occlusion_frames")])
+def test_stress_sweeps_vary_one_setting_over_shared_scenes(axis, key):
+    from tracking_zoo.eval.plots import STRESS_AXES
+
+    _, base, variants, common = load_sweep(ROOT / "configs" / "sweep" / f"stress_{axis}.yaml")
+    cfg = compose(base, common + variants["gnn"])
+    settings = {s: cfg.dataset.splits[s] for s in cfg.splits}
+    assert "stress_base" in settings and len(settings) >= 4
+    varying = {k for k in STRESS_AXES if len({v[k] for v in settings.values()}) > 1}
+    assert varying == {key}
+    assert {v.scenes_from for v in settings.values()} == {"stress"}
