@@ -11,14 +11,15 @@ NAME = "track"
 def add_parser(sub) -> argparse.ArgumentParser:
     """Add ``tz track`` to the ``tz`` sub-parsers; returns its parser."""
     sp = sub.add_parser(
-        NAME, help="a tracker over a folder of recorded clouds (tracked.npz, recording, latency); prints the output folder",
+        NAME, usage="tz track FOLDER --targets GRASPS.npy[:ROWS] [key=value ...]", help="a tracker over a folder of recorded clouds (tracked.npz, recording, latency); prints the output folder",
         description="Track target grasps through a recorded sequence: one cloud file per frame in FOLDER (name order; "
                     "optional timestamps.txt and camera_poses.npy), with any registered tracker (tracker.name=..., "
                     "default gnn) and detector (detector.name=..., default antipodal). Writes tracked.npz, latency.csv "
                     "and recording.rrd into runs/<experiment>/<stamp>/. Formats and options: docs/live.md.",
     )
     sp.add_argument("folder", help="folder of cloud files, one per frame")
-    sp.add_argument("--targets", required=True, metavar="GRASPS.npy[:ROWS]",
+    # nargs="+": overrides written after --targets come with it (argparse takes no positionals after an option)
+    sp.add_argument("--targets", required=True, nargs="+", metavar="GRASPS.npy[:ROWS]",
                     help="grasps in the first frame's camera frame (e.g. a tz detect grasps.npy); ROWS like 0,3,5 or 0:4 "
                          "(default: every row); each target's track id is its row")
     sp.add_argument("overrides", nargs="*", metavar="key=value",
@@ -34,12 +35,13 @@ def run(args: argparse.Namespace) -> int:
     from ..live.track import track_folder
     from ..runs import RunDir
 
-    cfg = compose_live(args.overrides, kinds=("detector", "tracker"), experiment=NAME)
-    read_targets(args.targets)  # bad input fails before a folder is made
+    targets, *after = args.targets
+    cfg = compose_live(list(args.overrides) + after, kinds=("detector", "tracker"), experiment=NAME)
+    read_targets(targets)  # bad input fails before a folder is made
     frame_files(args.folder)
     run_dir = RunDir.create(str(cfg.experiment))
     progress.status(f"output folder: {run_dir.path}")
-    summary = track_folder(args.folder, args.targets, cfg, run_dir)
+    summary = track_folder(args.folder, targets, cfg, run_dir)
     progress.status(f"{summary['frames']} frames, latency {summary['latency_ms']['mean']:.0f} ms/frame (mean)")
     print(run_dir.path)
     return 0

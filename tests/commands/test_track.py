@@ -1,0 +1,128 @@
+"""``tz track``: its files on a small folder of clouds, and the same tracked grasps as ``tz run``."""
+
+from __future__ import annotations
+
+import csv
+import json
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from fakes import FakeDetector, HoldTracker, make_plugin_module
+from tracking_zoo.cli import main
+from tracking_zoo.eval.recording import entity_paths
+from tracking_zoo.grasps import GraspGroup
+from tracking_zoo.live.tracked import load_tracked
+from tracking_zoo.paths import project_root
+
+QUICKSTART = project_root() / "configs" / "experiment" / "quickstart.yaml"
+
+
+def run_tz(capsys, *argv) -> tuple[int, str, str]:
+    rc = main(["-q", *argv])
+    out = capsys.readouterr()
+    return rc, out.out, out.err
+
+
+@pytest.fixture
+def fakes(register_plugin):
+    register_plugin(make_plugin_module("tests-track-fakes", register_detectors=[FakeDetector], register_trackers=[HoldTracker]))
+
+
+def _folder(tmp_path, frames=3):
+    seq = tmp_path / "seq"
+    seq.mkdir()
+    rng = np.random.default_rng(0)
+    for j in range(frames):
+        np.save(seq / f"{j:03d}.npy", (rng.uniform(-0.2, 0.2, (300, 3)) + [0, 0, 0.7]).astype(np.float32))
+    (seq / "timestamps.txt").write_text("\n".join(str(0.1 * j) for j in range(frames)) + "\n")
+    grasps = GraspGroup.from_parts(np.repeat(np.eye(3)[None], 5, 0), np.arange(15).reshape(5, 3) * 0.01 + [0, 0, 0.7],
+                                   scores=np.linspace(1, 0.5, 5))
+    grasps.save_npy(tmp_path / "grasps.npy")
+    return seq, grasps
+
+
+def test_files_of_a_track_folder(tmp_path, monkeypatch, capsys, fakes):
+    monkeypatch.chdir(tmp_path)
+    seq, grasps = _folder(tmp_path)
+    rc, out, err = run_tz(capsys, "track", str(seq), "--targets", f"{tmp_path / 'grasps.npy'}:1,3",
+                          "detector.name=fake_detector", "tracker.name=fake_hold")
+    assert rc == 0, err
+    folder = Path(out.strip().splitlines()[-1])
+    assert folder.parent == tmp_path / "runs" / "track"
+    with np.load(folder / "tracked.npz") as z:
+        assert z["frame_file"].tolist() == ["000.npy", "001.npy", "002.npy"]
+        np.testing.assert_allclose(z["frame_timestamp"], [0.0, 0.1, 0.2])
+        assert z["target_track_id"].tolist() == [1, 3] and z["num_detections"].tolist() == [4, 4, 4]
+        np.testing.assert_array_equal(z["latency_ms"], z["detector_ms"] + z["tracker_ms"])
+    tracked = load_tracked(folder / "tracked.npz")
+    for j in range(3):  # the hold tracker echoes its targets
+        assert tracked[j].track_ids.tolist() == [1, 3]
+        np.testing.assert_array_equal(tracked[j].array, grasps.array[[1, 3]])
+    rows = list(csv.DictReader(open(folder / "latency.csv")))
+    assert [r["file"] for r in rows] == ["000.npy", "001.npy", "002.npy"] and all(float(r["latency_ms"]) > 0 for r in rows)
+    summary = json.loads((folder / "summary.json").read_text())
+    assert summary["frames"] == 3 and summary["target_rows"] == [1, 3] and summary["tracked_share"] == 1.0
+    assert {"/live/cloud", "/live/targets", "/live/tracked", "/metrics/latency_ms"} <= set(entity_paths(folder / "recording.rrd"))
+
+
+@pytest.mark.parametrize("targets, message", [("none.npy", "no such grasp file"), ("grasps.npy:7", "row 7 out of range"),
+                                              ("grasps.npy:x", "no such grasp file")])
+def test_bad_targets_exit_2_without_a_folder(tmp_path, monkeypatch, capsys, fakes, targets, message):
+    monkeypatch.chdir(tmp_path)
+    seq, _ = _folder(tmp_path)
+    rc, _, err = run_tz(capsys, "track", str(seq), "--targets", str(tmp_path / targets), "detector.name=fake_detector",
+                        "tracker.name=fake_hold")
+    assert rc == 2 and message in err and not (tmp_path / "runs").exists()
+
+
+def test_bad_cloud_in_the_sequence_names_the_file(tmp_path, monkeypatch, capsys, fakes):
+    monkeypatch.chdir(tmp_path)
+    seq, _ = _folder(tmp_path)
+    np.save(seq / "001.npy", np.zeros((10, 4)))
+    rc, _, err = run_tz(capsys, "track", str(seq), "--targets", str(tmp_path / "grasps.npy"),
+                        "detector.name=fake_detector", "tracker.name=fake_hold")
+    assert rc == 2 and "001.npy" in err and "shape" in err
+
+
+@pytest.mark.slow
+def test_same_tracked_grasps_as_tz_run(tmp_path, monkeypatch, capsys):
+    """A moving_synth sequence (moving camera) exported as .npz clouds: tz track with the quickstart's
+    detector and tracker gives tz run's outputs bit for bit."""
+    sys.path.insert(0, str(Path(__file__).parents[1] / "plugins" / "moving_synth"))
+    from conftest import write_meshes  # the moving_synth tests' small meshes
+
+    from tracking_zoo.config import build, compose
+    from tracking_zoo.live import save_frame
+
+    monkeypatch.chdir(tmp_path)
+    monkeypatch.setenv("TRACKING_ZOO_DATA", str(tmp_path / "data"))
+    meshes = write_meshes(tmp_path / "meshes")
+    split = "dataset.splits.quickstart"
+    overrides = [f"{split}.objects={meshes}", f"{split}.sequences=1", f"{split}.frames=4", "dataset.width=160", "dataset.height=90",
+                 "dataset.num_points=3000", "dataset.annotation_points=40", "dataset.annotation_views=40",
+                 "dataset.camera_motion_prob=1.0", "eval.export=true", "eval.detection_cache=false", "eval.bootstrap_samples=10"]
+    rc, out, err = run_tz(capsys, "run", str(QUICKSTART), *overrides)
+    assert rc == 0, err
+    run = Path(out.strip().splitlines()[-1])
+
+    cfg = compose(QUICKSTART, overrides)
+    seq = build("dataset", cfg.dataset).sequences("quickstart")[0]
+    clouds = tmp_path / "clouds"
+    clouds.mkdir()
+    poses = []
+    for frame in seq.frames():
+        save_frame(clouds / f"frame_{frame.index:04d}.npz", frame)
+        poses.append(frame.camera_pose)
+    assert not np.allclose(poses[0], poses[-1])  # the camera moves: the clouds must carry its poses
+    seq.references.save_npy(tmp_path / "references.npy")
+
+    rc, out, err = run_tz(capsys, "track", str(clouds), "--targets", str(tmp_path / "references.npy"))
+    assert rc == 0, err
+    track = Path(out.strip().splitlines()[-1])
+    with np.load(run / "outputs.npz") as a, np.load(track / "tracked.npz") as b:
+        assert len(b["frame_file"]) == 4 and len(a["output_frame"]) > len(b["target_track_id"])  # frames after 0 have outputs
+        for key in ("output_frame", "output_track_id", "output_grasp"):
+            np.testing.assert_array_equal(b[key], a[key], err_msg=key)
