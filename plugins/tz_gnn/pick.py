@@ -40,7 +40,7 @@ class PickRuntime(GnnCore):
     def step(self, frame, det, scene, crop, ds, dg, T_cam) -> GraspGroup:
         K = len(self.targets)
         fd = self._feats(scene, crop, det, ds, dg)
-        S = self.net.match(self._query(), fd)[0, :K].cpu().numpy()  # (K, M)
+        S = self._scores(fd, det, T_cam)
         if self.cfg.max_jump > 0:  # optional gate around each target's last tracked position
             for k in range(K):
                 if self.last_pose[k] is not None:
@@ -68,6 +68,10 @@ class PickRuntime(GnnCore):
                 self.prev_feats[k] = fd[0, idx[k]]
             self.prev_context = fd[:, : self.cfg.context_grasps]
         return self._output(found, R, t, base=picked)
+
+    def _scores(self, fd, det: GraspGroup, T_cam) -> np.ndarray:
+        """Correspondence scores (K, M) of the targets against the detections' features fd (1, M, D)."""
+        return self.net.match(self._query(), fd)[0, : len(self.targets)].cpu().numpy()
 
     def _query(self):
         """The side the detections are matched against: (1, K + C, D).

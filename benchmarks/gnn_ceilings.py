@@ -1,0 +1,233 @@
+"""What perfect parts would be worth to the gnn tracker: ceilings measured with the ground truth.
+
+    python benchmarks/gnn_ceilings.py [--config configs/experiment/table1.yaml] [--splits val seen ...]
+                                      [--sequences N] [--out ceilings.json] [key=value ...]
+
+Per split (the experiment's detector and tracker config; detections shared with ``tz run``
+through the detection cache), every row is the MGTA, errors and coverage of:
+
+- ``default``: the configured gnn tracker as it runs (the hybrid pipeline by default);
+- ``reacquire``: the same, but each time a present target's output falls outside the gate
+  (3 cm / 30 deg) its estimate is put back on the truth once, after that frame's output; the
+  frames until it fails again are counted (what a perfect re-acquisition is worth);
+- ``pick_ceiling``: every present target outputs its truth-nearest detection (the best any
+  correspondence could pick from these detections; ``pick_ceiling_gated``: only where that
+  detection is inside the gate, i.e. a perfect lost state too);
+- ``refine_on_ceiling``: the paper's pipeline whose pick is the truth-nearest detection, refined
+  with the memory as the tracker does (what the refiner does with perfect picks; compare with
+  ``pick_ceiling``).
+
+Ground truth is read here, by the analysis, never by the tracker in a normal run: the
+reacquire run writes the truth into the tracker's state from outside, and the oracle pick
+replaces the pick pipeline's scores in a subclass that only this script builds.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+from tracking_zoo.eval.metrics import GATE_R, GATE_T, SequenceEvaluator, set_distances, summarize_split
+from tracking_zoo.grasps import GraspGroup
+
+ROWS = ("default", "reacquire", "pick_ceiling", "pick_ceiling_gated", "refine_on_ceiling")
+
+
+def truth_sets(truth, j: int, K: int, steps: int) -> list:
+    """Per target k < K its equivalent ground-truth poses (S, 4, 4) in frame j's camera, None when absent."""
+    present = np.asarray(truth.frames[j].presence, bool)[:K]
+    return [truth.target_poses(j, k, steps) if present[k] else None for k in range(K)]
+
+
+def nearest(sets: np.ndarray, grasps: GraspGroup) -> tuple[int, bool, int]:
+    """(index of the grasp nearest a truth set (S, 4, 4) by dt / 3 cm + dR / 30 deg, whether it is in
+    the gate, index of the nearest set element) for grasps (M,) in the same frame; (-1, False, 0) without grasps."""
+    if len(grasps) == 0:
+        return -1, False, 0
+    cost, dt, dR = set_distances([sets], grasps.translations, grasps.rotation_matrices)
+    i = int(np.argmin(dt[0] / GATE_T + dR[0] / GATE_R))
+    t, R = grasps.translations[i], grasps.rotation_matrices[i]
+    _, dte, dRe = set_distances([s[None] for s in sets], t[None], R[None])
+    return i, bool(np.isfinite(cost[0, i])), int(np.argmin(dte[:, 0] / GATE_T + dRe[:, 0] / GATE_R))
+
+
+def oracle_runtime(cfg):
+    """The pick pipeline whose scores single out each present target's truth-nearest detection
+    (``truth`` must be set to :func:`truth_sets` of the frame before each update)."""
+    from tz_gnn.pick import PickRuntime
+
+    class OraclePick(PickRuntime):
+        truth: list = []
+
+        def _scores(self, fd, det, T_cam):
+            S = np.full((len(self.targets), len(det)), -np.inf)
+            for k, sets in enumerate(self.truth):
+                if sets is not None and len(det):
+                    i, _, _ = nearest(sets if T_cam is None else T_cam @ sets, det)
+                    S[k, i] = 0.0
+            return S
+
+    return OraclePick(dataclasses.replace(cfg, pipeline="pick", lost_threshold=-1e9, drop_from_below=False, refine=True))
+
+
+def put_back(rt, frame, sets: np.ndarray, element: int, k: int) -> None:
+    """Set target k's estimate in the hybrid runtime ``rt`` onto truth pose ``sets[element]`` (frame's camera)."""
+    T = np.linalg.inv(rt.cam0) @ frame.camera_pose if rt.cfg.camera_compensation else np.eye(4)
+    rt.estimate[k] = T @ sets[element]
+    rt.lost_for[k] = 0
+
+
+def outside(sets, out: GraspGroup, i: int) -> bool:
+    cost, _, _ = set_distances([sets], out.translations[i : i + 1], out.rotation_matrices[i : i + 1])
+    return not np.isfinite(cost[0, 0])
+
+
+def run_sequence(seq, dets: list, trk_cfg, steps: int) -> tuple[dict, dict]:
+    """One sequence: {row: SequenceResult} and the re-acquisition counts."""
+    from tz_gnn.hybrid import HybridRuntime
+
+    truth = seq.truth()
+    refs = seq.references
+    K = len(refs)
+    ev = {r: SequenceEvaluator(truth, seq.name, steps) for r in ROWS}
+    default, reacq = HybridRuntime(trk_cfg), HybridRuntime(trk_cfg)
+    oracle = oracle_runtime(trk_cfg)
+    since = {}  # target -> frame it was last put back at
+    runs, corrections = [], 0  # frames from a put-back to the next failure; put-backs
+    for j, frame in enumerate(seq.frames()):
+        d = dets[j]
+        if j == 0:
+            for rt in (default, reacq, oracle):
+                rt.reset(frame, d, refs)
+            for e in ev.values():
+                e.add(0, frame.points, refs, d.grasps)
+            continue
+        sets = truth_sets(truth, j, K, steps)
+        ev["default"].add(j, frame.points, default.update(frame, d), d.grasps)
+        out = reacq.update(frame, d)
+        ev["reacquire"].add(j, frame.points, out, d.grasps)
+        for i, k in enumerate(out.track_ids):
+            k = int(k)
+            if sets[k] is None or not outside(sets[k], out, i):
+                continue
+            if k in since:
+                runs.append(j - since[k])
+            _, _, element = nearest(sets[k], out[np.array([i])])
+            put_back(reacq, frame, sets[k], element, k)
+            since[k] = j
+            corrections += 1
+        picks, gated = [], []
+        for k, s in enumerate(sets):
+            if s is None:
+                continue
+            i, inside, _ = nearest(s, d.grasps)
+            if i >= 0:
+                picks.append((k, i))
+                if inside:
+                    gated.append((k, i))
+        for row, chosen in (("pick_ceiling", picks), ("pick_ceiling_gated", gated)):
+            g = d.grasps[np.array([i for _, i in chosen], dtype=int)]
+            g = g.with_columns(track_ids=np.array([k for k, _ in chosen], dtype=int)) if len(chosen) else GraspGroup.empty()
+            ev[row].add(j, frame.points, g, d.grasps)
+        oracle.truth = sets
+        ev["refine_on_ceiling"].add(j, frame.points, oracle.update(frame, d), d.grasps)
+    return {r: e.result() for r, e in ev.items()}, {"corrections": corrections, "runs": runs}
+
+
+def detections_for(cfg, dataset, split: str, seqs) -> dict:
+    """{sequence name: [Detections per frame]} from the detection cache, computed and stored when missing."""
+    from tracking_zoo.config import build
+    from tracking_zoo.eval.detection_cache import DetectionCache
+
+    data_dir = dataset.prepare(split)
+    cache = DetectionCache(cfg.detector, cfg.dataset, split, data_id=Path(data_dir).name if data_dir else "")
+    detector, out = None, {}
+    for seq in seqs:
+        hit = cache.load(seq.name, seq.num_frames)
+        if hit is None:
+            detector = detector or build("detector", cfg.detector)
+            dets, ms = [], []
+            for f in seq.frames():
+                t0 = time.perf_counter()
+                dets.append(detector.detect(f))
+                ms.append(1e3 * (time.perf_counter() - t0))
+            cache.save(seq.name, dets, ms)
+            hit = (dets, ms)
+        out[seq.name] = hit[0]
+    return out
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--config", default="configs/experiment/table1.yaml")
+    ap.add_argument("--splits", nargs="*", default=None, help="default: the experiment's splits")
+    ap.add_argument("--sequences", type=int, default=None, help="the first N sequences of each split (default: all)")
+    ap.add_argument("--out", default=None, help="write the figures as JSON here")
+    ap.add_argument("overrides", nargs="*")
+    args = ap.parse_args()
+    from tracking_zoo.config import build, compose, plugin_config
+
+    from tracking_zoo.eval.settings import EvalConfig
+
+    cfg = compose(args.config, args.overrides)
+    splits = args.splits or list(cfg.splits)
+    if args.sequences:  # generate only the sequences used
+        cfg = compose(args.config, args.overrides + [f"dataset.splits.{s}.sequences={args.sequences}" for s in splits])
+    steps = EvalConfig().revolution_steps
+    trk_cfg = plugin_config("tracker", cfg.tracker)[1]
+    dataset = build("dataset", cfg.dataset)
+    report = {"config": args.config, "overrides": args.overrides, "sequences": args.sequences, "splits": {}}
+    for split in splits:
+        t0 = time.time()
+        dataset.prepare(split)
+        seqs = dataset.sequences(split)[: args.sequences]
+        dets = detections_for(cfg, dataset, split, seqs)
+        results = {r: [] for r in ROWS}
+        runs, corr, failed = [], 0, 0
+        for seq in seqs:
+            res, re = run_sequence(seq, dets[seq.name], trk_cfg, steps)
+            for r in ROWS:
+                results[r].append(res[r])
+            runs += re["runs"]
+            corr += re["corrections"]
+            print(f"{split}/{seq.name}: " + ", ".join(f"{r} {res[r].mgta:.3f}" for r in ROWS), flush=True)
+        rows = {}
+        for r in ROWS:
+            s = summarize_split(results[r], 200, 0)
+            rows[r] = {k: s[k] for k in ("mgta", "rot_err_deg", "trans_err_cm", "coverage", "detector_recall")}
+        rows["reacquisition"] = {"corrections": corr, "failed_again": len(runs),
+                                 "median_frames_to_next_failure": float(np.median(runs)) if runs else None,
+                                 "mean_frames_to_next_failure": float(np.mean(runs)) if runs else None}
+        rows["sequences"] = len(seqs)
+        rows["minutes"] = round((time.time() - t0) / 60, 1)
+        report["splits"][split] = rows
+        print(json.dumps({split: rows}), flush=True)
+        if args.out:
+            Path(args.out).write_text(json.dumps(report, indent=2) + "\n")
+    print(table(report))
+
+
+def table(report: dict) -> str:
+    """The report as a markdown table: a row per measurement, a column per split."""
+    splits = list(report["splits"])
+    lines = ["| | " + " | ".join(splits) + " |", "|---|" + "---|" * len(splits)]
+    for r in ROWS:
+        cells = [f"{report['splits'][s][r]['mgta']:.3f} ({report['splits'][s][r]['rot_err_deg']:.1f} deg)" for s in splits]
+        lines.append(f"| {r} MGTA (rot err) | " + " | ".join(cells) + " |")
+    cells = []
+    for s in splits:
+        q = report["splits"][s]["reacquisition"]
+        med = q["median_frames_to_next_failure"]
+        cells.append(f"{q['corrections']} / {q['failed_again']} / {'-' if med is None else f'{med:.0f}'}")
+    lines.append("| put back / failed again / median frames to it | " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
+if __name__ == "__main__":
+    sys.exit(main())
