@@ -40,7 +40,7 @@ def run_tz(capsys, *argv) -> tuple[int, str, str]:
     return rc, out.out, out.err
 
 
-def check_folder(folder: Path) -> GraspGroup:
+def check_folder(folder: Path, detector: str = "antipodal") -> GraspGroup:
     """The files of a tz detect folder; returns its grasps."""
     raw = np.load(folder / "grasps.npy", allow_pickle=False)
     assert raw.dtype == np.float64 and raw.ndim == 2 and raw.shape[1] == 17
@@ -54,7 +54,7 @@ def check_folder(folder: Path) -> GraspGroup:
     assert matplotlib.image.imread(folder / "grasps.png").ndim == 3
     assert {"/live/cloud", "/live/detections"} <= set(entity_paths(folder / "recording.rrd"))
     summary = json.loads((folder / "summary.json").read_text())
-    assert summary["grasps"] == len(grasps) and summary["detector"]["name"] == "antipodal"
+    assert summary["grasps"] == len(grasps) and summary["detector"]["name"] == detector
     return grasps
 
 
@@ -97,6 +97,19 @@ def test_ply_written_by_open3d(tmp_path, monkeypatch, capsys):
     grasps = check_folder(Path(out.strip().splitlines()[-1]))
     centres = transform_points(cam, grasps.translations)
     assert np.all(np.abs(centres[:10, :2]) < 0.05)  # the best grasps are on the box, not the table
+
+
+def test_any_registered_detector(tmp_path, monkeypatch, capsys, register_plugin):
+    from fakes import FakeDetector, make_plugin_module
+
+    register_plugin(make_plugin_module("tests-detect-fakes", register_detectors=[FakeDetector]))
+    monkeypatch.chdir(tmp_path)
+    np.save(tmp_path / "c.npy", np.random.default_rng(0).uniform(-0.1, 0.1, (200, 3)) + [0, 0, 0.5])
+    rc, out, err = run_tz(capsys, "detect", str(tmp_path / "c.npy"), "detector.name=fake_detector", "detector.num_grasps=3")
+    assert rc == 0, err
+    grasps = check_folder(Path(out.strip().splitlines()[-1]), "fake_detector")
+    expected = FakeDetector(FakeDetector.Config(num_grasps=3)).detect(None).grasps
+    np.testing.assert_array_equal(grasps.array, expected.array)
 
 
 @pytest.mark.parametrize("name, data, message", [

@@ -75,9 +75,10 @@ def test_loop_warms_up_times_and_keeps_the_fitted_camera():
     live = LiveTracker(det, trk)
     first = live.start(_scene(), _targets())
     assert (det.calls, trk.resets) == (2, 2)  # one untimed warm-up call each, as tz run does
+    assert [f.index for f in trk.frames] == [0]  # and an untimed update on the first frame
     assert first.grasps.track_ids.tolist() == [0, 1]  # targets without ids get 0..K-1
     steps = [live.step(_scene((0.01 * j, 0.0)), timestamp=0.1 * j) for j in (1, 2)]
-    assert det.calls == 4 and [f.index for f in trk.frames] == [1, 2]
+    assert det.calls == 4 and [f.index for f in trk.frames] == [0, 1, 2]
     assert [s.frame.timestamp for s in steps] == [0.1, 0.2]
     for s in [first, *steps]:
         assert s.detector_ms > 0 and s.tracker_ms > 0 and s.latency_ms == s.detector_ms + s.tracker_ms

@@ -3,7 +3,10 @@
 The same loop as ``tz run``'s (:mod:`tracking_zoo.eval.runner`) without ground truth: every frame
 is detected, then the tracker's ``reset`` (first frame) or ``update`` (later frames) is called,
 each timed on its own. As in ``tz run``, the first detection and the first ``reset`` are done once
-untimed before the timed call, so that import and first-call costs are not counted as latency.
+untimed before the timed call, so that import and first-call costs are not counted as latency;
+unlike ``tz run``, a first ``update`` (on the first frame) is also done untimed, since a tracker's
+first update can cost seconds more than the next ones (``gnn``'s did), which a robot should not
+wait for in its first tracked frame.
 """
 
 from __future__ import annotations
@@ -107,8 +110,9 @@ class LiveTracker:
         if self.warmup:
             self.detector.detect(frame)
         dets, det_ms = timed(self.detector.detect, frame)
-        if self.warmup:
-            self.tracker.reset(frame, dets, targets)  # untimed; the timed reset starts afresh
+        if self.warmup:  # untimed; the timed reset starts afresh (a tracker's reset forgets everything before it)
+            self.tracker.reset(frame, dets, targets)
+            self.tracker.update(frame, dets)
         _, trk_ms = timed(self.tracker.reset, frame, dets, targets)
         self.index, self.targets = frame.index, targets
         return Step(frame, targets, dets, det_ms, trk_ms)
