@@ -57,8 +57,7 @@ class Plugin(ABC):
     """Common shape of every plugin: ``name``, ``Config``, ``__init__(cfg)``.
 
     ``summary_keys`` names the ``Config`` fields that a run's ``summary.json`` carries beside the
-    plugin's ``name`` (and that sweep tables can tell variants apart by); None: not declared (see
-    :func:`tracking_zoo.config.plugin_summary`). ``defaults_file`` is the plugin's packaged defaults,
+    plugin's ``name``; None: not declared (see :func:`tracking_zoo.config.plugin_summary`). ``defaults_file`` is the plugin's packaged defaults,
     relative to the folder of the module defining the class (see
     :func:`tracking_zoo.config.packaged_defaults`).
     """
