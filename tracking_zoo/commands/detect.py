@@ -31,10 +31,10 @@ def run(args: argparse.Namespace) -> int:
 
     cfg = compose_live(args.overrides, kinds=("detector",), experiment=NAME)
     opts = options(cfg)
-    read_cloud(args.cloud, opts.max_extent, opts.drop_nonfinite)  # a bad file fails before a folder is made
+    cloud = read_cloud(args.cloud, opts.max_extent, opts.drop_nonfinite)  # a bad file fails before a folder is made
     run_dir = RunDir.create(str(cfg.experiment))
     progress.status(f"output folder: {run_dir.path}")
-    summary = detect_cloud(args.cloud, cfg, run_dir)
+    summary = detect_cloud(cloud, cfg, run_dir)
     progress.status(f"{summary['grasps']} grasps in {summary['detector_ms']:.0f} ms")
     print(run_dir.path)
     return 0

@@ -37,11 +37,11 @@ def run(args: argparse.Namespace) -> int:
 
     targets, *after = args.targets
     cfg = compose_live(list(args.overrides) + after, kinds=("detector", "tracker"), experiment=NAME)
-    read_targets(targets)  # bad input fails before a folder is made
+    grasps = read_targets(targets)  # bad input fails before a folder is made
     frame_files(args.folder)
     run_dir = RunDir.create(str(cfg.experiment))
     progress.status(f"output folder: {run_dir.path}")
-    summary = track_folder(args.folder, targets, cfg, run_dir)
+    summary = track_folder(args.folder, grasps, cfg, run_dir)
     progress.status(f"{summary['frames']} frames, latency {summary['latency_ms']['mean']:.0f} ms/frame (mean)")
     print(run_dir.path)
     return 0

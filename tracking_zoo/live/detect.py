@@ -8,7 +8,6 @@ cloud), ``recording.rrd``, ``config.yaml``, ``plugins.json``, ``log.txt`` and, l
 
 from __future__ import annotations
 
-from pathlib import Path
 
 from omegaconf import DictConfig
 
@@ -16,7 +15,7 @@ from ..atomic import atomic_path
 from ..config import build
 from ..experiment import seed_everything
 from ..runs import RunDir
-from .clouds import read_cloud, to_frame
+from .clouds import Cloud, to_frame
 from .config import options
 from .picture import draw_grasps
 from .recording import LiveRecorder
@@ -31,11 +30,11 @@ def camera_source(cloud) -> str:
     return "file" if cloud.camera_pose is not None else "estimated"
 
 
-def detect_cloud(path: str | Path, cfg: DictConfig, run_dir: RunDir) -> dict:
-    """Detect grasps in the cloud file ``path`` with ``cfg.detector``; writes the run folder
-    (module docstring) and returns its summary."""
+def detect_cloud(cloud: Cloud, cfg: DictConfig, run_dir: RunDir) -> dict:
+    """Detect grasps in ``cloud`` (:func:`tracking_zoo.live.clouds.read_cloud`) with ``cfg.detector``;
+    writes the run folder (module docstring) and returns its summary."""
     opts = options(cfg)
-    cloud = read_cloud(path, opts.max_extent, opts.drop_nonfinite)  # bad files fail before anything is written
+    name = cloud.path.name if cloud.path is not None else "cloud"
     run_dir.write_config(cfg)
     run_dir.write_plugins()
     seed_everything(opts.seed)
@@ -48,7 +47,7 @@ def detect_cloud(path: str | Path, cfg: DictConfig, run_dir: RunDir) -> dict:
     with atomic_path(run_dir.path / GRASPS, suffix=".npy") as tmp:
         grasps.save_npy(tmp)
     best = grasps[: opts.picture_grasps]
-    draw_grasps(run_dir.path / PICTURE, frame, best, f"{Path(path).name}: best {len(best)} of {len(grasps)} grasps "
+    draw_grasps(run_dir.path / PICTURE, frame, best, f"{name}: best {len(best)} of {len(grasps)} grasps "
                 f"({cfg.detector.name}; yellow = best score)", opts.seed)
     rec = LiveRecorder(run_dir.recording_path, opts.record_points, opts.seed)
     try:
@@ -57,7 +56,7 @@ def detect_cloud(path: str | Path, cfg: DictConfig, run_dir: RunDir) -> dict:
     finally:
         rec.close()
     summary = {
-        "experiment": str(cfg.experiment), "cloud": str(Path(path).resolve()), "points": len(cloud.points),
+        "experiment": str(cfg.experiment), "cloud": str(cloud.path.resolve()) if cloud.path is not None else None, "points": len(cloud.points),
         "camera_pose": camera_source(cloud), "detector": {"name": str(cfg.detector.name), "num_grasps": int(cfg.detector.num_grasps)},
         "grasps": len(grasps), "best_score": float(grasps.scores[0]) if len(grasps) else None, "detector_ms": ms,
     }

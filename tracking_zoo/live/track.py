@@ -14,11 +14,12 @@ from omegaconf import DictConfig
 
 from ..config import build
 from ..experiment import seed_everything
+from ..grasps import GraspGroup
 from ..progress import track
 from ..runs import RunDir
 from .config import options
 from .recording import LiveRecorder
-from .sequence import frame_files, read_frames, read_targets
+from .sequence import frame_files, read_frames
 from .session import LiveTracker
 from .tracked import LATENCY_COLUMNS, TrackLog
 
@@ -30,12 +31,11 @@ def _stats(values: list[float]) -> dict:
     return {"mean": float(v.mean()), "p50": float(np.median(v)), "p95": float(np.percentile(v, 95)), "max": float(v.max())}
 
 
-def track_folder(folder: str | Path, targets_spec: str, cfg: DictConfig, run_dir: RunDir) -> dict:
-    """Track the targets ``targets_spec`` (``GRASPS.npy[:ROWS]``, in the first frame's camera frame)
-    through the clouds of ``folder`` with ``cfg.detector`` and ``cfg.tracker``; writes the run
-    folder (module docstring) and returns its summary."""
+def track_folder(folder: str | Path, targets: GraspGroup, cfg: DictConfig, run_dir: RunDir) -> dict:
+    """Track ``targets`` (grasps in the first frame's camera frame, with track ids; e.g.
+    :func:`tracking_zoo.live.sequence.read_targets`) through the clouds of ``folder`` with
+    ``cfg.detector`` and ``cfg.tracker``; writes the run folder (module docstring) and returns its summary."""
     opts = options(cfg)
-    targets = read_targets(targets_spec)
     files = frame_files(folder)
     run_dir.write_config(cfg)
     run_dir.write_plugins()
