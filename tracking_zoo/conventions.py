@@ -38,6 +38,16 @@ FINGER_LENGTH = 0.06  # m, along the approach axis
 GRIPPER_HEIGHT = 0.02  # m, along the grasp z axis
 MAX_GRASP_WIDTH = 0.10  # m
 
+#: The Franka Panda hand as Contact-GraspNet models it (cgn-pytorch's control points), along the
+#: approach from the hand's base: the finger pads' centre line, where its contact points lie, and
+#: the finger tips (m); and its largest opening (m). Its grasps map to the graspnet layout with
+#: t on the pads' centre line, depth = PANDA_TIP_DEPTH - PANDA_CONTACT_DEPTH, and width = contact
+#: distance + WIDTH_MARGIN (tracking_zoo.objects.contacts) capped at PANDA_MAX_WIDTH, which stays
+#: below MAX_GRASP_WIDTH: every Panda grasp fits the graspnet gripper model.
+PANDA_CONTACT_DEPTH = 0.1034
+PANDA_TIP_DEPTH = 0.112204
+PANDA_MAX_WIDTH = 0.08
+
 #: "Same grasp" thresholds of the metrics and NMS (graspnet's).
 SAME_GRASP_DIST = 0.03  # m
 SAME_GRASP_ANGLE = np.deg2rad(30.0)  # rad
