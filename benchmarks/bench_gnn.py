@@ -1,9 +1,11 @@
 """Tracker time per frame of the gnn tracker at M = 512 / 1024 / 2048 detections.
 
-Usage: .venv/bin/python benchmarks/bench_gnn.py [--threads 2] [--frames 8] [--targets 10] [--paper-sizes]
-                                                 [-- key=value ...]
+Usage: .venv/bin/python benchmarks/bench_gnn.py [--threads 1] [--frames 8] [--targets 10] [--paper-sizes]
+                                                 [--baseline pose6d] [-- key=value ...]
 Measures ``configs/tracker/gnn.yaml`` (the default configuration) with tracker
-key=value overrides (e.g. ``follow=false``), never lost (every target is output).
+key=value overrides (e.g. ``pipeline=pick``), and in the same loop, frame by frame on the same
+frames and detections, a baseline tracker (``--baseline``, its default config; ``none`` to skip),
+so that the ratio of the two holds on a loaded machine where the absolute times do not.
 Frames and detections come from the plugin's own scene generator (tz_gnn.synth);
 only ``update`` is timed (the reference features are computed once in ``reset``).
 Prints one line per M (wall time and process CPU time; with one thread the CPU
@@ -23,7 +25,8 @@ import numpy as np
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--threads", type=int, default=2)
+    ap.add_argument("--threads", type=int, default=1)
+    ap.add_argument("--baseline", default="pose6d", help="a registered tracker timed beside gnn ('none': no baseline)")
     ap.add_argument("--frames", type=int, default=8)
     ap.add_argument("--targets", type=int, default=10)
     ap.add_argument("--ms", type=int, nargs="+", default=[512, 1024, 2048])
@@ -57,7 +60,12 @@ def main() -> None:
     Kmat = np.array([[FOCAL, 0, IMAGE_W / 2], [0, FOCAL, IMAGE_H / 2], [0, 0, 1.0]])
     if args.no_refine:
         block["refine"] = False
-    block.update(lost_threshold=-1e9, num_threads=args.threads)
+    block.update(num_threads=args.threads)
+    if block.get("pipeline") == "pick":
+        block["lost_threshold"] = -1e9  # never lost: every target is output
+    from tracking_zoo.config import build
+
+    base = None if args.baseline == "none" else OmegaConf.create({"name": args.baseline})
     results = {}
     for M in args.ms:
         gen = WindowGenerator(args.frames + 1, M)
@@ -65,17 +73,33 @@ def main() -> None:
         frames = [Frame(f.points, f.colors, float(i), Kmat, f.camera_pose, (IMAGE_W, IMAGE_H), i) for i, f in enumerate(win)]
         dets = [Detections(GraspGroup.from_parts(f.grasp_R, f.grasp_t)) for f in win]
         trk = GnnTracker(TrackerConfig(checkpoint=ckpt, model=model, **block))
-        trk.reset(frames[0], dets[0], dets[0].grasps[np.arange(args.targets)].with_columns(track_ids=np.arange(args.targets)))
-        times, cpu = [], []
+        other = None if base is None else build("tracker", base)
+        targets = dets[0].grasps[np.arange(args.targets)].with_columns(track_ids=np.arange(args.targets))
+        for t in (trk, other):
+            if t is not None:
+                t.reset(frames[0], dets[0], targets)
+        times, cpu, btimes, bcpu = [], [], [], []
         for f, d in zip(frames[1:], dets[1:]):
             t0, c0 = time.perf_counter(), time.process_time()
             trk.update(f, d)
             times.append(1000 * (time.perf_counter() - t0))
             cpu.append(1000 * (time.process_time() - c0))
+            if other is not None:
+                t0, c0 = time.perf_counter(), time.process_time()
+                other.update(f, d)
+                btimes.append(1000 * (time.perf_counter() - t0))
+                bcpu.append(1000 * (time.process_time() - c0))
         results[M] = {"median_ms": float(np.median(times)), "mean_ms": float(np.mean(times)),
                       "median_cpu_ms": float(np.median(cpu)), "frames": len(times)}
-        print(f"M={M}: median {np.median(times):.0f} ms/frame wall, {np.median(cpu):.0f} ms CPU "
-              f"(mean wall {np.mean(times):.0f} ms, {len(times)} frames)", flush=True)
+        line = (f"M={M}: median {np.median(times):.0f} ms/frame wall, {np.median(cpu):.0f} ms CPU "
+                f"(mean wall {np.mean(times):.0f} ms, {len(times)} frames)")
+        if btimes:
+            ratio, cratio = float(np.median(times) / np.median(btimes)), float(np.median(cpu) / np.median(bcpu))
+            results[M].update(baseline=args.baseline, baseline_median_ms=float(np.median(btimes)),
+                              baseline_median_cpu_ms=float(np.median(bcpu)), ratio_to_baseline=ratio, cpu_ratio_to_baseline=cratio)
+            line += (f"; {args.baseline} {np.median(btimes):.0f} ms wall, {np.median(bcpu):.0f} ms CPU: "
+                     f"gnn / {args.baseline} = {ratio:.2f} wall, {cratio:.2f} CPU")
+        print(line, flush=True)
     print(json.dumps({"threads": args.threads, "loadavg": os.getloadavg(), "paper_sizes": args.paper_sizes,
                       "tracker": {k: v for k, v in block.items() if k != "lost_threshold"}, "results": results}))
 

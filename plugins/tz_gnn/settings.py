@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import typing
 from dataclasses import dataclass, field, fields
-from typing import Literal, Optional
+from typing import Any, Dict, Literal, Optional
 
 Pipeline = Literal["hybrid", "pick"]
 Features = Literal["encoder", "detector"]
@@ -127,6 +127,10 @@ class TrainConfig:
     # sequences already vary, and augmenting forces a detection per window (3x the data cost on a CPU)
     augment: float = 0.0
     stream_frames: int = 40  # moving_synth: frames per generated sequence (the benchmark's length); gaps reach it
+    # moving_synth: the detector whose grasps (and, for tracker.model.detector_feature_dim > 0, seed and
+    # global features) make the windows; its outputs are cached per sequence (feature_cache)
+    detector: Dict[str, Any] = field(default_factory=lambda: {"name": "antipodal", "num_grasps": 1024})
+    feature_cache: bool = True  # keep each unaugmented sequence's detections under $TRACKING_ZOO_DATA/gnn_features
     steps: int = 20000
     max_hours: float = 3.0  # stop (and save) after this wall time
     lr: float = 5e-4

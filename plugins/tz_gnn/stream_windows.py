@@ -1,17 +1,27 @@
-"""Training windows from the ``moving_synth`` training stream, with the ``antipodal`` detector's grasps.
+"""Training windows from the ``moving_synth`` training stream, with a detector's grasps (and features).
 
 ``train.data=moving_synth``: every window is a reference frame and L-1 later
 frames (at random gaps) of a sequence generated on the fly from the object
 library's ``train`` set (never a benchmark object) by
 :mod:`tz_moving_synth.stream`, optionally with its
 augmentation (``train.augment``), and the detector's grasps on each observed
-cloud: the data the tracker meets at test time. A grasp's object is the one
-the contract's object-switch rule gives (the majority object among the observed
-points in its closing region; 0 = none, never labelled). Ground truth (object
-poses, point ids) is used only for labels and refinement targets.
+cloud (``train.detector``, antipodal by default): the data the tracker meets at
+test time. A grasp's object is the one the contract's object-switch rule gives
+(the majority object among the observed points in its closing region; 0 = none,
+never labelled). Ground truth (object poses, point ids) is used only for labels
+and refinement targets.
+
+Without augmentation each generated sequence is detected once and its detections
+(grasps, and the detector's seed and global features when it gives them) are kept
+in a feature cache, ``$TRACKING_ZOO_DATA/gnn_features/<detector>-<key>/``, keyed
+with the detector's config and identity (``detection_cache.detector_identity``: its
+plugin's version and the digests of the files it names) and the stream's
+settings, so later training stretches on the same sequences cost only the network.
 """
 
 from __future__ import annotations
+
+import dataclasses
 
 import numpy as np
 
@@ -20,17 +30,30 @@ from .synth import SynthFrame
 FORMAT_VERSION = "gnn-moving-synth-2"  # 2: a reference frame + later frames at random gaps
 
 
+def feature_cache(detector: dict, stream_doc: dict):
+    """The :class:`tracking_zoo.eval.detection_cache.DetectionCache` of ``detector`` (a detector block)
+    on the training stream described by ``stream_doc`` (its settings and generator revision)."""
+    from tracking_zoo.eval.detection_cache import DetectionCache
+    from tracking_zoo.paths import data_root
+
+    return DetectionCache(detector, {"name": "moving_synth_stream", **stream_doc}, "train_stream",
+                          root=data_root() / "gnn_features", data_id=FORMAT_VERSION)
+
+
 class StreamWindows:
     """Windows of ``length`` frames (list[SynthFrame]) with ``grasps`` detections each.
 
     seed: which stream of sequences (val windows use another seed than training);
     augment: scale of the stream's augmentation (1 = the paper's ranges, 0 = none); frames: length
-    of each generated sequence (windows are drawn from it, so gaps reach frames - 1).
+    of each generated sequence (windows are drawn from it, so gaps reach frames - 1); detector: the
+    detector block (default: antipodal with ``detector_grasps``); cache: keep the detections of
+    unaugmented sequences in the feature cache.
     """
 
     def __init__(self, length: int = 4, grasps: int = 256, detector_grasps: int = 1024, seed: int = 0,
-                 augment: float = 0.0, frames: int = 16) -> None:
+                 augment: float = 0.0, frames: int = 16, detector: dict | None = None, cache: bool = True) -> None:
         from tz_moving_synth import Config
+        from tz_moving_synth.generate import GENERATOR_REVISION
         from tz_moving_synth.stream import StreamSettings, TrainingStream
 
         self.grasps, self.augment = grasps, augment
@@ -41,7 +64,10 @@ class StreamWindows:
         self._queue: list[list[SynthFrame]] = []
         self._models: list | None = None  # the object set, loaded once
         self._detector = None
-        self._detector_grasps = detector_grasps
+        self.detector_block = dict(detector or {"name": "antipodal", "num_grasps": detector_grasps})
+        doc = {"stream": dataclasses.asdict(dataclasses.replace(s, window=s.frames)), "generator": GENERATOR_REVISION,
+               "config": dataclasses.asdict(self.stream.cfg) if dataclasses.is_dataclass(self.stream.cfg) else str(self.stream.cfg)}
+        self.cache = feature_cache(self.detector_block, doc) if cache and augment <= 0 else None
 
     def window(self, rng: np.random.Generator) -> list[SynthFrame]:
         """The next window; a new sequence (index drawn from ``rng``) is generated when the last is used up."""
@@ -52,13 +78,11 @@ class StreamWindows:
     def _cut(self, index: int, rng: np.random.Generator) -> list[list[SynthFrame]]:
         """All windows of one generated sequence, in a random order.
 
-        Without augmentation each frame is detected once and frames/2 windows are drawn, each a
-        reference frame and L-1 later frames at random gaps (up to the whole sequence: the gaps the
-        tracker meets between a reference and the current frame); with it, consecutive windows are
-        augmented one by one and detected again.
+        Without augmentation each frame is detected once (or read from the feature cache) and
+        frames/2 windows are drawn, each a reference frame and L-1 later frames at random gaps (up
+        to the whole sequence: the gaps the tracker meets between a reference and the current
+        frame); with it, consecutive windows are augmented one by one and detected again.
         """
-        import dataclasses
-
         from tz_moving_synth.generate import generate_sequence
         from tz_moving_synth.objects_io import models_by_name
         from tz_moving_synth.stream import make_window
@@ -72,7 +96,8 @@ class StreamWindows:
             windows = [self._frames(make_window(arrays, start, s, rng), arrays, rng)
                        for start in range(0, s.frames - L + 1, max(1, L - 1))]
         else:
-            whole = self._frames(make_window(arrays, 0, dataclasses.replace(s, window=s.frames), rng), arrays, rng)
+            whole = self._frames(make_window(arrays, 0, dataclasses.replace(s, window=s.frames), rng), arrays, rng,
+                                 f"stream_{index:010d}")
             windows = []
             for _ in range(max(1, s.frames // 2)):  # a reference frame and L-1 later frames at random gaps
                 start = int(rng.integers(0, s.frames - L + 1))
@@ -80,28 +105,37 @@ class StreamWindows:
                 windows.append([whole[start]] + [whole[i] for i in later])
         return [windows[i] for i in rng.permutation(len(windows))]
 
-    def _frames(self, w: dict, arrays: dict, rng: np.random.Generator) -> list[SynthFrame]:
+    def _frames(self, w: dict, arrays: dict, rng: np.random.Generator, name: str | None = None) -> list[SynthFrame]:
+        """SynthFrames of a window ``w``, ``grasps`` detections each; ``name``: the sequence's key in the cache."""
         from tracking_zoo.eval.metrics import object_under
         from tracking_zoo.frames import Frame
 
-        if self._detector is None:
-            from tz_antipodal import AntipodalDetector
-
-            self._detector = AntipodalDetector(AntipodalDetector.Config(num_grasps=self._detector_grasps))
         K = np.asarray(arrays["intrinsics"], dtype=np.float64)
         cfg = self.stream.cfg
-        out = []
         ids = w["object_ids"].numpy()
-        for i in range(len(w["points"])):
-            pts, cols = w["points"][i].numpy(), w["colors"][i].numpy()
-            pids = w["point_object_ids"][i].numpy()
-            cam = w["camera_poses"][i].numpy()
-            frame = Frame(pts, cols, i / cfg.fps, K, cam, (int(cfg.width), int(cfg.height)), i)
-            g = self._detector.detect(frame).grasps
-            if len(g) == 0:
+        frames = [Frame(w["points"][i].numpy(), w["colors"][i].numpy(), i / cfg.fps, K, w["camera_poses"][i].numpy(),
+                        (int(cfg.width), int(cfg.height)), i) for i in range(len(w["points"]))]
+        hit = None if name is None or self.cache is None else self.cache.load(name, len(frames))
+        dets = hit[0] if hit is not None else [self._detect(f) for f in frames]
+        if hit is None and name is not None and self.cache is not None:
+            self.cache.save(name, dets, [0.0] * len(dets))
+        out = []
+        for i, (frame, d) in enumerate(zip(frames, dets)):
+            if len(d.grasps) == 0:
                 raise RuntimeError("the detector found no grasp")
-            g = g[rng.choice(len(g), self.grasps, replace=len(g) < self.grasps)]
-            obj = object_under(pts, pids, g)
+            pick = rng.choice(len(d.grasps), self.grasps, replace=len(d.grasps) < self.grasps)
+            g = d.grasps[pick]
+            obj = object_under(frame.points, w["point_object_ids"][i].numpy(), g)
             poses = {int(o): w["object_poses"][i, k].numpy() for k, o in enumerate(ids) if o > 0}
-            out.append(SynthFrame(pts, cols, g.rotation_matrices.copy(), g.translations.copy(), obj, poses, cam))
+            seeds = None if d.seed_features is None else np.asarray(d.seed_features)[pick]
+            out.append(SynthFrame(frame.points, frame.colors, g.rotation_matrices.copy(), g.translations.copy(), obj,
+                                  poses, frame.camera_pose, seeds, d.global_feature))
         return out
+
+    def _detect(self, frame):
+        if self._detector is None:
+            from tracking_zoo.config import build
+            from omegaconf import OmegaConf
+
+            self._detector = build("detector", OmegaConf.create(self.detector_block))
+        return self._detector.detect(frame)

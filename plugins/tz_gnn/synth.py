@@ -30,7 +30,8 @@ LIB_W, LIB_H, LIB_FOCAL = 320, 180, 228.5  # 70 deg horizontal field of view, as
 @dataclass
 class SynthFrame:
     """points/colors (N, 3) float32 camera frame; grasp_R (M, 3, 3), grasp_t (M, 3); grasp_obj (M,) int;
-    obj_poses {id: (4, 4) camera-from-object}; camera_pose (4, 4) world-from-camera."""
+    obj_poses {id: (4, 4) camera-from-object}; camera_pose (4, 4) world-from-camera; the detector's
+    seed_features (M, C) and global_feature (C,) when it gives them (else None)."""
 
     points: np.ndarray
     colors: np.ndarray
@@ -39,6 +40,8 @@ class SynthFrame:
     grasp_obj: np.ndarray
     obj_poses: dict
     camera_pose: np.ndarray
+    seed_features: np.ndarray | None = None
+    global_feature: np.ndarray | None = None
 
 
 def _random_mesh(rng: np.random.Generator):

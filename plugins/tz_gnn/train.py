@@ -45,7 +45,12 @@ def window_source(tcfg: TrainConfig, mcfg: ModelConfig, seed: int):
     if tcfg.data == "moving_synth":
         from .stream_windows import StreamWindows
 
-        return StreamWindows(mcfg.window, tcfg.grasps_per_frame, seed=seed, augment=tcfg.augment, frames=tcfg.stream_frames)
+        return StreamWindows(mcfg.window, tcfg.grasps_per_frame, seed=seed, augment=tcfg.augment, frames=tcfg.stream_frames,
+                             detector=dict(tcfg.detector), cache=tcfg.feature_cache)
+    if mcfg.detector_feature_dim:
+        from tracking_zoo.errors import ConfigError
+
+        raise ConfigError("tracker.model.detector_feature_dim > 0 trains on a detector's features: use train.data=moving_synth")
     from .synth import WindowGenerator
 
     return WindowGenerator(mcfg.window, tcfg.grasps_per_frame, library=tcfg.data == "own_antipodal")
@@ -131,8 +136,17 @@ def make_batch(frames, mcfg: ModelConfig, tcfg: TrainConfig, rng: np.random.Gene
         gt_t.append(mt[:K])
     T = lambda a: torch.as_tensor(np.asarray(a), dtype=torch.float32)  # noqa: E731
     follow = {"place_R": T(np.stack(place_R)), "place_t": T(np.stack(place_t))} if place_R else {}
+    feats = {}
+    if mcfg.detector_feature_dim:  # the detector's own seed and global features stand in for the encoder's
+        if any(f.seed_features is None or f.global_feature is None for f in frames):
+            from tracking_zoo.errors import ConfigError
+
+            raise ConfigError("tracker.model.detector_feature_dim > 0 needs a train.detector that gives seed and global features")
+        feats = {"seeds": T(np.stack([f.seed_features for f in frames])), "glob": T(np.stack([f.global_feature for f in frames])),
+                 "t_seeds": T(f0.seed_features[pick])[None]}
     return {
         **follow,  # (L-1, K+M, 3, 3), (L-1, K+M, 3): where the hybrid pipeline would place the reference side
+        **feats,  # (L, M, C), (L, C), (1, K, C): the detector's features (a target takes its frame-0 grasp's)
         "enc": T(np.stack(enc)),
         "crop": T(np.stack(crop)),
         "R": T(np.stack([f.grasp_R for f in frames])),
@@ -153,14 +167,21 @@ def forward_window(net, b: dict, use_global: bool = True, refine: bool = True, u
     import torch
 
     K, L = b["K"], b["L"]
-    scene = net.features.encode(b["enc"][..., :3], b["enc"][..., 3:])
     crop_xyz, crop_rgb = b["crop"][..., :3], b["crop"][..., 3:]
-    fg = net.features(scene, crop_xyz, crop_rgb, b["R"], b["t"], use_global, use_pose=use_pose)  # (L, M, D)
-    scene0 = type(scene)(scene.seed_xyz[:1], scene.seeds[:1], scene.glob[:1])
-    ft = net.features(scene0, crop_xyz[:1], crop_rgb[:1], b["tR"], b["tt"], use_global, use_pose=use_pose)  # (1, K, D)
+    if "seeds" in b:  # the detector's features: no encoder pass (its backbone stays frozen, its output cached)
+        scene = scene0 = None
+        det = {"det_seeds": b["seeds"], "det_glob": b["glob"]}
+        det0 = {"det_seeds": b["seeds"][:1], "det_glob": b["glob"][:1]}
+        det_t = {"det_seeds": b["t_seeds"], "det_glob": b["glob"][:1]}
+    else:
+        scene = net.features.encode(b["enc"][..., :3], b["enc"][..., 3:])
+        scene0 = type(scene)(scene.seed_xyz[:1], scene.seeds[:1], scene.glob[:1])
+        det = det0 = det_t = {}
+    fg = net.features(scene, crop_xyz, crop_rgb, b["R"], b["t"], use_global, use_pose=use_pose, **det)  # (L, M, D)
+    ft = net.features(scene0, crop_xyz[:1], crop_rgb[:1], b["tR"], b["tt"], use_global, use_pose=use_pose, **det_t)  # (1, K, D)
     if "place_R" in b:  # follow: reference parts with the pose code of where the tracker would place them
-        x = torch.cat([net.features.parts(scene0, crop_xyz[:1], crop_rgb[:1], b["tR"], b["tt"], use_global),
-                       net.features.parts(scene0, crop_xyz[:1], crop_rgb[:1], b["R"][:1], b["t"][:1], use_global)], 1)
+        x = torch.cat([net.features.parts(scene0, crop_xyz[:1], crop_rgb[:1], b["tR"], b["tt"], use_global, **det_t),
+                       net.features.parts(scene0, crop_xyz[:1], crop_rgb[:1], b["R"][:1], b["t"][:1], use_global, **det0)], 1)
         A = net.features.finish(x.expand(L - 1, -1, -1), b["place_R"], b["place_t"], use_pose)
     else:
         A = torch.cat([ft, fg[:1]], 1).expand(L - 1, -1, -1)
