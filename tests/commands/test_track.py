@@ -69,7 +69,7 @@ def test_files_of_a_track_folder(tmp_path, monkeypatch, capsys, fakes):
 
 
 @pytest.mark.parametrize("targets, message", [("none.npy", "no such grasp file"), ("grasps.npy:7", "row 7 out of range"),
-                                              ("grasps.npy:x", "no such grasp file")])
+                                              ("grasps.npy:x", "bad row selection")])
 def test_bad_targets_exit_2_without_a_folder(tmp_path, monkeypatch, capsys, fakes, targets, message):
     monkeypatch.chdir(tmp_path)
     seq, _ = _folder(tmp_path)

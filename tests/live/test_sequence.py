@@ -34,6 +34,8 @@ def test_targets_keep_their_row_numbers_as_track_ids(tmp_path):
     assert t.track_ids.tolist() == [1, 4]
     np.testing.assert_array_equal(t.array, g.array[[1, 4]])
     assert read_targets(str(tmp_path / "grasps.npy")).track_ids.tolist() == list(range(6))
+    assert read_targets(f"{tmp_path / 'grasps.npy'}:2:5").track_ids.tolist() == [2, 3, 4]
+    assert read_targets(f"{tmp_path / 'grasps.npy'}:0:2,5").track_ids.tolist() == [0, 1, 5]
     with pytest.raises(DataError, match="no such grasp file"):
         read_targets(str(tmp_path / "none.npy:0"))
 

@@ -26,7 +26,8 @@ from .clouds import EXTENSIONS, MAX_EXTENT, read_cloud, to_frame
 
 TIMESTAMPS = "timestamps.txt"
 CAMERA_POSES = "camera_poses.npy"
-_ROWS = re.compile(r"^[0-9:,\s-]+$")
+#: ``GRASPS.npy[:ROWS]``: the path up to the first ``.npy`` followed by ``:`` (rows may hold ``:`` too).
+_SPEC = re.compile(r"^(.*?\.npy)(?::(.*))?$", re.IGNORECASE)
 
 
 def frame_files(folder: str | Path) -> list[Path]:
@@ -122,9 +123,9 @@ def read_targets(spec: str) -> GraspGroup:
     """Targets from ``GRASPS.npy[:ROWS]`` (a ``grasps.npy`` of ``tz detect``, graspnet layout); each
     target's track id is its row number in the file. Without ROWS every row is a target."""
     path, rows = spec, None
-    head, sep, tail = spec.rpartition(":")
-    if sep and head and _ROWS.match(tail) and not Path(spec).is_file():
-        path, rows = head, tail
+    m = _SPEC.match(spec)
+    if m and m.group(2) is not None and not Path(spec).is_file():
+        path, rows = m.group(1), m.group(2)
     if not Path(path).is_file():
         raise DataError(f"--targets: no such grasp file: {path}")
     grasps = GraspGroup.from_npy(path)
