@@ -21,7 +21,8 @@ CONFIG_FILES = sorted(ROOT.glob("configs/**/*.yaml")) + sorted(ROOT.glob("plugin
 #: Variant names users and scripts rely on (docs/definitions.md, "Config files").
 SWEEPS = {
     "quickstart": ["nearest", "pose6d", "gnn"],
-    "table1": ["nearest", "pose6d", "gnn_no_refine", "gnn_m512", "gnn_m1024", "gnn_m2048"],
+    "table1": ["nearest", "pose6d", "gnn_no_refine", "gnn_m512", "gnn_m1024", "gnn_m2048", "paper_pick",
+               "paper_pick_no_refine"],
     "global_features": ["gnn", "gnn_no_global"],
     "gnn_parts": ["gnn", "align_only"],
     "executor": ["nearest", "pose6d", "gnn"],
