@@ -3,7 +3,7 @@
 # (mgta_published, ...); `tz plot` draws them side by side.
 #   tz sweep configs/sweep/protocols.yaml [dataset.splits.seen.sequences=8]
 sweep: protocols
-base: ../experiment/table1.yaml
+base: ../experiment/quickstart.yaml
 overrides: ["splits=[seen]"]
 variants:
   nearest: [tracker.name=nearest]

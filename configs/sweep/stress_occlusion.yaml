@@ -3,7 +3,7 @@
 # scenes_from: stress; stress_base is shared by the three stress sweeps); every tracker runs every point.
 #   tz sweep configs/sweep/stress_occlusion.yaml   then   tz plot <the sweep folder it prints>
 sweep: stress_occlusion
-base: ../experiment/table1.yaml
+base: ../experiment/quickstart.yaml
 overrides:
   - "splits=[stress_base,gap_2,gap_5,gap_10]"
   - "dataset.splits.stress_base={objects: seen, sequences: 3, frames: 20, scene_type: mixed, min_objects: 1, max_objects: 6, scenes_from: stress}"

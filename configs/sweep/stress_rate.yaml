@@ -3,7 +3,7 @@
 # scenes_from: stress; stress_base is shared by the three stress sweeps); every tracker runs every point.
 #   tz sweep configs/sweep/stress_rate.yaml   then   tz plot <the sweep folder it prints>
 sweep: stress_rate
-base: ../experiment/table1.yaml
+base: ../experiment/quickstart.yaml
 overrides:
   - "splits=[stress_base,dt_200ms,dt_400ms,dt_800ms]"
   - "dataset.splits.stress_base={objects: seen, sequences: 3, frames: 20, scene_type: mixed, min_objects: 1, max_objects: 6, scenes_from: stress}"

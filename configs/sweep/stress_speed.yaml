@@ -3,7 +3,7 @@
 # scenes_from: stress; stress_base is shared by the three stress sweeps); every tracker runs every point.
 #   tz sweep configs/sweep/stress_speed.yaml   then   tz plot <the sweep folder it prints>
 sweep: stress_speed
-base: ../experiment/table1.yaml
+base: ../experiment/quickstart.yaml
 overrides:
   - "splits=[stress_base,speed_x2,speed_x3,speed_x4]"
   - "dataset.splits.stress_base={objects: seen, sequences: 3, frames: 20, scene_type: mixed, min_objects: 1, max_objects: 6, scenes_from: stress}"
