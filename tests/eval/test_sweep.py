@@ -1,14 +1,46 @@
-"""Sweeps: variant folders, resume, tables and the comparison recording."""
+"""Sweeps: variant folders, resume by fingerprint, seeds, failures, tables and the comparison recording."""
 
 from __future__ import annotations
 
 import csv
 import json
+from dataclasses import dataclass
 
+import numpy as np
 import pytest
 
-from tracking_zoo.eval.sweep import run_sweep
+import tracking_zoo as tz
+from fakes import make_plugin_module
+from tracking_zoo.cli import main
+from tracking_zoo.errors import ConfigError
+from tracking_zoo.eval.sweep import failures, run_sweep
 from tracking_zoo.eval.table import TRACKING_COLUMNS, to_csv, to_markdown
+
+
+class BoomTracker(tz.Tracker):
+    """A tracker that raises on its second frame (a plugin bug, as a sweep meets it)."""
+
+    name = "fake_boom"
+
+    @dataclass
+    class Config:
+        message: str = "boom at update"
+
+    def reset(self, frame, detections, targets):
+        self.targets = targets
+
+    def update(self, frame, detections):
+        raise RuntimeError(self.cfg.message)
+
+
+@pytest.fixture
+def boom_plugin(register_plugin):
+    return register_plugin(make_plugin_module("tests-boom", register_trackers=[BoomTracker]))
+
+
+def events(folder):
+    """[(event, run)] of a sweep's events.log."""
+    return [tuple(line.split()[2:4]) for line in (folder / "events.log").read_text().splitlines()]
 
 BASE = """
 experiment: sweep_test
@@ -60,14 +92,99 @@ def test_sweep_runs_variants_and_writes_tables(sweep_file, tmp_path, data_root):
     assert RrdReader(str(folder / "compare.rrd")).blueprints()  # the side-by-side layout ships with it
 
 
-def test_resume_skips_complete_variants(sweep_file):
+def test_resume_reruns_only_incomplete_runs(sweep_file):
     folder = run_sweep(sweep_file, [])
     done = (folder / "nearest" / "summary.json").stat().st_mtime_ns
-    (folder / "hold" / "summary.json").unlink()  # as if interrupted
+    table = (folder / "table.csv").read_text()
+    (folder / "hold" / "parts" / "val-seed0" / "summary.json").unlink()  # as if killed before its summary
     again = run_sweep(sweep_file, [], resume=folder)
     assert again == folder
     assert (folder / "nearest" / "summary.json").stat().st_mtime_ns == done
     assert (folder / "hold" / "summary.json").is_file()
+    starts = [run for event, run in events(folder) if event == "start"]
+    assert sorted(starts) == sorted(["nearest/test-seed0", "nearest/val-seed0", "hold/test-seed0", "hold/val-seed0",
+                                     "hold/val-seed0"])
+    timing = {"detector_ms_per_frame", "tracker_ms_per_frame"}
+    strip = lambda text: [{k: v for k, v in r.items() if k not in timing} for r in csv.DictReader(text.splitlines())]  # noqa: E731
+    assert strip((folder / "table.csv").read_text()) == strip(table)
+    fp = json.loads((folder / "hold" / "parts" / "val-seed0" / "fingerprint.json").read_text())
+    assert fp["id"] == json.loads((folder / "sweep.json").read_text())["runs"]["hold/val-seed0"]["id"]
+
+
+def test_resume_refuses_a_changed_sweep(sweep_file):
+    folder = run_sweep(sweep_file, [])
+    with pytest.raises(ConfigError, match=r"variant 'nearest', key 'dataset.frames': 4 then, 3 now"):
+        run_sweep(sweep_file, ["dataset.frames=3"], resume=folder)
+    sweep_file.write_text(SWEEP.replace("[tracker.name=fake_hold]", "[tracker.name=fake_hold, tracker.max_jump_m=0.1]"))
+    with pytest.raises(ConfigError, match=r"variant 'hold', key 'tracker.max_jump_m': 0.05 then, 0.1 now"):
+        run_sweep(sweep_file, [], resume=folder)
+    sweep_file.write_text(SWEEP + "  hold2: [tracker.name=fake_hold]\n")
+    with pytest.raises(ConfigError, match=r"variant 'hold2' is new"):
+        run_sweep(sweep_file, [], resume=folder)
+    sweep_file.write_text(SWEEP)
+    with pytest.raises(ConfigError, match=r"variant 'nearest', key 'sweep.seeds'"):
+        run_sweep(sweep_file, ["sweep.seeds=[0,1]"], resume=folder)
+    assert len(events(folder)) == 8  # the first sweep's 4 starts and 4 ends: nothing ran on a refused resume
+
+
+def test_seeds_give_mean_and_std_beside_the_pooled_interval(sweep_file):
+    seeds = [0, 1, 2]
+    folder = run_sweep(sweep_file, ["sweep.seeds=[0,1,2]", "detector.seed=${seed}", "detector.noise_m=0.025",
+                                     "dataset.sequences=3"])
+    rows = [r for r in csv.DictReader(open(folder / "table.csv")) if r["variant"] == "nearest" and r["split"] == "test"]
+    assert len(rows) == 1 and rows[0]["seeds"] == "3"
+    assert list(rows[0])[: len(TRACKING_COLUMNS)] == TRACKING_COLUMNS
+    parts = [json.loads((folder / "nearest" / "parts" / f"test-seed{k}" / "summary.json").read_text())["splits"]["test"]
+             for k in seeds]
+    per_seed = [p["mgta"] for p in parts]
+    assert len(set(per_seed)) > 1  # the detector's seed follows the run's seed: the seeds differ
+    assert float(rows[0]["mgta_seed_mean"]) == pytest.approx(np.mean(per_seed))
+    assert float(rows[0]["mgta_seed_std"]) == pytest.approx(np.std(per_seed, ddof=1))
+    pooled = json.loads((folder / "nearest" / "summary.json").read_text())["splits"]["test"]
+    assert pooled["sequences"] == 9 and pooled["num_gt"] == sum(p["num_gt"] for p in parts)
+    errors = sum(p["fn"] + p["fp"] + p["idsw"] for p in parts)
+    assert pooled["mgta"] == pytest.approx(1 - errors / pooled["num_gt"])
+    assert float(rows[0]["mgta"]) == pytest.approx(pooled["mgta"])
+    assert float(rows[0]["mgta_ci95_lo"]) <= pooled["mgta"] <= float(rows[0]["mgta_ci95_hi"])
+    seq_rows = list(csv.DictReader(open(folder / "nearest" / "per_sequence.csv")))
+    assert sorted({r["seed"] for r in seq_rows}) == ["0", "1", "2"] and len(seq_rows) == 2 * 9
+    assert "± " in (folder / "table.md").read_text()
+
+
+def test_a_failing_variant_is_isolated(sweep_file, boom_plugin, capsys):
+    sweep_file.write_text(SWEEP.replace("variants:\n", "variants:\n  boom: [tracker.name=fake_boom]\n"))
+    rc = main(["sweep", str(sweep_file)])
+    out, err = capsys.readouterr()
+    folder = (sweep_file.parent / "runs" / "mini").iterdir().__next__()
+    assert rc != 0 and out.strip().splitlines()[-1] == str(folder)
+    assert "tz sweep: boom: failed: boom/test-seed0: RuntimeError: boom at update" in err
+    assert failures(folder) == {"boom": "failed: boom/test-seed0: RuntimeError: boom at update"}
+    assert "Traceback" in (folder / "boom" / "parts" / "test-seed0" / "error.txt").read_text()
+    assert (folder / "nearest" / "summary.json").is_file() and (folder / "hold" / "summary.json").is_file()
+    rows = list(csv.DictReader(open(folder / "table.csv")))
+    assert [(r["variant"], r["status"]) for r in rows if r["variant"] == "boom"] == [
+        ("boom", "failed: boom/test-seed0: RuntimeError: boom at update")] * 2
+    assert all(r["status"] == "ok" and r["mgta"] for r in rows if r["variant"] != "boom")
+    assert "| boom | failed: boom/test-seed0: RuntimeError: boom at update |" in (folder / "table.md").read_text()
+
+
+def test_fail_fast_stops_at_the_first_failure(sweep_file, boom_plugin):
+    sweep_file.write_text(SWEEP.replace("variants:\n", "variants:\n  boom: [tracker.name=fake_boom]\n"))
+    folder = run_sweep(sweep_file, ["sweep.fail_fast=true"])
+    assert [e for e in events(folder)] == [("start", "boom/test-seed0"), ("failed", "boom/test-seed0")]
+    assert set(failures(folder)) == {"boom", "nearest", "hold"}
+    assert failures(folder)["nearest"].startswith("not run")
+
+
+@pytest.mark.parametrize("item, message", [
+    ("sweep.backend=spark", "sweep.backend must be one of local, ray"),
+    ("sweep.seedz=[0]", "Did you mean 'seeds'"),
+    ("sweep.seeds=[0,0]", "distinct integers"),
+    ("sweep.fail_fast=maybe", "true or false"),
+])
+def test_bad_sweep_keys(sweep_file, item, message):
+    with pytest.raises(ConfigError, match=message):
+        run_sweep(sweep_file, [item])
 
 
 def test_bad_variant_fails_before_running(sweep_file, tmp_path):

@@ -17,6 +17,8 @@ import os
 import shutil
 import time
 import traceback
+from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
@@ -74,21 +76,46 @@ def run_unit(config: dict, folder: str, fid: str, name: str, sweep_folder: str,
     Takes the config, the run folder, its fingerprint id and display name, the sweep
     folder (for ``events.log``), environment variables to set and the working folder
     to run in. Returns ``{"name", "status": "ok" | "failed", "reason"}``; a run that
-    raises leaves ``error.txt`` and no summary.
+    raises leaves ``error.txt`` and no summary; one already complete for ``fid`` is left as it is.
     """
+    _setup(env or {}, cwd)
+    path = Path(folder)
+    with run_lock(path):
+        if is_complete(path, fid):  # finished by a worker of an earlier, killed sweep process
+            return {"name": name, "status": "ok", "reason": ""}
+        return _run_locked(config, path, fid, name, Path(sweep_folder))
+
+
+@contextmanager
+def run_lock(folder: Path) -> Iterator[None]:
+    """An exclusive lock on a run (``.<run>.lock`` beside its folder), held while it runs.
+
+    A sweep process killed with ``kill -9`` may leave a Ray worker finishing its run for a
+    moment; the resumed sweep's run of the same folder waits for it instead of racing it.
+    """
+    import fcntl
+
+    folder.parent.mkdir(parents=True, exist_ok=True)
+    fd = os.open(folder.parent / f".{folder.name}.lock", os.O_RDWR | os.O_CREAT, 0o644)
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX)
+        yield
+    finally:
+        os.close(fd)
+
+
+def _run_locked(config: dict, path: Path, fid: str, name: str, sweep_folder: Path) -> dict[str, Any]:
     from omegaconf import OmegaConf
 
     from ..atomic import atomic_write_text
     from ..experiment import execute
     from ..runs import RunDir
 
-    _setup(env or {}, cwd)
-    path = Path(folder)
     if path.exists():
         shutil.rmtree(path)  # an interrupted or failed run starts again from nothing
     run_dir = RunDir(path)
     atomic_write_text(path / FINGERPRINT, json.dumps({"id": fid, "run": name}) + "\n")
-    log_event(Path(sweep_folder), "start", name, fid)
+    log_event(sweep_folder, "start", name, fid)
     try:
         cfg = OmegaConf.create(config)
         OmegaConf.set_struct(cfg, True)
@@ -96,9 +123,9 @@ def run_unit(config: dict, folder: str, fid: str, name: str, sweep_folder: str,
     except Exception as exc:  # isolated: the sweep goes on and reports it
         reason = failure_reason(exc)
         write_error(path, reason, traceback.format_exc())
-        log_event(Path(sweep_folder), "failed", name, fid)
+        log_event(sweep_folder, "failed", name, fid)
         return {"name": name, "status": "failed", "reason": reason}
-    log_event(Path(sweep_folder), "done", name, fid)
+    log_event(sweep_folder, "done", name, fid)
     return {"name": name, "status": "ok", "reason": ""}
 
 

@@ -1,0 +1,91 @@
+"""sweep.backend=ray on a local 2-CPU cluster: the same table as the local backend, a cluster
+bound to 127.0.0.1, and kill -9 of the sweep process at random points resumed exactly.
+
+Real plugins (moving_synth on three small meshes, antipodal, nearest, pose6d): Ray's workers
+are processes of their own and load the installed plugins only.
+"""
+
+from __future__ import annotations
+
+import csv
+import os
+import sys
+from pathlib import Path
+
+import pytest
+
+from kill_resume import TIMING, kill_and_resume, table
+
+ray = pytest.importorskip("ray")
+
+TINY = """
+sweep: tiny
+base: {base}
+overrides: [dataset.width=160, dataset.height=90, dataset.num_points=3000, dataset.annotation_points=40,
+  dataset.annotation_views=40, dataset.splits.quickstart.objects={meshes}, dataset.splits.quickstart.sequences=2,
+  dataset.splits.quickstart.frames=4, dataset.splits.quickstart.min_objects=2, dataset.splits.quickstart.max_objects=3,
+  detector.num_grasps=512, eval.bootstrap_samples=50, eval.record_points=300]
+variants:
+  nearest: [tracker.name=nearest]
+  pose6d: [tracker.name=pose6d]
+"""
+
+
+@pytest.fixture(scope="module")
+def cluster(tmp_path_factory):
+    """(gcs address, folder with tiny.yaml, data root) of a local 2-CPU cluster this module starts."""
+    import trimesh
+
+    from tracking_zoo.eval.sweep_ray import _start_local
+    from tracking_zoo.paths import project_root
+
+    root = tmp_path_factory.mktemp("ray-sweep")
+    meshes = root / "meshes"
+    meshes.mkdir()
+    trimesh.creation.box((0.05, 0.04, 0.07)).export(meshes / "box.stl")
+    trimesh.creation.cylinder(radius=0.025, height=0.08, sections=24).export(meshes / "can.obj")
+    trimesh.creation.box((0.12, 0.03, 0.04)).export(meshes / "bar.stl")
+    (root / "tiny.yaml").write_text(TINY.format(base=project_root() / "configs/experiment/quickstart.yaml", meshes=meshes))
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setenv("TRACKING_ZOO_DATA", str(root / "data"))
+        mp.chdir(root)
+        mp.delenv("TRACKING_ZOO_PLUGINS", raising=False)
+        _start_local({"num_cpus": 2, "include_dashboard": False, "log_to_driver": False, "configure_logging": False})
+        try:
+            yield ray.get_runtime_context().gcs_address, root, root / "data"
+        finally:
+            ray.shutdown()
+
+
+def test_local_cluster_listens_on_loopback_only(cluster):
+    import psutil
+
+    pids = [p.pid for p in psutil.Process().children(recursive=True)]
+    listening = {c.laddr.ip for pid in pids for c in psutil.Process(pid).net_connections("tcp") if c.status == "LISTEN"}
+    assert listening and listening <= {"127.0.0.1", "::ffff:127.0.0.1"}, listening
+
+
+@pytest.mark.slow
+def test_ray_table_equals_local(cluster):
+    from tracking_zoo.eval.sweep import run_sweep
+
+    _, root, _ = cluster
+    local = run_sweep(root / "tiny.yaml", [])
+    on_ray = run_sweep(root / "tiny.yaml", ["sweep.backend=ray", "sweep.num_cpus=1"])
+    assert table(on_ray) == table(local)
+    rows = list(csv.DictReader(open(on_ray / "table.csv")))
+    assert [r["variant"] for r in rows] == ["nearest", "pose6d"] and set(TIMING) <= set(rows[0])
+    assert float(rows[0]["detector_recall"]) > 0  # a table with something in it
+    pids = {line.split()[-1] for line in (on_ray / "events.log").read_text().splitlines()}
+    assert f"pid={os.getpid()}" not in pids  # the runs ran in Ray's workers
+
+
+@pytest.mark.slow
+def test_kill_9_then_resume_on_ray(cluster):
+    address, root, data = cluster
+    env = dict(os.environ, TRACKING_ZOO_DATA=str(data))
+    tz = str(Path(sys.executable).parent / "tz")
+    cmd = [tz, "-q", "sweep", "tiny.yaml", "sweep.backend=ray", f"sweep.address={address}"]
+    report = kill_and_resume(cmd, root / "runs" / "tiny", root, env, trials=10, seed=1)
+    print("\n".join(report))
+    assert sum("killed" in r for r in report) >= 5
