@@ -1,6 +1,6 @@
 """Aligning each target's reference neighbourhood to the current cloud (``tracker.align_dist``; not in the paper).
 
-The correspondence-voted motion of ``output=transfer`` gets the translation of a
+The correspondence-voted motion of the hybrid pipeline (``transfer.py``) gets the translation of a
 target's neighbourhood right but hardly its rotation: the context grasps' centres
 often lie near a line (measured on val with antipodal detections: a median spread
 of 3 mm across it), and rotation about that line is unobservable from centres. Here

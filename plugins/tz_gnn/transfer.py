@@ -1,6 +1,6 @@
-"""Moving a target with its neighbours' correspondences (``tracker.output=transfer``; not in the paper).
+"""Moving a target with its neighbours' correspondences (the hybrid pipeline, ``hybrid.py``; not in the paper).
 
-With ``tracker.follow`` each target's reference side is placed at its last estimate
+In the hybrid pipeline each target's reference side is placed at its last estimate
 before matching, so what remains between the placed reference context and this
 frame's detections is one frame's motion. The best matches of the context grasps
 near the target (most on the same object; only mutual best matches with
@@ -17,8 +17,6 @@ from dataclasses import dataclass
 
 import numpy as np
 from scipy.spatial.transform import Rotation
-
-from tracking_zoo.conventions import GRIPPER_FLIP
 
 
 @dataclass
@@ -39,15 +37,11 @@ def mutual_matches(S: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return rows, col[rows]
 
 
-def estimate_motion(t_src: np.ndarray, t_dst: np.ndarray, inlier_dist: float, min_spread: float = 0.02,
-                    R_src: np.ndarray | None = None, R_dst: np.ndarray | None = None) -> Motion | None:
+def estimate_motion(t_src: np.ndarray, t_dst: np.ndarray, inlier_dist: float, min_spread: float = 0.02) -> Motion | None:
     """Rigid motion from matched grasp centres t_src, t_dst (P, 3) (m).
 
     Each pair proposes a translation (its centre's displacement); the one that most
-    pairs agree with (within ``inlier_dist``) wins. With the pairs' rotations R_src,
-    R_dst (P, 3, 3) the rotation is the mean (scipy) of the inliers' relative rotations,
-    each with the gripper flip nearer the identity (the residual motion is small), about
-    the inliers' centroid. Without them the inliers are refitted as a full rigid motion
+    pairs agree with (within ``inlier_dist``) wins. The inliers are refitted as a full rigid motion
     (Kabsch, scipy) when at least three of them span ``min_spread`` m in two directions
     (else the rotation stays identity) and the refit keeps their support. Returns None
     without pairs.
@@ -60,14 +54,7 @@ def estimate_motion(t_src: np.ndarray, t_dst: np.ndarray, inlier_dist: float, mi
     inl = np.nonzero(close[best])[0]
     T = np.eye(4)
     T[:3, 3] = disp[inl].mean(0)
-    if R_src is not None:
-        Q = np.einsum("pij,pkj->pik", R_dst[inl], R_src[inl])  # R_dst R_src^T
-        Qf = np.einsum("pij,jk,plk->pil", R_dst[inl], GRIPPER_FLIP, R_src[inl])
-        tr, trf = np.trace(Q, axis1=1, axis2=2), np.trace(Qf, axis1=1, axis2=2)
-        Q = np.where((trf > tr)[:, None, None], Qf, Q)
-        T[:3, :3] = Rotation.from_matrix(Q).mean().as_matrix()
-        T[:3, 3] = t_dst[inl].mean(0) - T[:3, :3] @ t_src[inl].mean(0)
-    elif len(inl) >= 3:
+    if len(inl) >= 3:
         a, b = t_dst[inl], t_src[inl]
         ca, cb = a.mean(0), b.mean(0)
         sv = np.linalg.svd(b - cb, compute_uv=False)

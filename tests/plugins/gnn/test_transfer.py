@@ -1,7 +1,6 @@
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from tracking_zoo.conventions import GRIPPER_FLIP
 from tz_gnn.transfer import estimate_motion, mutual_matches
 
 
@@ -32,18 +31,6 @@ def test_kabsch_recovers_a_small_rigid_motion_and_ignores_an_outlier():
     dst[4] += [0.05, 0.0, 0.0]  # a wrong match
     m = estimate_motion(src, dst, inlier_dist=0.015)
     assert m.inliers == 8
-    assert np.allclose(m.T, T, atol=1e-6)
-
-
-def test_pairs_rotation_is_the_mean_of_the_matched_rotations_either_flip():
-    src = _grid()
-    T = _motion(8.0, [1, 1, 0] / np.sqrt(2), [0.0, 0.01, 0.0])
-    R_src = Rotation.random(9, random_state=0).as_matrix()
-    R_dst = np.einsum("ij,njk->nik", T[:3, :3], R_src)
-    R_dst[::2] = R_dst[::2] @ GRIPPER_FLIP  # the detector gives half of them turned about the approach axis
-    dst = src @ T[:3, :3].T + T[:3, 3]
-    m = estimate_motion(src, dst, 0.015, R_src=R_src, R_dst=R_dst)
-    assert m.inliers == 9
     assert np.allclose(m.T, T, atol=1e-6)
 
 
