@@ -76,6 +76,23 @@ def test_example_scenes(tmp_path, monkeypatch, capsys):
         assert np.median(centres[:, 2]) > 0.01, scene.name
 
 
+@pytest.mark.slow
+@pytest.mark.skipif(not example_scenes(), reason="cgn_pytorch is not installed")
+def test_contact_graspnet_on_an_example_scene(tmp_path, monkeypatch, capsys):
+    monkeypatch.chdir(tmp_path)
+    scene = example_scenes()[0]
+    pts, pose = camera_frame_scene(scene)
+    np.savez(tmp_path / "scene.npz", xyz=pts, camera_pose=pose)  # the camera's pose comes with the cloud
+    rc, out, err = run_tz(capsys, "detect", str(tmp_path / "scene.npz"), "detector.name=contact_graspnet",
+                          "detector.num_grasps=128")
+    assert rc == 0, err
+    folder = Path(out.strip().splitlines()[-1])
+    grasps = check_folder(folder, "contact_graspnet")
+    assert json.loads((folder / "summary.json").read_text())["camera_pose"] == "file"
+    centres = transform_points(pose, grasps.translations[:50])
+    assert np.median(centres[:, 2]) > 0.01  # on the objects, not the table
+
+
 def test_ply_written_by_open3d(tmp_path, monkeypatch, capsys):
     import open3d as o3d
 
