@@ -7,4 +7,4 @@ status; bad input raises :class:`tracking_zoo.errors.TrackingZooError`). It prin
 stays fast. List the module here to add it to ``tz``.
 """
 
-MODULES: tuple[str, ...] = ("detect", "track", "plot", "plugin", "bench")
+MODULES: tuple[str, ...] = ("detect", "track", "plot", "plugin", "bench", "compare")

@@ -139,6 +139,39 @@ def entity_paths(path: Path) -> list[str]:
     return sorted({c.entity_path for c in reader.stream(store=recs[0])})
 
 
+def blueprint_views(path: Path) -> list[dict]:
+    """The views of an ``.rrd`` file's first blueprint (for tests and checks): one dict per view
+    with ``kind`` (``3D``, ``TimeSeries``, ``TextDocument``), ``name``, ``origin``, ``contents``
+    (its query) and ``eye`` (``{"position", "look_target", "eye_up"}`` for a 3D view that sets them)."""
+    from rerun.chunk import RrdReader
+
+    reader = RrdReader(str(path))
+    stores = reader.blueprints()
+    views: dict[str, dict] = {}
+
+    def cell(batch: Any, name: str) -> Any:
+        col = batch.column(name).to_pylist()[-1] if name in batch.schema.names else None
+        while isinstance(col, list) and len(col) == 1:
+            col = col[0]
+        return col
+
+    for chunk in reader.stream(store=stores[0]) if stores else []:
+        parts = chunk.entity_path.strip("/").split("/")
+        if parts[0] != "view" or len(parts) < 2:
+            continue
+        batch = chunk.to_record_batch()
+        view = views.setdefault(parts[1], {"kind": None, "name": None, "origin": None, "contents": None, "eye": None})
+        if len(parts) == 2:
+            view.update(kind=cell(batch, "ViewBlueprint:class_identifier"), name=cell(batch, "ViewBlueprint:display_name"),
+                        origin=cell(batch, "ViewBlueprint:space_origin"))
+        elif parts[2] == "ViewContents":
+            query = batch.column("ViewContents:query").to_pylist()[-1]
+            view["contents"] = query
+        elif parts[2] == "EyeControls3D":
+            view["eye"] = {k: cell(batch, f"EyeControls3D:{k}") for k in ("position", "look_target", "eye_up")}
+    return list(views.values())
+
+
 def prefixed_chunks(recordings: dict[str, Path]) -> Iterator[tuple[str, str, Any]]:
     """Chunks of the first recording in each ``.rrd``, re-prefixed under ``/<name>``.
 
@@ -211,7 +244,8 @@ def layout(origins: dict[str, str], metric_paths: dict[str, list[str]]) -> Any:
             plots.append(rrb.TimeSeriesView(origin="/", contents=contents, name=title))
     grid = rrb.Grid(*views, grid_columns=min(3, max(1, len(views)))) if views else rrb.Spatial3DView(origin="/")
     bottom = rrb.Grid(*plots, legend, grid_columns=3)
-    return rrb.Blueprint(rrb.Vertical(grid, bottom, row_shares=[3, 2]), collapse_panels=True)
+    return rrb.Blueprint(rrb.Vertical(grid, bottom, row_shares=[3, 2]), rrb.BlueprintPanel(state="collapsed"),
+                         rrb.SelectionPanel(state="collapsed"), rrb.TimePanel(state="expanded", timeline="frame"))
 
 
 def merge_runs(recordings: list[Path], out: Path, application_id: str = "tracking_zoo") -> Path:
