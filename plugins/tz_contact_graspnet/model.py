@@ -70,7 +70,7 @@ class GroupScale(nn.Module):
         """feats (N, C) or None, pos (N, 3), centres (M, 3), nbrs (M, K) source indices -> (M, C_out)."""
         if self.training:
             raise RuntimeError("contact_graspnet: the network is built for inference (eval mode) only")
-        layers, (a_last, c_last) = _folded(self.conv.local_nn)
+        layers, (a_last, c_last) = _cached(self, lambda: _folded(self.conv.local_nn))
         w0, b0 = layers[0]
         c = 0 if feats is None else feats.shape[1]
         w_x, w_p = w0[:, :c], w0[:, c:]
@@ -89,6 +89,18 @@ class GroupScale(nn.Module):
         if len(neg):
             out[:, neg] = h.index_select(2, neg).amin(1)
         return out * a_last + c_last
+
+
+def _cached(module: nn.Module, build):
+    """``build()``'s result, kept on ``module`` until one of its tensors changes (in place, by
+    loading, or by moving to another dtype or device): the folded weights of eval mode."""
+    key = tuple((t.data_ptr(), t._version) for t in module.state_dict().values())
+    hit = module.__dict__.get("_folded_cache")
+    if hit is None or hit[0] != key:
+        with torch.no_grad():
+            hit = (key, build())
+        module.__dict__["_folded_cache"] = hit
+    return hit[1]
 
 
 def _affine(bn: nn.BatchNorm1d) -> tuple[torch.Tensor, torch.Tensor]:
@@ -127,7 +139,13 @@ class FeaturePropagation(nn.Module):
         d2, j = d2.topk(self.k, dim=1, largest=False)
         w = (1.0 / d2.clamp(min=1e-16)).to(feats.dtype)
         x = (feats[j] * w[..., None]).sum(1) / w.sum(1, keepdim=True)
-        return self.nn(torch.cat([x, skip_feats], 1))
+        h = torch.cat([x, skip_feats], 1)
+        if self.training:
+            return self.nn(h)
+        layers, (a, c) = _cached(self, lambda: _folded(self.nn))
+        for wl, bl in layers:
+            h = torch.relu_(torch.addmm(bl, h, wl.T))
+        return h * a + c
 
 
 @dataclass
@@ -273,7 +291,7 @@ class ContactGraspNet(nn.Module):
             x = fp(x, x_pos, skip, skip_pos)
             x_pos = skip_pos
         points = x_pos
-        W, b = self._heads()
+        W, b = _cached(self.multihead, self._heads)
         out = torch.addmm(b, torch.cat([points, x], 1), W.T)  # (n, 1 + 3 + 3 + 1)
         logits, z1, z2, w = torch.split(out, [int(h[3].out_channels) for h in self.multihead], dim=1)
         baseline = z1 / torch.linalg.norm(z1, dim=1, keepdim=True)

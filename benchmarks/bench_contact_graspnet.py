@@ -1,0 +1,82 @@
+"""ms per frame of contact_graspnet beside antipodal and graspnet, at 20000 points, M = 1024, on 1 and 2 threads.
+
+    python benchmarks/bench_contact_graspnet.py [--frames 5] [--threads 1 2] [--num-grasps 1024]
+
+Each detector runs its packaged defaults (``detector:NAME``) on the CPU with M = --num-grasps.
+Clouds are frames of the moving_synth quickstart split (generated on first use). For each thread
+count (torch's; open3d and BLAS as each detector sets them) every detector runs one warm-up frame,
+then the detectors take turns frame by frame, so that a shared machine's load falls on all of them
+alike. Prints wall and CPU (process) ms per frame (median), each detector's wall time as a ratio
+to antipodal's in the same run, the load average, and one JSON line.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import time
+
+import numpy as np
+
+DETECTORS = ("antipodal", "graspnet", "contact_graspnet")
+
+
+def _frames(n: int) -> list:
+    from tracking_zoo.config import build, compose
+
+    cfg = compose("configs/experiment/quickstart.yaml")
+    seq = build("dataset", cfg.dataset).sequences("quickstart")[0]
+    return [f for _, f in zip(range(n), seq.frames())]
+
+
+def _detector(name: str, m: int):
+    from omegaconf import OmegaConf
+
+    from tracking_zoo.config import build, load_file
+
+    block = load_file(f"detector:{name}").detector
+    over = {"num_grasps": m, **({"device": "cpu"} if "device" in block else {})}
+    return build("detector", OmegaConf.merge(block, over))
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--frames", type=int, default=5)
+    ap.add_argument("--threads", type=int, nargs="+", default=[1, 2])
+    ap.add_argument("--num-grasps", type=int, default=1024)
+    ap.add_argument("--detectors", nargs="+", default=list(DETECTORS))
+    args = ap.parse_args()
+    import torch
+
+    frames = _frames(args.frames)
+    results: dict[str, dict] = {}
+    for threads in args.threads:
+        torch.set_num_threads(threads)
+        dets = {name: _detector(name, args.num_grasps) for name in args.detectors}
+        for det in dets.values():
+            det.detect(frames[0])
+        wall: dict[str, list[float]] = {n: [] for n in dets}
+        cpu: dict[str, list[float]] = {n: [] for n in dets}
+        for f in frames:
+            for name, det in dets.items():
+                t, c = time.perf_counter(), time.process_time()
+                det.detect(f)
+                wall[name].append((time.perf_counter() - t) * 1000)
+                cpu[name].append((time.process_time() - c) * 1000)
+        base = np.median(wall[args.detectors[0]])
+        results[str(threads)] = {
+            name: {"ms_median": round(float(np.median(wall[name])), 1), "cpu_ms_median": round(float(np.median(cpu[name])), 1),
+                   f"ratio_to_{args.detectors[0]}": round(float(np.median(wall[name]) / base), 2)}
+            for name in dets
+        }
+        print(f"threads {threads} (load average {os.getloadavg()[0]:.1f}):")
+        for name, r in results[str(threads)].items():
+            print(f"  {name:17s} {r['ms_median']:8.1f} ms wall  {r['cpu_ms_median']:8.1f} ms CPU  "
+                  f"x{r[f'ratio_to_{args.detectors[0]}']:.2f} of {args.detectors[0]}")
+    print(json.dumps({"points": int(len(frames[0].points)), "num_grasps": args.num_grasps, "frames": len(frames),
+                      "load_average": round(os.getloadavg()[0], 2), "threads": results}))
+
+
+if __name__ == "__main__":
+    main()
