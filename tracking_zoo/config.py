@@ -169,9 +169,19 @@ def _plugin_defaults(kind: str, name: str, origins: dict[str, str]) -> DictConfi
     return OmegaConf.create({"name": name})
 
 
+def _is_name_override(item: str) -> bool:
+    parts = item.partition("=")[0].strip().split(".")
+    return len(parts) == 2 and parts[0] in PLUGIN_KINDS and parts[1] == "name"
+
+
 def apply_overrides(cfg: DictConfig, overrides: list[str], origins: dict[str, str]) -> DictConfig:
-    """Apply ``key=value`` overrides; a changed plugin ``name`` restarts that block from its defaults."""
-    for item in overrides:
+    """Apply ``key=value`` overrides; a changed plugin ``name`` restarts that block from its defaults.
+
+    ``<kind>.name`` overrides apply first (in their given order), then the rest in theirs, so that
+    ``tracker.max_cost=0.5 tracker.name=nearest`` keeps the option whichever way round it is written.
+    """
+    names = [o for o in overrides if _is_name_override(o)]
+    for item in names + [o for o in overrides if not _is_name_override(o)]:
         if "=" not in item:
             raise ConfigError(f"override '{item}' is not of the form key=value")
         key, _, value = item.partition("=")
@@ -179,7 +189,7 @@ def apply_overrides(cfg: DictConfig, overrides: list[str], origins: dict[str, st
         if not key:
             raise ConfigError(f"override '{item}' has an empty key")
         parts = key.split(".")
-        if len(parts) == 2 and parts[0] in PLUGIN_KINDS and parts[1] == "name":
+        if _is_name_override(item):
             current = OmegaConf.select(cfg, key)
             if current != value:
                 cfg[parts[0]] = _plugin_defaults(parts[0], value, origins)
