@@ -183,7 +183,7 @@ def check_resume(folder: Path, stored: dict, runs: list[Run]) -> None:
 
 
 def _environment() -> dict[str, str]:
-    return {k: os.environ[k] for k in ("TRACKING_ZOO_DATA", "TRACKING_ZOO_PLUGINS", "TRACKING_ZOO_RUNS")
+    return {k: os.environ[k] for k in ("TRACKING_ZOO_DATA", "TRACKING_ZOO_PLUGINS")
             if k in os.environ}
 
 

@@ -12,6 +12,8 @@ cancel the rest at the first failure.
 from __future__ import annotations
 
 import os
+from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
 
 from ..errors import ConfigError
@@ -21,27 +23,35 @@ from .sweep_tasks import failure_reason, fill_detections, run_unit, write_error
 LOOPBACK_ENV = "RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER"
 
 
-def _start_local(kwargs: dict) -> None:
-    """A local cluster whose every server listens on 127.0.0.1 only.
+@contextmanager
+def _loopback() -> Iterator[None]:
+    """Ray on 127.0.0.1: while this is active, Ray takes a loopback node address as given.
 
     ``_node_ip_address`` alone is not enough: Ray replaces a loopback address by the
     machine's own unless its cluster mode is off (``ray_constants.ENABLE_RAY_CLUSTER``, which
-    ``RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER=0`` sets in the processes the cluster starts).
+    ``RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER=0`` sets in the processes a starting cluster spawns).
     """
-    import ray
     from ray._private import ray_constants
 
     saved, saved_env = ray_constants.ENABLE_RAY_CLUSTER, os.environ.get(LOOPBACK_ENV)
     ray_constants.ENABLE_RAY_CLUSTER = False
-    os.environ[LOOPBACK_ENV] = "0"  # inherited by the cluster's own processes
+    os.environ[LOOPBACK_ENV] = "0"
     try:
-        ray.init(_node_ip_address="127.0.0.1", **kwargs)
+        yield
     finally:
         ray_constants.ENABLE_RAY_CLUSTER = saved
         if saved_env is None:
             os.environ.pop(LOOPBACK_ENV, None)
         else:
             os.environ[LOOPBACK_ENV] = saved_env
+
+
+def _start_local(kwargs: dict) -> None:
+    """A local cluster whose every server listens on 127.0.0.1 only (ConfigError if Ray binds elsewhere)."""
+    import ray
+
+    with _loopback():
+        ray.init(_node_ip_address="127.0.0.1", **kwargs)
     gcs = ray.get_runtime_context().gcs_address
     if not gcs.startswith("127.0.0.1:"):
         ray.shutdown()
@@ -53,7 +63,9 @@ def connect(address: str | None) -> bool:
     """Connect to ``address`` / ``RAY_ADDRESS``, else start a local cluster (127.0.0.1, no dashboard).
 
     Returns whether this call started Ray (and so should shut it down). An already
-    connected process (``ray.is_initialized()``) is reused as it is.
+    connected process (``ray.is_initialized()``) is reused as it is. A loopback address
+    (``127.0.0.1:port``, ``localhost:port``: a cluster started as this module starts one)
+    is joined as a loopback node.
     """
     address = address or os.environ.get("RAY_ADDRESS") or None
     import ray
@@ -62,10 +74,13 @@ def connect(address: str | None) -> bool:
         return False
     kwargs = {"include_dashboard": False, "log_to_driver": False, "configure_logging": False}
     try:
-        if address:
-            ray.init(address=address, **kwargs)
-        else:
+        if not address:
             _start_local(kwargs)
+        elif address.rsplit(":", 1)[0] in ("127.0.0.1", "localhost"):
+            with _loopback():
+                ray.init(address=address, _node_ip_address="127.0.0.1", **kwargs)
+        else:
+            ray.init(address=address, **kwargs)
     except (ConnectionError, RuntimeError, ValueError) as exc:
         where = f"the Ray cluster at {address}" if address else "a local Ray cluster"
         raise ConfigError(f"sweep.backend=ray: cannot connect to {where}: {str(exc).splitlines()[0]}") from None
