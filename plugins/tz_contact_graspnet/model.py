@@ -135,8 +135,13 @@ class FeaturePropagation(nn.Module):
     def forward(self, feats: torch.Tensor, pos: torch.Tensor, skip_feats: torch.Tensor,
                 skip_pos: torch.Tensor) -> torch.Tensor:
         """feats (m, C) at pos (m, 3); skip_feats (n, C') at skip_pos (n, 3) -> (n, C_out)."""
-        d2 = torch.cdist(skip_pos.double(), pos.double()).square()
-        d2, j = d2.topk(self.k, dim=1, largest=False)
+        if pos.device.type == "cpu":
+            from scipy.spatial import cKDTree
+
+            dist, j = cKDTree(pos.double().numpy()).query(skip_pos.double().numpy(), k=self.k)
+            d2, j = torch.from_numpy(dist).square(), torch.from_numpy(j.astype(np.int64))
+        else:
+            d2, j = torch.cdist(skip_pos.double(), pos.double()).square().topk(self.k, dim=1, largest=False)
         w = (1.0 / d2.clamp(min=1e-16)).to(feats.dtype)
         x = (feats[j] * w[..., None]).sum(1) / w.sum(1, keepdim=True)
         h = torch.cat([x, skip_feats], 1)
