@@ -87,39 +87,51 @@ def test_bad_cloud_in_the_sequence_names_the_file(tmp_path, monkeypatch, capsys,
     assert rc == 2 and "001.npy" in err and "shape" in err
 
 
-@pytest.mark.slow
-def test_same_tracked_grasps_as_tz_run(tmp_path, monkeypatch, capsys):
-    """A moving_synth sequence (moving camera) exported as .npz clouds: tz track with the quickstart's
-    detector and tracker gives tz run's outputs bit for bit."""
+SPLIT = "dataset.splits.quickstart"
+#: A one-sequence, 4-frame quickstart split on small meshes, with a moving camera.
+TINY = [f"{SPLIT}.sequences=1", f"{SPLIT}.frames=4", "dataset.width=160", "dataset.height=90", "dataset.num_points=3000",
+        "dataset.annotation_points=40", "dataset.annotation_views=40", "dataset.camera_motion_prob=1.0"]
+
+
+@pytest.fixture(scope="module")
+def exported(tmp_path_factory):
+    """(data root, overrides, folder of .npz clouds, references file) of the tiny split's sequence."""
     sys.path.insert(0, str(Path(__file__).parents[1] / "plugins" / "moving_synth"))
     from conftest import write_meshes  # the moving_synth tests' small meshes
 
     from tracking_zoo.config import build, compose
     from tracking_zoo.live import save_frame
 
+    root = tmp_path_factory.mktemp("exported")
+    overrides = [f"{SPLIT}.objects={write_meshes(root / 'meshes')}", *TINY]
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setenv("TRACKING_ZOO_DATA", str(root / "data"))
+        seq = build("dataset", compose(QUICKSTART, overrides).dataset).sequences("quickstart")[0]
+        clouds = root / "clouds"
+        clouds.mkdir()
+        poses = []
+        for frame in seq.frames():
+            save_frame(clouds / f"frame_{frame.index:04d}.npz", frame)
+            poses.append(frame.camera_pose)
+    assert not np.allclose(poses[0], poses[-1])  # the camera moves: the clouds must carry its poses
+    seq.references.save_npy(root / "references.npy")
+    return root / "data", overrides, clouds, root / "references.npy"
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("tracker", [["tracker.name=gnn"], ["tracker.name=nearest", "tracker.max_cost=100"]], ids=["gnn", "nearest"])
+def test_same_tracked_grasps_as_tz_run(tmp_path, monkeypatch, capsys, exported, tracker):
+    """A moving_synth sequence exported as .npz clouds: tz track with the quickstart's detector gives
+    tz run's outputs bit for bit (nearest with a loose gate, so that it keeps its targets on these
+    sparse clouds)."""
+    data, overrides, clouds, references = exported
     monkeypatch.chdir(tmp_path)
-    monkeypatch.setenv("TRACKING_ZOO_DATA", str(tmp_path / "data"))
-    meshes = write_meshes(tmp_path / "meshes")
-    split = "dataset.splits.quickstart"
-    overrides = [f"{split}.objects={meshes}", f"{split}.sequences=1", f"{split}.frames=4", "dataset.width=160", "dataset.height=90",
-                 "dataset.num_points=3000", "dataset.annotation_points=40", "dataset.annotation_views=40",
-                 "dataset.camera_motion_prob=1.0", "eval.export=true", "eval.detection_cache=false", "eval.bootstrap_samples=10"]
-    rc, out, err = run_tz(capsys, "run", str(QUICKSTART), *overrides)
+    monkeypatch.setenv("TRACKING_ZOO_DATA", str(data))
+    rc, out, err = run_tz(capsys, "run", str(QUICKSTART), *overrides, *tracker, "eval.export=true",
+                          "eval.detection_cache=false", "eval.bootstrap_samples=10")
     assert rc == 0, err
     run = Path(out.strip().splitlines()[-1])
-
-    cfg = compose(QUICKSTART, overrides)
-    seq = build("dataset", cfg.dataset).sequences("quickstart")[0]
-    clouds = tmp_path / "clouds"
-    clouds.mkdir()
-    poses = []
-    for frame in seq.frames():
-        save_frame(clouds / f"frame_{frame.index:04d}.npz", frame)
-        poses.append(frame.camera_pose)
-    assert not np.allclose(poses[0], poses[-1])  # the camera moves: the clouds must carry its poses
-    seq.references.save_npy(tmp_path / "references.npy")
-
-    rc, out, err = run_tz(capsys, "track", str(clouds), "--targets", str(tmp_path / "references.npy"))
+    rc, out, err = run_tz(capsys, "track", str(clouds), "--targets", str(references), *tracker)
     assert rc == 0, err
     track = Path(out.strip().splitlines()[-1])
     with np.load(run / "outputs.npz") as a, np.load(track / "tracked.npz") as b:
