@@ -107,6 +107,11 @@ def differing_keys(configs: Mapping[str, Mapping[str, Any]]) -> list[str]:
     return out
 
 
+def metric_columns() -> list[str]:
+    """Every metric column a comparison table may have, in order (the sweep table's)."""
+    return [c for c in dict.fromkeys(TRACKING_COLUMNS + EXECUTOR_COLUMNS) if c not in ("variant", "split")]
+
+
 def table_rows(runs: Mapping[str, Path]) -> tuple[list[dict], list[str], dict[str, dict]]:
     """(rows, columns, summaries) of the comparison table (see the module docstring)."""
     summaries = {name: json.loads((f / SUMMARY).read_text()) for name, f in runs.items()}
@@ -119,8 +124,7 @@ def table_rows(runs: Mapping[str, Path]) -> tuple[list[dict], list[str], dict[st
         head = {"run": name, "split": row.pop("split", ""), "folder": str(runs[name])}
         head.update({k: cfg.get(k, "") for k in diff})
         rows.append({**head, **row})
-    metrics = [c for c in TRACKING_COLUMNS + EXECUTOR_COLUMNS if c not in ("variant", "split")]
-    metrics = [c for c in dict.fromkeys(metrics) if any(c in r for r in rows)]
+    metrics = [c for c in metric_columns() if any(c in r for r in rows)]
     return rows, ["run", "split", "folder", *diff, *metrics], summaries
 
 

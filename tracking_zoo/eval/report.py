@@ -111,13 +111,21 @@ def per_sequence_figure(runs: Mapping[str, Path], path: Path) -> Path | None:
     return path
 
 
-def _table_html(rows: list[dict], columns: list[str]) -> str:
+def _table_html(rows: list[dict], cols: list[str]) -> str:
     from .comparison import fmt
 
-    cols = [c for c in columns if c != "folder"]
     head = "".join(f"<th>{html.escape(c)}</th>" for c in cols)
     body = "".join("<tr>" + "".join(f"<td>{html.escape(fmt(r.get(c)))}</td>" for c in cols) + "</tr>" for r in rows)
     return f"<table><thead><tr>{head}</tr></thead><tbody>{body}</tbody></table>"
+
+
+def split_columns(columns: list[str]) -> tuple[list[str], list[str]]:
+    """(the differing config keys, the metric columns) of a comparison table's columns."""
+    from .comparison import metric_columns
+
+    metrics = set(metric_columns())
+    keys = [c for c in columns if c not in ("run", "split", "folder") and c not in metrics]
+    return keys, [c for c in columns if c in metrics]
 
 
 STYLE = """body{font-family:sans-serif;margin:2em;max-width:1400px;color:#222}
@@ -133,16 +141,20 @@ def write_report(folder: Path, rows: list[dict], columns: list[str], summaries: 
     made = [f for f in (metrics_figure(rows, figures / "metrics.png"), per_sequence_figure(runs, figures / "per_sequence.png"))
             if f is not None]
     inputs = "".join(f"<li><code>{html.escape(n)}</code>: {html.escape(str(p))}</li>" for n, p in runs.items())
+    keys, metrics = split_columns(columns)
+    by_run = list({r["run"]: r for r in rows}.values())
+    config = (_table_html(by_run, ["run", *keys]) if keys else "<p>All runs have the same config.</p>")
     imgs = "".join(f'<figure><img src="figures/{f.name}" alt="{f.stem}"></figure>' for f in made)
     page = f"""<!DOCTYPE html>
 <html lang="en"><head><meta charset="utf-8"><title>tracking-zoo comparison</title><style>{STYLE}</style></head>
 <body><h1>Comparison of {len(runs)} run(s)</h1>
-<p>Written {time.strftime('%Y-%m-%d %H:%M:%S')}. Columns between <code>split</code> and the metrics are the config
-keys whose values differ between the runs. MGTA with its 95% bootstrap interval over sequences; errors in cm and deg
-to each target's own ground truth; coverage: the share of present target-frames with an output. The recordings side
-by side: <code>rerun compare.rrd</code>.</p>
-{_table_html(rows, columns)}
+<p>Written {time.strftime('%Y-%m-%d %H:%M:%S')}. MGTA with its 95% bootstrap interval over sequences; errors in cm
+and deg to each target's own ground truth; coverage: the share of present target-frames with an output. The
+recordings side by side: <code>rerun compare.rrd</code>; the same table with the config columns:
+<code>table.csv</code>.</p>
+{_table_html(rows, ["run", "split", *metrics])}
 <h2>Figures</h2>{imgs}
+<h2>Config keys that differ</h2>{config}
 <h2>Runs</h2><ul>{inputs}</ul>
 </body></html>
 """

@@ -104,13 +104,14 @@ def pool_seeds(per_seed: list[dict], seq_rows: list[dict], seeds: list[int], sam
 
 def _summary(summaries: list[dict], runs: list, multi_seed: bool, seq_rows: dict, samples: int) -> dict:
     first = summaries[0]
-    out = {k: v for k, v in first.items() if k != "splits"}
-    if "splits" not in first:  # an executor or other run: the first seed's, with the seeds' spread
+    if not all(r.split for r in runs):  # an executor or detector evaluation: the first seed's, with the seeds' spread
+        out = dict(first)
         if multi_seed:
             seeds = [r.seed for r in runs]
             out["seeds"] = {"seeds": seeds, **{k: seed_stats([s.get(k) for s in summaries])
                                                for k in ("success_rate",) if k in first}}
         return out
+    out = {k: v for k, v in first.items() if k != "splits"}
     seeds = list(dict.fromkeys(r.seed for r in runs))
     splits: dict[str, Any] = {}
     for r, s in zip(runs, summaries):
@@ -166,18 +167,19 @@ def assemble_variant(vdir: Path, cfg, runs: list, multi_seed: bool) -> bool:
         for row in part:
             rows.append({**row, "seed": r.seed} if multi_seed else row)
         seq_rows.setdefault(r.split, []).extend(part)
-    if "splits" not in summaries[0]:  # not a tracking run: its files as they are
+    tracking = all(r.split for r in runs)
+    if not tracking:  # not a tracking run: its files as they are
         for f in runs[0].folder.iterdir():
             if f.is_file() and f.name not in (SUMMARY, "fingerprint.json", "config.yaml", "plugins.json"):
                 shutil.copyfile(f, vdir / f.name)
     elif rows:
         out.write_csv("per_sequence.csv", rows, columns + (["seed"] if multi_seed else []))
     recordings = [r.folder / "recording.rrd" for r in runs if r.seed == first_seed and (r.folder / "recording.rrd").is_file()]
-    if recordings and "splits" in summaries[0]:
+    if recordings and tracking:
         merge_runs(recordings, out.recording_path)
     logs = [f"== {r.name}\n" + ((r.folder / "log.txt").read_text() if (r.folder / "log.txt").is_file() else "") for r in runs]
     out.write_text("log.txt", "".join(logs))
-    samples = eval_settings(cfg).bootstrap_samples if "splits" in summaries[0] else 0
+    samples = eval_settings(cfg).bootstrap_samples if tracking else 0
     (vdir / ERROR).unlink(missing_ok=True)
     out.write_summary(_summary(summaries, runs, multi_seed, seq_rows, samples))
     return True
