@@ -210,3 +210,21 @@ def test_tables_for_executor_summaries():
                                    "multi": {"episodes": 6, "successes": 3, "success_rate": 0.5}}
     assert to_csv(summaries).splitlines()[0].endswith("object_switches,single_success_rate,multi_success_rate")
     assert "| gnn | gnn | antipodal | 10 | 7 | 0.70 | 1 | 1.00 | 0.50 |" in to_markdown(summaries)
+
+
+def test_resume_of_a_folder_from_before_fingerprints(sweep_file):
+    import shutil
+
+    folder = run_sweep(sweep_file, [])
+    doc = json.loads((folder / "sweep.json").read_text())
+    del doc["runs"], doc["settings"]  # the old sweep.json: no fingerprints
+    (folder / "sweep.json").write_text(json.dumps(doc))
+    shutil.rmtree(folder / "nearest" / "parts")  # the old layout: a finished variant is its run folder
+    shutil.rmtree(folder / "hold")  # and an unfinished one
+    (folder / "events.log").unlink()
+    kept = (folder / "nearest" / "summary.json").stat().st_mtime_ns
+    run_sweep(sweep_file, [], resume=folder)
+    run_sweep(sweep_file, [], resume=folder)  # a second resume keeps the old variant as well
+    assert (folder / "nearest" / "summary.json").stat().st_mtime_ns == kept
+    assert [run for event, run in events(folder) if event == "start"] == ["hold/test-seed0", "hold/val-seed0"]
+    assert {r["variant"] for r in csv.DictReader(open(folder / "table.csv"))} == {"nearest", "hold"}

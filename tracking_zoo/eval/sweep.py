@@ -266,12 +266,17 @@ def run_sweep(sweep_path: str | Path, overrides: list[str] | None = None, resume
            "common_overrides": common, "overrides": cli + cli_sweep, "settings": asdict(settings),
            "runs": {r.name: {"variant": r.variant, "split": r.split, "seed": r.seed, "id": r.id, "fingerprint": r.doc}
                     for r in runs}}
-    if legacy:  # a folder from before per-run fingerprints: its finished variants stand as they are
+    # A folder from before per-run fingerprints: its finished variants stand as they are, now and
+    # in later resumes (``legacy_done``); its unfinished ones start again in the new layout.
+    done = set(stored.get("legacy_done") or [])
+    if legacy:
         done = {v for v in variants if (folder / v / SUMMARY).is_file() and not (folder / v / PARTS).is_dir()}
-        runs = [r for r in runs if r.variant not in done]
         for v in variants:
             if v not in done and (folder / v).exists():
                 shutil.rmtree(folder / v)
+    if done:
+        doc["legacy_done"] = sorted(done)
+        runs = [r for r in runs if r.variant not in done]
     atomic_write_text(folder / "sweep.json", json.dumps(doc, indent=2, default=str) + "\n")
 
     todo = [r for r in runs if not is_complete(r.folder, r.id)]
