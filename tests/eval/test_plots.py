@@ -55,6 +55,18 @@ def test_stress_sweep_gives_curves_and_break_points(tmp_path, capsys):
     assert float(points["gnn"]["base_mgta"]) == 0.8
 
 
+def test_axis_read_from_a_variant_run_in_parts(tmp_path):
+    from tracking_zoo.eval.plots import read_table, stress_axis
+
+    folder = _sweep(tmp_path / "parts", STRESS_MGTA, _speed_settings())
+    for variant in STRESS_MGTA:
+        part = folder / variant / "parts" / "speed_x2-seed0"
+        part.mkdir(parents=True)
+        (folder / variant / "config.yaml").rename(part / "config.yaml")
+    axis = stress_axis(folder, read_table(folder))
+    assert axis.key == "speed_scale" and axis.x["speed_x4"] == 4.0
+
+
 def test_rate_axis_is_time_between_frames(tmp_path):
     from tracking_zoo.eval.plots import read_table, stress_axis
 

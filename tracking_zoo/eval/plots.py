@@ -63,12 +63,15 @@ def _num(v: str | None) -> float:
 
 
 def _variant_config(folder: Path, variant: str) -> dict | None:
-    path = Path(folder) / variant / "config.yaml"
-    if not path.is_file():
+    """The variant's resolved config: its run folder's ``config.yaml``, else the first one below it
+    (a sweep that runs a variant in parts keeps one per part, each with every split's settings)."""
+    root = Path(folder) / variant
+    paths = [root / "config.yaml"] if (root / "config.yaml").is_file() else sorted(root.glob("**/config.yaml"))
+    if not paths:
         return None
     import yaml
 
-    return yaml.safe_load(path.read_text())
+    return yaml.safe_load(paths[0].read_text())
 
 
 def stress_axis(folder: Path, rows: list[dict]) -> StressAxis | None:
