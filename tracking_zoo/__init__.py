@@ -4,11 +4,15 @@ Public API: the grasp and frame types, the plugin interfaces, ``hookimpl``.
 Heavy dependencies (torch, open3d, sapien) are never imported here.
 """
 
-from .errors import TrackingZooError
-from .frames import Frame, FrameTruth, ObjectInfo, Sequence, SequenceTruth, Symmetry
-from .grasps import GraspGroup
-from .hookspecs import hookimpl
-from .interfaces import Dataset, Detections, Detector, Executor, Tracker
+from .kernels import pin_openblas_kernel
+
+pin_openblas_kernel()  # before anything imports numpy: see tracking_zoo/kernels.py
+
+from .errors import TrackingZooError  # noqa: E402
+from .frames import Frame, FrameTruth, ObjectInfo, Sequence, SequenceTruth, Symmetry  # noqa: E402
+from .grasps import GraspGroup  # noqa: E402
+from .hookspecs import hookimpl  # noqa: E402
+from .interfaces import Dataset, Detections, Detector, Executor, Tracker  # noqa: E402
 
 __version__ = "0.1.0"
 __all__ = [

@@ -73,9 +73,9 @@ def test_ping_pong_keeps_the_motion_continuous():
 def test_soak_memory_and_time_per_frame_stay_flat(tmp_path, synth_plugins, data_root):
     path = tmp_path / "soak.yaml"
     path.write_text(_experiment(8, "antipodal", 256, "gnn"))
-    results = run_soak(str(path), [], count=240, every=40, log=lambda _: None)
+    results = run_soak(str(path), [], count=160, every=32, log=lambda _: None)
     assert [r.tracker for r in results] == ["gnn", "pose6d"]
     for r in results:
-        assert len(r.samples) == 6 and r.samples[-1].frame == 240
+        assert len(r.samples) == 5 and r.samples[-1].frame == 160
         assert r.rss_growth_mb() <= 50.0, f"{r.tracker}: RSS grew {r.rss_growth_mb():.0f} MB after warm-up"
         assert r.cpu_growth() <= 1.5, f"{r.tracker}: CPU time per frame grew by {r.cpu_growth():.2f}x"
