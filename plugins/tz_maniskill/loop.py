@@ -62,11 +62,13 @@ class EpisodeStats:
     close_err_m: float = float("nan")  # TCP to commanded grasp pose when the gripper closes
     finger_gap_m: float = float("nan")  # finger opening after closing (0: closed on nothing)
     lift_m: float = 0.0
+    aborts: int = 0  # approaches called off (TCP too far from the grasp to close) and re-aligned
     latency_ms: list = field(default_factory=list)  # simulated time each perception's command acted
+    cpu_ms: list = field(default_factory=list)  # process CPU time of each detect + track (wall / CPU: the machine's load)
 
     def row(self) -> dict:
         """Flat dict for the CSV (timings as means in ms)."""
-        lists = ("detect_ms", "track_ms", "latency_ms")
+        lists = ("detect_ms", "track_ms", "latency_ms", "cpu_ms")
         out = {k: v for k, v in self.__dict__.items() if k not in lists}
         for k in lists:
             out[k] = float(np.mean(getattr(self, k))) if getattr(self, k) else 0.0
@@ -77,12 +79,15 @@ class Episode:
     """One closed-loop episode on a reset environment (``env`` is the unwrapped MovingGraspEnv)."""
 
     def __init__(self, env: Any, cfg: Any, detector: Any, tracker: Any, object_names: list[str],
-                 rng: np.random.Generator, recorder: EpisodeRecorder, strip: EpisodeStrip | None = None) -> None:
+                 rng: np.random.Generator, recorder: EpisodeRecorder, strip: EpisodeStrip | None = None,
+                 warmup: dict | None = None) -> None:
         self.env, self.cfg, self.detector, self.tracker = env, cfg, detector, tracker
         self.names = object_names
         self.rng = rng
         self.rec = recorder
         self.strip = strip
+        # Shared by a run: the first detect and track are warm-up calls, untimed (as in tracking runs).
+        self.warmup = {"detector": False, "tracker": False} if warmup is None else warmup
         # Objects stand on a support that keeps moving (physics) or stop when the gripper closes (held).
         self.support_moves = getattr(env, "motion_mode", "held") == "physics"
         self.floor = float(env.support_top()) if hasattr(env, "support_top") else 0.0
@@ -241,6 +246,9 @@ class Episode:
                 st.out_of_view_ticks += 1
                 self.advance(cfg.tick_s)
                 continue
+            if self.warmup.get("detector", True):
+                self.detector.detect(ob.frame)  # one-off first-call costs are no perception latency
+                self.warmup["detector"] = False
             t0 = time.perf_counter()
             det = self.detector.detect(ob.frame)
             st.detect_ms.append(1e3 * (time.perf_counter() - t0))
@@ -253,9 +261,14 @@ class Episode:
                     st.out_of_reach_ticks += 1
                 else:
                     target = det.grasps[i].with_columns(track_ids=np.array([0]))
+                    if self.warmup.get("tracker", True):
+                        self.tracker.reset(ob.frame, det, target)  # untimed warm-up; the reset below starts afresh
+                        self.tracker.update(ob.frame, det)
+                        self.warmup["tracker"] = False
                     self.tracker.reset(ob.frame, det, target)
                     self.picture("detection", ob, target, ready_cam)
                     break
+            self.picture("detection", ob, None)  # what the search saw, until a target is found
             self.rec.tick(self.k, env.sim_time, ob.image, ob.world_points, ob.frame.colors, None, self.tcp(), None, "search")
             self.k += 1
             self.advance(search_wait)
@@ -269,6 +282,7 @@ class Episode:
         lost_since = None
         ik_fail_since = None
         reach_fail_since = None
+        fresh = True  # a perception since the last called-off approach
 
         # 2. Track and align.
         while True:
@@ -300,12 +314,14 @@ class Episode:
                     reach_fail_since = None
                     goal = frames.retreat(tcp_lead, cfg.pregrasp_back_m)
                     errors = frames.pose_errors(self.tcp(), pre)
-                    if (errors[0] < cfg.exec_xy_m and errors[1] < cfg.exec_dist_m
+                    if (fresh and errors[0] < cfg.exec_xy_m and errors[1] < cfg.exec_dist_m
                             and errors[2] < np.deg2rad(cfg.exec_rot_deg)):
                         st.time_to_execute_s = float(now - t_start)
-                        self.execute(tcp_goal, vel if cfg.predict else np.zeros(3), target_obj,
-                                     float(tracked.widths[0]), float(tracked.depths[0]))
-                        return
+                        if self.execute(tcp_goal, vel if cfg.predict else np.zeros(3), target_obj,
+                                        float(tracked.widths[0]), float(tracked.depths[0])):
+                            return
+                        fresh = False  # called off: align again on the next perception
+                        continue
             else:
                 goal = self.hover_pose()
             ob = self.observe(ready_cam)
@@ -331,13 +347,14 @@ class Episode:
             if ob is None:
                 st.out_of_view_ticks += 1
             else:
-                t0 = time.perf_counter()
+                t0, c0 = time.perf_counter(), time.process_time()
                 det = self.detector.detect(ob.frame)
                 t1 = time.perf_counter()
                 if len(det.grasps) == 0:
                     st.no_grasp_ticks += 1
                 out = self.tracker.update(ob.frame, det)
                 t2 = time.perf_counter()
+                st.cpu_ms.append(1e3 * (time.process_time() - c0))
                 st.detect_ms.append(1e3 * (t1 - t0))
                 st.track_ms.append(1e3 * (t2 - t1))
                 latency = t2 - t0
@@ -368,7 +385,7 @@ class Episode:
                     v = (ready_cam[:3, :3] @ (new.translations[0] - tracked.translations[0])) / (t_obs - tracked_t)
                     vel = 0.5 * vel + 0.5 * v if np.linalg.norm(v) < cfg.max_object_speed_est_mps else vel
                 tracked, tracked_t, last_grasp = new, t_obs, new
-                last_seen, lost_since = t_obs, None
+                last_seen, lost_since, fresh = t_obs, None, True
                 self.picture("pre-grasp", ob, new, ready_cam)
             else:
                 st.lost_ticks += 1
@@ -423,8 +440,10 @@ class Episode:
         pose[2, 3] = min(self.cfg.ready_height_m, pose[2, 3] + self.cfg.hover_up_m)
         return pose
 
-    def execute(self, tcp_goal: np.ndarray, vel: np.ndarray, target_obj: int, width: float = 0.0, depth: float = 0.0) -> None:
-        """Approach, close, lift, hold; sets the outcome."""
+    def execute(self, tcp_goal: np.ndarray, vel: np.ndarray, target_obj: int, width: float = 0.0, depth: float = 0.0) -> bool:
+        """Approach, close, lift, hold; sets the outcome. False: called off before closing (the TCP
+        did not get within ``abort_close_m`` of the grasp; at most ``max_aborts`` times), backed off
+        to the pre-grasp and hover height, no outcome set."""
         cfg, st, env = self.cfg, self.stats, self.env
         follow = vel.copy()
         follow[2] = 0.0
@@ -445,6 +464,12 @@ class Episode:
                 break
             self.follow(goal, self.ctrl_dt, follow, lead)
         st.close_err_m = frames.pose_errors(self.tcp(), goal)[1]
+        if 0 < cfg.abort_close_m < st.close_err_m and st.aborts < cfg.max_aborts:
+            st.aborts += 1
+            back = frames.retreat(goal, cfg.pregrasp_back_m)
+            back[2, 3] += cfg.hover_up_m
+            self.move_to(back, cfg.approach_s, follow=follow)
+            return False
         env.release()  # held mode: the objects stop when the gripper closes
         self.gripper_open = -1.0
         if self.support_moves:
@@ -458,7 +483,9 @@ class Episode:
         z0 = env.object_poses()[:, 2, 3].copy()
         up = self.command.copy()
         up[2, 3] += cfg.lift_m + 0.03
-        if not self.move_to(up, cfg.lift_s):
+        # On a moving support the hand moves on with it while lifting, so the support does not drag
+        # the object's underside out of the fingers.
+        if not self.move_to(up, cfg.lift_s, follow=follow if self.support_moves else None):
             st.ik_failures += 1
         held_from = None
         lifted = np.zeros(len(z0), dtype=bool)
@@ -482,3 +509,4 @@ class Episode:
             st.reason = "wrong_object"
         else:
             st.reason = "grasp_failed"
+        return True

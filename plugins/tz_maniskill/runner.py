@@ -62,6 +62,7 @@ def run_episodes(cfg: Any, detector: Any, tracker: Any, run_dir: Path, seed: int
     used = sorted({i for s, _ in jobs for i in s.objects})
     sim_objects = {i: assets.prepare(models[i], cfg.coacd_threshold) for i in progress.track(used, "convex decomposition")}
     env = None
+    warmup: dict = {}  # the run's first detect and track are untimed warm-up calls
     rows: list[dict] = []
     current = None
     for n, (scene, e) in enumerate(progress.track(jobs, "episodes")):
@@ -89,7 +90,7 @@ def run_episodes(cfg: Any, detector: Any, tracker: Any, run_dir: Path, seed: int
         recorder = EpisodeRecorder(rec_path, f"episode_{n:03d}", cfg.record_image_every)
         names = [models[i].name for i in scene.objects]
         strip = EpisodeStrip() if cfg.pictures else None
-        stats = Episode(env.unwrapped, cfg, detector, tracker, names, rng, recorder, strip).run()
+        stats = Episode(env.unwrapped, cfg, detector, tracker, names, rng, recorder, strip, warmup).run()
         row = {"episode": n, "scene": scene.name, "kind": scene.kind, "scene_episode": e, "seed": s}
         row.update(stats.row())
         if row["object"] in ("", "none") and scene.kind == "single":
