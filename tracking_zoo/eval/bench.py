@@ -174,8 +174,7 @@ def run_bench(config: str, overrides: list[str], num_grasps: list[int], threads:
     trackers = plugin_names(base, overrides, "tracker")
     if BASELINE not in trackers:
         trackers = [BASELINE] + trackers
-    loaded = bench_frames(base, split, frames)
-    fr, truth, refs, data_ms = loaded
+    fr, truth, refs, data_ms = bench_frames(base, split, frames)
     rows: list[BenchRow] = []
     for det_name in detectors:
         for m in num_grasps:

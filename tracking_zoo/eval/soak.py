@@ -89,7 +89,7 @@ def soak_pair(config: str, overrides: list[str], trk_name: str, count: int, ever
         tracker = build("tracker", plugin_block(cfg, "tracker", threads))
         result = SoakResult(det_name, trk_name, count)
         order = ping_pong(len(frames))
-        tracker.reset(frames[next(order)], detector.detect(frames[0]), refs)
+        tracker.reset(frames[next(order)], detector.detect(frames[0]), refs)  # the order starts at frame 0
         wall, cpu = [], []
         for i in range(1, count + 1):
             f = frames[next(order)]
