@@ -38,6 +38,7 @@ class ManiSkillExecutor(tz.Executor):
         tray_friction: float = 0.6  # physics: friction coefficient of the tray's surface
         tick_s: float = 0.1
         tick_mode: str = "measured"  # measured (a command acts for detect + track's wall time) | fixed (tick_s)
+        latency_clock: str = "wall"  # measured: wall (perf_counter) | cpu (process time: a loaded machine's wall time overstates latency)
         pregrasp_back_m: float = 0.02
         exec_xy_m: float = 0.01
         exec_dist_m: float = 0.04
@@ -86,6 +87,8 @@ class ManiSkillExecutor(tz.Executor):
             raise ConfigError(f"executor.motion must be 'physics' or 'held', got '{cfg.motion}'")
         if cfg.tick_mode not in ("fixed", "measured"):
             raise ConfigError(f"executor.tick_mode must be 'fixed' or 'measured', got '{cfg.tick_mode}'")
+        if cfg.latency_clock not in ("wall", "cpu"):
+            raise ConfigError(f"executor.latency_clock must be 'wall' or 'cpu', got '{cfg.latency_clock}'")
         if cfg.scenes not in ("single", "multi", "all"):
             raise ConfigError(f"executor.scenes must be 'single', 'multi' or 'all', got '{cfg.scenes}'")
         if cfg.episodes < 1:

@@ -13,6 +13,7 @@ executor:
   tray_friction: 0.6       # physics: friction coefficient of the tray's surface
   tick_mode: measured      # measured (a command acts for detect + track's wall time) | fixed (tick_s per perception)
   tick_s: 0.1              # fixed tick (the paper's 10 Hz)
+  latency_clock: wall      # measured: wall (perf_counter) | cpu (process time; on a loaded machine wall time overstates latency)
   pregrasp_back_m: 0.02    # pre-grasp: 2 cm back along the approach axis
   exec_xy_m: 0.01          # execute when XY < 1 cm,
   exec_dist_m: 0.04        #   3D < 4 cm,

@@ -249,10 +249,10 @@ class Episode:
             if self.warmup.get("detector", True):
                 self.detector.detect(ob.frame)  # one-off first-call costs are no perception latency
                 self.warmup["detector"] = False
-            t0 = time.perf_counter()
+            t0, c0 = time.perf_counter(), time.process_time()
             det = self.detector.detect(ob.frame)
             st.detect_ms.append(1e3 * (time.perf_counter() - t0))
-            search_wait = self.wait_for(time.perf_counter() - t0)
+            search_wait = self.wait_for(st.detect_ms[-1] / 1e3 if cfg.latency_clock == "wall" else time.process_time() - c0)
             if len(det.grasps) == 0:
                 st.no_grasp_ticks += 1
             else:
@@ -357,7 +357,7 @@ class Episode:
                 st.cpu_ms.append(1e3 * (time.process_time() - c0))
                 st.detect_ms.append(1e3 * (t1 - t0))
                 st.track_ms.append(1e3 * (t2 - t1))
-                latency = t2 - t0
+                latency = t2 - t0 if cfg.latency_clock == "wall" else st.cpu_ms[-1] / 1e3
                 sel = np.nonzero(out.track_ids == 0)[0]
                 if sel.size:
                     new = out[int(sel[0])]
