@@ -88,21 +88,29 @@ def _config(folder: Path) -> dict:
 def differing_keys(configs: Mapping[str, Mapping[str, Any]]) -> list[str]:
     """Flat config keys whose values are not the same in every run, sorted.
 
-    Where runs use different plugins for a block (``tracker.name`` differs), only the
-    block's ``name`` is listed, not the options of each plugin; a key that some runs lack
-    and the others agree on (an option added in a later version) is left out.
+    Where runs use different plugins for a block (``tracker.name`` differs), a plugin's
+    option is listed only when it differs between runs of that same plugin; a key that
+    some runs lack and the others agree on (an option added in a later version) is left out.
     """
-    def values(key: str) -> list[str]:
-        return [json.dumps(c[key], sort_keys=True, default=str) for c in configs.values() if key in c]
+    def values(key: str, among: list[Mapping[str, Any]]) -> set[str]:
+        return {json.dumps(c[key], sort_keys=True, default=str) for c in among if key in c}
 
-    keys = sorted({k for c in configs.values() for k in c})
-    switched = {k.rsplit(".", 1)[0] for k in keys if k.endswith(".name") and len(set(values(k))) > 1}
+    runs = list(configs.values())
+    keys = sorted({k for c in runs for k in c})
+    blocks = {k[: -len(".name")] for k in keys if k.endswith(".name") and len(values(k, runs)) > 1}
     out = []
     for key in keys:
-        block = key.rsplit(".", 1)[0] if "." in key else ""
-        if key in IGNORED_KEYS or (any(key.startswith(b + ".") for b in switched) and key != f"{block}.name"):
+        if key in IGNORED_KEYS:
             continue
-        if len(set(values(key))) > 1:
+        block = next((b for b in blocks if key.startswith(b + ".") and key != f"{b}.name"), None)
+        if block is None:
+            differs = len(values(key, runs)) > 1
+        else:  # compare the option only among the runs of each plugin
+            groups: dict[str, list] = {}
+            for c in runs:
+                groups.setdefault(str(c.get(f"{block}.name")), []).append(c)
+            differs = any(len(values(key, g)) > 1 for g in groups.values())
+        if differs:
             out.append(key)
     return out
 

@@ -70,7 +70,12 @@ def metrics_figure(rows: list[dict], path: Path) -> Path | None:
         ax.set_xticks(np.arange(len(runs)), runs, rotation=30, ha="right", fontsize=7)
         ax.tick_params(axis="y", labelsize=7)
         ax.grid(axis="y", alpha=0.3)
-    axes[0][0].legend(fontsize=7, title="split", title_fontsize=7)
+    if len(splits) > 1:
+        handles, names = axes[0][0].get_legend_handles_labels()
+        fig.legend(handles, names, loc="upper center", ncol=len(splits), fontsize=8, title="split", title_fontsize=8,
+                   bbox_to_anchor=(0.5, 1.12))
+    else:
+        fig.suptitle(f"split {splits[0]}", fontsize=9, y=1.02)
     fig.tight_layout()
     _save(fig, path)
     plt.close(fig)
