@@ -85,3 +85,15 @@ def test_compare_refuses_a_folder_that_is_neither(tmp_path, capsys):
     (tmp_path / "empty").mkdir()
     assert main(["compare", str(tmp_path / "empty")]) == 2
     assert "neither a run folder" in capsys.readouterr().err
+
+
+def test_differing_keys_compare_plugin_options_within_a_plugin():
+    from tracking_zoo.eval.comparison import differing_keys
+
+    configs = {
+        "a": {"seed": 0, "tracker.name": "pose6d", "tracker.keyframes": 8, "detector.num_grasps": 1024},
+        "b": {"seed": 0, "tracker.name": "pose6d", "tracker.keyframes": 4, "detector.num_grasps": 1024},
+        "c": {"seed": 0, "tracker.name": "nearest", "tracker.max_cost": 1.0, "detector.num_grasps": 512},
+        "d": {"seed": 0, "tracker.name": "nearest", "tracker.max_cost": 1.0, "detector.num_grasps": 512, "eval.new": 1},
+    }
+    assert differing_keys(configs) == ["detector.num_grasps", "tracker.keyframes", "tracker.name"]
