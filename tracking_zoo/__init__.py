@@ -4,9 +4,10 @@ Public API: the grasp and frame types, the plugin interfaces, ``hookimpl``.
 Heavy dependencies (torch, open3d, sapien) are never imported here.
 """
 
-from .kernels import pin_openblas_kernel
+from .kernels import passive_omp_wait, pin_openblas_kernel
 
-pin_openblas_kernel()  # before anything imports numpy: see tracking_zoo/kernels.py
+pin_openblas_kernel()  # before anything imports numpy or torch: see tracking_zoo/kernels.py
+passive_omp_wait()
 
 from .errors import TrackingZooError  # noqa: E402
 from .frames import Frame, FrameTruth, ObjectInfo, Sequence, SequenceTruth, Symmetry  # noqa: E402

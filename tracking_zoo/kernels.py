@@ -1,4 +1,5 @@
-"""One BLAS kernel on every machine: pins OpenBLAS's CPU kernel before numpy loads it.
+"""Process settings for the numeric libraries, made before they load: one BLAS kernel on
+every machine, and OpenMP threads that sleep rather than spin when they wait.
 
 OpenBLAS (numpy's and scipy's BLAS) picks a kernel for the CPU it finds (Haswell,
 SkylakeX, Zen, Sandybridge, ...), and the kernels round differently in the last
@@ -8,7 +9,15 @@ Haswell one had other reference grasps in all three sequences and 1660 of 34579
 candidate presences flipped (docs/reliability.md). With the kernel pinned to
 Haswell (AVX2 + FMA, on every x86-64 CPU since 2013), machines that have it agree.
 
-Must run before numpy is first imported (``tracking_zoo/__init__.py`` calls it
+OpenMP (torch's and open3d's thread pools) spins a waiting thread by default. On a
+shared machine with more runnable threads than cores the spinning threads take
+the cores the working ones need: gnn's update on 2 threads took 8.1 s per frame,
+and 1.0 s with ``OMP_WAIT_POLICY=PASSIVE`` (``tz bench detector.name=antipodal
+tracker.name=gnn --ms 1024``, two runs minutes apart, load average 18-20 on 2 cores). :func:`passive_omp_wait` sets it unless the
+environment already does; results are unchanged (only idle threads behave
+differently).
+
+Both must run before numpy / torch are first imported (``tracking_zoo/__init__.py`` calls them
 first); an ``OPENBLAS_CORETYPE`` already set is kept, and
 ``TRACKING_ZOO_PORTABLE_BLAS=0`` turns the pin off. Child processes (Ray workers,
 subprocesses) inherit it through the environment.
@@ -47,3 +56,8 @@ def pin_openblas_kernel() -> str | None:
         return None
     os.environ["OPENBLAS_CORETYPE"] = KERNEL
     return KERNEL
+
+
+def passive_omp_wait() -> str:
+    """Set ``OMP_WAIT_POLICY=PASSIVE`` unless the environment sets a policy; returns the policy in force."""
+    return os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")

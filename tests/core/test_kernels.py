@@ -43,3 +43,12 @@ def test_no_pin_on_a_cpu_without_avx2(monkeypatch):
     monkeypatch.delenv(kernels.ENV, raising=False)
     monkeypatch.setattr(kernels, "cpu_flags", lambda: {"sse4_2"})
     assert kernels.pin_openblas_kernel() is None and "OPENBLAS_CORETYPE" not in os.environ
+
+
+def test_openmp_threads_wait_passively_unless_told_otherwise():
+    probe = "import tracking_zoo, os; print(os.environ['OMP_WAIT_POLICY'])"
+    clean = {k: v for k, v in os.environ.items() if k != "OMP_WAIT_POLICY"}
+    run = lambda env: subprocess.run([sys.executable, "-c", probe], env=env, capture_output=True, text=True,  # noqa: E731
+                                     check=True).stdout.strip()
+    assert run(clean) == "PASSIVE"
+    assert run({**clean, "OMP_WAIT_POLICY": "ACTIVE"}) == "ACTIVE"
