@@ -22,36 +22,46 @@ def table(folder: Path) -> list[dict]:
         return [{k: v for k, v in r.items() if k not in TIMING} for r in csv.DictReader(fh)]
 
 
-def run(cmd: list[str], cwd: Path, env: dict, kill_after: float | None = None) -> int | None:
-    """Run ``cmd``; with ``kill_after``, SIGKILL it (and its children) after that many seconds.
-    Returns the exit status (None when it was killed)."""
-    proc = subprocess.Popen(cmd, cwd=cwd, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
+def run(cmd: list[str], cwd: Path, env: dict) -> int:
+    """Run ``cmd`` to the end; returns its exit status."""
+    return subprocess.run(cmd, cwd=cwd, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, timeout=600).returncode
+
+
+def _events(runs_dir: Path, before: set) -> int:
+    new = set(runs_dir.iterdir()) - before if runs_dir.is_dir() else set()
+    log = next(iter(new)) / "events.log" if new else None
+    return log.read_text().count("\n") if log is not None and log.is_file() else 0
+
+
+def run_killed(cmd: list[str], runs_dir: Path, cwd: Path, env: dict, after_events: int, delay: float) -> tuple[bool, int]:
+    """Start ``cmd`` and SIGKILL it (its whole process group) ``delay`` s after its sweep's events.log
+    holds ``after_events`` lines. Returns (whether it was killed rather than finished, lines at the kill)."""
+    before = set(runs_dir.iterdir()) if runs_dir.is_dir() else set()
+    proc = subprocess.Popen(cmd, cwd=cwd, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
                             start_new_session=True)
-    try:
-        proc.wait(timeout=kill_after if kill_after is not None else 300)
-    except subprocess.TimeoutExpired:
-        if kill_after is None:
-            raise
-        os.killpg(proc.pid, signal.SIGKILL)
-        proc.wait()
-        return None
-    return proc.returncode
+    while proc.poll() is None and _events(runs_dir, before) < after_events:
+        time.sleep(0.02)
+    time.sleep(delay)
+    if proc.poll() is not None:
+        return False, _events(runs_dir, before)
+    os.killpg(proc.pid, signal.SIGKILL)
+    proc.wait()
+    return True, _events(runs_dir, before)
 
 
-def reference_run(cmd: list[str], runs_dir: Path, cwd: Path, env: dict) -> tuple[Path, float, float]:
-    """Run the sweep uninterrupted; returns (its folder, seconds until the folder appeared, seconds in all)."""
+def reference_run(cmd: list[str], runs_dir: Path, cwd: Path, env: dict) -> tuple[Path, float]:
+    """Run the sweep uninterrupted; returns (its folder, seconds from its start to its first event)."""
     before = set(runs_dir.iterdir()) if runs_dir.is_dir() else set()
     t0 = time.perf_counter()
     proc = subprocess.Popen(cmd, cwd=cwd, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
-    appeared = None
+    first = None
     while proc.poll() is None:
-        if appeared is None and runs_dir.is_dir() and set(runs_dir.iterdir()) - before:
-            appeared = time.perf_counter() - t0
+        if first is None and _events(runs_dir, before):
+            first = time.perf_counter() - t0
         time.sleep(0.05)
-    total = time.perf_counter() - t0
     assert proc.returncode == 0, proc.stderr.read().decode()[-2000:]
     (folder,) = set(runs_dir.iterdir()) - before
-    return folder, appeared or 0.0, total
+    return folder, first if first is not None else time.perf_counter() - t0
 
 
 def check_complete(folder: Path) -> None:
@@ -73,21 +83,25 @@ def check_complete(folder: Path) -> None:
 
 def kill_and_resume(cmd: list[str], runs_dir: Path, cwd: Path, env: dict, trials: int, seed: int = 0) -> list[str]:
     """Run the sweep once uninterrupted (the reference), then ``trials`` times: start it, SIGKILL it at
-    a random time between its folder's creation and the reference's end, resume it to the end, and
-    check every run complete, none run twice, and the table equal to the reference's but for timings.
-    Returns, per trial, the kill time and the events logged before the kill."""
-    ref_folder, start, total = reference_run(cmd, runs_dir, cwd, env)
+    a random point (after a random number of its events, then a random delay; or before its first run),
+    resume it to the end, and check every run complete, none run twice, and the table equal to the
+    reference's but for timings. Returns a line per trial: where it was killed."""
+    ref_folder, to_first = reference_run(cmd, runs_dir, cwd, env)
     check_complete(ref_folder)
     reference = table(ref_folder)
+    n_events = (ref_folder / "events.log").read_text().count("\n")
     rng = random.Random(seed)
     report = []
     for _ in range(trials):
+        k = rng.randrange(n_events)
+        delay = rng.uniform(0.0, to_first) if k == 0 else rng.uniform(0.0, 0.5)
         before = set(runs_dir.iterdir())
-        t = rng.uniform(start, total)
-        rc = run(cmd, cwd, env, kill_after=t)
-        (folder,) = set(runs_dir.iterdir()) - before
-        logged = (folder / "events.log").read_text().count("\n") if (folder / "events.log").is_file() else 0
-        report.append(f"{t:.2f}s: {'finished' if rc == 0 else 'killed'} after {logged} events")
+        killed, lines = run_killed(cmd, runs_dir, cwd, env, k, delay)
+        new = set(runs_dir.iterdir()) - before
+        report.append(f"after {k} events + {delay:.2f} s: {'killed' if killed else 'finished'} at {lines} events")
+        if not new:  # killed before its folder existed: nothing to resume
+            continue
+        (folder,) = new
         assert run(cmd + ["--resume", str(folder)], cwd, env) == 0
         check_complete(folder)
         assert table(folder) == reference

@@ -39,4 +39,4 @@ def test_kill_9_then_resume_local(tmp_path):
     cmd = [sys.executable, str(HERE / "sweep_driver.py"), "-q", "sweep", "killed.yaml"]
     report = kill_and_resume(cmd, tmp_path / "runs" / "killed", tmp_path, env, trials=10)
     print("\n".join(report))
-    assert sum("killed" in r for r in report) >= 5  # most kills landed inside the sweep
+    assert sum(": killed at" in r for r in report) >= 7  # most kills landed inside the sweep

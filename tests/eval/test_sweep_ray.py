@@ -88,4 +88,4 @@ def test_kill_9_then_resume_on_ray(cluster):
     cmd = [tz, "-q", "sweep", "tiny.yaml", "sweep.backend=ray", f"sweep.address={address}"]
     report = kill_and_resume(cmd, root / "runs" / "tiny", root, env, trials=10, seed=1)
     print("\n".join(report))
-    assert sum("killed" in r for r in report) >= 5
+    assert sum(": killed at" in r for r in report) >= 7
