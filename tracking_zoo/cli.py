@@ -47,7 +47,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     sp = sub.add_parser("sweep", help="run every variant of a sweep, then one table; prints the sweep folder")
     sp.add_argument("sweep", help="sweep file, e.g. configs/sweep/quickstart.yaml")
-    sp.add_argument("overrides", nargs="*", metavar="key=value", help="overrides applied to every variant")
+    sp.add_argument("overrides", nargs="*", metavar="key=value", help="overrides applied to every variant, and sweep.backend / sweep.address / sweep.seeds / sweep.fail_fast / sweep.num_cpus (docs/sweeps.md)")
     sp.add_argument("--resume", metavar="FOLDER", type=Path, help="finish an interrupted sweep in FOLDER")
     _common(sp)
 
