@@ -26,10 +26,10 @@ from __future__ import annotations
 import json
 import os
 import shutil
+from collections.abc import Callable
 from dataclasses import asdict, dataclass, field, fields
 from pathlib import Path
 from typing import Any
-from collections.abc import Callable
 
 import yaml
 
@@ -189,10 +189,10 @@ def _environment() -> dict[str, str]:
 
 def detection_jobs(runs: list[Run]) -> list[tuple[dict, str]]:
     """(config, split) of one run per distinct detection cache the runs read."""
+    from omegaconf import OmegaConf
+
     from .detection_cache import cache_key
     from .runner import eval_settings
-
-    from omegaconf import OmegaConf
 
     jobs: dict[str, tuple[dict, str]] = {}
     for r in runs:
