@@ -6,7 +6,7 @@
 Per split (the experiment's detector and tracker config; detections shared with ``tz run``
 through the detection cache), every row is the MGTA, errors and coverage of:
 
-- ``default``: the configured gnn tracker as it runs (the hybrid pipeline by default);
+- ``default``: the gnn tracker's hybrid pipeline with the experiment's tracker settings, as it runs;
 - ``reacquire``: the same, but each time a present target's output falls outside the gate
   (3 cm / 30 deg) its estimate is put back on the truth once, after that frame's output; the
   frames until it fails again are counted (what a perfect re-acquisition is worth);
