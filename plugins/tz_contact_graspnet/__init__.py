@@ -35,6 +35,8 @@ class Config:
     num_samples: farthest-point samples = grasp candidates (the package's 2048).
     table_frame: "fit" (the table plane fitted in the cloud) or "camera_pose" (Frame.camera_pose is
     world-from-camera with the table at world z = 0).
+    width_margin: the opening is the predicted contact distance plus this (m), capped at the
+    Panda's 0.08 m (chosen on val: the width head runs small).
     min_height: grasps whose contact lies lower above the table (m) are dropped (null keeps all).
     weights / weights_sha256: a state-dict file instead of the package's ("" = the package's) and
     its expected sha256 ("" skips the check).
@@ -46,6 +48,7 @@ class Config:
     num_points: int = 20000
     num_samples: int = 2048
     table_frame: str = "fit"
+    width_margin: float = 0.04
     min_height: float | None = None
     weights: str = ""
     weights_sha256: str = WEIGHTS_SHA256

@@ -6,6 +6,7 @@ import numpy as np
 import torch
 
 import tracking_zoo as tz
+from tracking_zoo.conventions import PANDA_MAX_WIDTH
 from tracking_zoo.devices import resolve_device
 from tracking_zoo.errors import ConfigError, InputError
 from tracking_zoo.geometry import invert_pose
@@ -13,7 +14,7 @@ from tracking_zoo.live.camera import table_camera_pose
 
 from . import Config
 from . import weights as weights_io
-from .convert import ContactGrasps, to_graspnet
+from .convert import from_network, to_graspnet
 from .model import NetOutput
 
 TABLE_FRAMES = ("fit", "camera_pose")
@@ -29,6 +30,8 @@ def check_config(cfg: Config) -> None:
         raise ConfigError(f"detector.num_points ({cfg.num_points}) must be >= detector.num_samples ({cfg.num_samples})")
     if cfg.table_frame not in TABLE_FRAMES:
         raise ConfigError(f"detector.table_frame must be one of {', '.join(TABLE_FRAMES)}, got {cfg.table_frame!r}")
+    if not 0.0 <= cfg.width_margin <= PANDA_MAX_WIDTH:
+        raise ConfigError(f"detector.width_margin must be in [0, {PANDA_MAX_WIDTH}] m, got {cfg.width_margin}")
     if cfg.threads < 0:
         raise ConfigError(f"detector.threads must be >= 0 (0 = torch's default), got {cfg.threads}")
 
@@ -77,8 +80,7 @@ class ContactGraspNetRuntime:
         global_feature = feats.max(0)
         keep = np.arange(len(contacts)) if cfg.min_height is None else np.nonzero(contacts[:, 2] >= cfg.min_height)[0]
         order = keep[np.argsort(-scores[keep], kind="stable")][: cfg.num_grasps]
-        g = ContactGrasps(contacts[order], out.approach.cpu().numpy()[order].astype(np.float64),
-                          out.baseline.cpu().numpy()[order].astype(np.float64),
-                          out.width.cpu().numpy()[order].astype(np.float64), scores[order])
-        grasps = to_graspnet(g).transform(invert_pose(T))
+        g = from_network(contacts[order], out.approach.cpu().numpy()[order], out.baseline.cpu().numpy()[order],
+                         out.width.cpu().numpy()[order], scores[order])
+        grasps = to_graspnet(g, cfg.width_margin).transform(invert_pose(T))
         return tz.Detections(grasps, np.ascontiguousarray(feats[order]), global_feature)

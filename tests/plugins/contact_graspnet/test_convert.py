@@ -7,7 +7,7 @@ import numpy as np
 from tracking_zoo.conventions import MAX_GRASP_WIDTH, PANDA_CONTACT_DEPTH, PANDA_MAX_WIDTH, PANDA_TIP_DEPTH
 from tracking_zoo.gripper import finger_contact_points
 from tracking_zoo.objects.contacts import WIDTH_MARGIN
-from tz_contact_graspnet.convert import ContactGrasps, from_graspnet, hand_poses, to_graspnet
+from tz_contact_graspnet.convert import ContactGrasps, from_graspnet, from_network, hand_poses, to_graspnet
 
 
 def _top_down() -> ContactGrasps:
@@ -64,3 +64,15 @@ def test_width_is_capped_at_the_pandas_opening():
     assert PANDA_MAX_WIDTH <= MAX_GRASP_WIDTH
     # the contact stays where it was for a width within the Panda's range; beyond, at the capped one
     np.testing.assert_allclose(g.translations[:, 0], [0.079 / 2, PANDA_MAX_WIDTH / 2])
+
+
+def test_signed_network_width_turns_the_baseline():
+    # the width head says -0.03: the object lies 3 cm along -b from the contact
+    g = from_network(np.array([[0.1, 0.0, 0.05]]), np.array([[0.0, 0.0, -1.0]]), np.array([[1.0, 0.0, 0.0]]),
+                     np.array([-0.03]), np.array([0.8]))
+    np.testing.assert_allclose(g.baseline, [[-1.0, 0.0, 0.0]])
+    np.testing.assert_allclose(g.widths, [0.03])
+    np.testing.assert_allclose(to_graspnet(g).translations, [[0.085, 0.0, 0.05]])  # c + w/2 b, as the package
+    wide = from_network(np.zeros((2, 3)), np.array([[0, 0, -1.0]] * 2), np.array([[1.0, 0, 0]] * 2),
+                        np.array([0.2, -0.2]), np.ones(2))
+    np.testing.assert_allclose(wide.widths, [PANDA_MAX_WIDTH, PANDA_MAX_WIDTH])

@@ -7,6 +7,7 @@ import pytest
 
 import tracking_zoo as tz
 from tracking_zoo import registry
+from tracking_zoo.conventions import PANDA_MAX_WIDTH
 from tracking_zoo.errors import ConfigError, InputError
 from tracking_zoo.geometry import invert_pose, make_pose
 from tracking_zoo.testing.scene import INTRINSICS
@@ -60,16 +61,18 @@ def test_grasps_features_and_order(detections, mode):
 def test_confident_grasps_are_on_the_objects(scene, detections, mode):
     world, frame = scene
     g = detections[mode].grasps
-    contacts = from_graspnet(g).contacts @ frame.camera_pose[:3, :3].T + frame.camera_pose[:3, 3]
+    centres = g.translations @ frame.camera_pose[:3, :3].T + frame.camera_pose[:3, 3]
     good = g.scores > 0.5
     assert good.sum() >= 50  # the package's own run finds about 130 above 0.5 on this scene
-    assert np.mean(contacts[good, 2] > 0.01) > 0.9  # on objects, not on the bare table (z = 0)
+    assert np.mean(centres[good, 2] > 0.01) > 0.9  # on objects, not on the bare table (z = 0)
 
 
 def test_contacts_are_cloud_points_in_the_camera_frame(scene, detections):
     world, _ = scene
     g = detections["camera_pose"].grasps
-    contacts = from_graspnet(g).contacts
+    g = g[g.widths < PANDA_MAX_WIDTH - 1e-9]  # the opening is capped: beyond, the contact cannot be recovered
+    assert len(g) > 100
+    contacts = from_graspnet(g, Config().width_margin).contacts
     cam = _camera_pose()
     back = contacts @ cam[:3, :3].T + cam[:3, 3]
     from scipy.spatial import cKDTree
@@ -83,6 +86,8 @@ def test_bad_options_and_input():
         ContactGraspNetDetector(Config(num_grasps=4096))
     with pytest.raises(ConfigError, match="table_frame"):
         ContactGraspNetDetector(Config(table_frame="world"))
+    with pytest.raises(ConfigError, match="width_margin"):
+        ContactGraspNetDetector(Config(width_margin=0.5))
     with pytest.raises(ConfigError, match="detector.device"):
         ContactGraspNetDetector(Config(device="tpu"))
     det = ContactGraspNetDetector(Config(num_grasps=8, device="cpu"))

@@ -16,7 +16,7 @@ import pytest
 import torch
 
 from tracking_zoo.conventions import PANDA_MAX_WIDTH
-from tz_contact_graspnet.convert import ContactGrasps, hand_poses
+from tz_contact_graspnet.convert import from_network, hand_poses
 from tz_contact_graspnet.model import farthest_points
 from tz_contact_graspnet.weights import load, package_dir
 
@@ -55,11 +55,13 @@ def test_forward_matches_the_package(net, name):
     approach, baseline = out.approach.numpy(), out.baseline.numpy()
     assert _deg(approach, ref[f"{name}/approach"].astype(np.float64)).max() < 1.0
     assert _deg(baseline, ref[f"{name}/baseline"].astype(np.float64)).max() < 1.0
-    width = np.clip(out.width.numpy(), 0.0, PANDA_MAX_WIDTH)
-    np.testing.assert_allclose(width, ref[f"{name}/width"], atol=1e-4)
-    # the hand pose built from contact, axes and width is where the package puts it (within 1 mm)
-    T = hand_poses(ContactGrasps(out.points.numpy(), approach, baseline, width, score))
-    positive = ref[f"{name}/width"] > 0  # the package builds poses from the unclipped (negative) width
-    assert np.abs(T[positive, :3, 3] - ref[f"{name}/translation"][positive]).max() < 1e-3
+    raw = out.width.numpy()
+    np.testing.assert_allclose(np.clip(raw, 0.0, PANDA_MAX_WIDTH), ref[f"{name}/width"], atol=1e-4)
+    # the hand pose built from contact, axes and signed width is where the package puts it (within
+    # 1 mm); it clamps widths to [-0.16, 0.08] m, the plugin to the Panda's 0.08 m either way
+    T = hand_poses(from_network(out.points.numpy(), approach, baseline, raw, score))
+    inside = raw >= -PANDA_MAX_WIDTH
+    assert inside.mean() > 0.95 and (raw < 0).mean() > 0.2  # the signed widths are exercised
+    assert np.abs(T[inside, :3, 3] - ref[f"{name}/translation"][inside]).max() < 1e-3
     feats = ref[f"{name}/features"]
     np.testing.assert_allclose(out.features.numpy()[: len(feats)], feats, rtol=1e-4, atol=1e-4 * np.abs(feats).max())
