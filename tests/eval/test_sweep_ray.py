@@ -70,14 +70,17 @@ def test_ray_table_equals_local(cluster):
     from tracking_zoo.eval.sweep import run_sweep
 
     _, root, _ = cluster
+    on_ray = run_sweep(root / "tiny.yaml", ["sweep.backend=ray", "sweep.num_cpus=1"])  # first: on empty caches
     local = run_sweep(root / "tiny.yaml", [])
-    on_ray = run_sweep(root / "tiny.yaml", ["sweep.backend=ray", "sweep.num_cpus=1"])
     assert table(on_ray) == table(local)
     rows = list(csv.DictReader(open(on_ray / "table.csv")))
     assert [r["variant"] for r in rows] == ["nearest", "pose6d"] and set(TIMING) <= set(rows[0])
     assert float(rows[0]["detector_recall"]) > 0  # a table with something in it
     pids = {line.split()[-1] for line in (on_ray / "events.log").read_text().splitlines()}
     assert f"pid={os.getpid()}" not in pids  # the runs ran in Ray's workers
+    for variant in ("nearest", "pose6d"):  # the detections were made once, before the runs fanned out
+        seqs = list(csv.DictReader(open(on_ray / variant / "per_sequence.csv")))
+        assert seqs and all(r["detections_cached"] == "True" for r in seqs)
 
 
 @pytest.mark.slow
