@@ -10,7 +10,8 @@ Entity layout of one run's ``recording.rrd`` (timeline ``frame``):
 ``/<split>/<sequence>/tracked`` (the tracker's outputs, labelled by track id),
 ``/metrics/<split>/<sequence>/<name>`` (per-frame scalars), ``/legend`` (what the colours mean).
 Grasps are drawn as gripper outlines (line strips) in the fixed colours of
-:data:`COLORS`, named by the annotation context at ``/``.
+:data:`COLORS`, named by the annotation context at ``/`` and the legend, each
+labelled ``<kind> <track id>`` on hover.
 
 Every recording carries a blueprint (:func:`layout`): a grid of 3D views, one
 per run, each opening through that run's camera; the legend; and one plot per
@@ -45,7 +46,7 @@ PLOTS = {
 RUN_COLORS = [(31, 119, 180), (214, 39, 40), (148, 103, 189), (23, 190, 207), (140, 86, 75), (227, 119, 194),
               (127, 127, 127), (188, 189, 34)]
 LEGEND = ("**Grasps**: green = truth (present targets), grey = reference (frame 0), orange = tracker output; "
-          "labels give the target's track id.\n\nPlots: one per metric, one series per run and scalar.")
+          "hover a grasp for its kind and track id.\n\nPlots: one per metric, one series per run and scalar.")
 
 
 def gripper_strips(grasps: GraspGroup) -> list[np.ndarray]:
@@ -83,8 +84,9 @@ class Recorder:
         strips = gripper_strips(grasps)
         cid, label = CLASSES[kind]
         labels = [f"{label} {int(i)}" for i in grasps.track_ids for _ in range(2)]
+        # labels on hover only: drawn, one per strip, they hide the cloud
         self.rec.log(entity, rr.LineStrips3D(strips, colors=[COLORS[kind]] * len(strips), labels=labels or None,
-                                             class_ids=[cid] * len(strips)))
+                                             class_ids=[cid] * len(strips), show_labels=False))
 
     def frame(self, split: str, sequence: str, j: int, points: np.ndarray, colors: np.ndarray,
               references: GraspGroup | None, truth: GraspGroup, tracked: GraspGroup, scalars: dict[str, float],
