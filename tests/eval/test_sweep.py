@@ -228,3 +228,37 @@ def test_resume_of_a_folder_from_before_fingerprints(sweep_file):
     assert (folder / "nearest" / "summary.json").stat().st_mtime_ns == kept
     assert [run for event, run in events(folder) if event == "start"] == ["hold/test-seed0", "hold/val-seed0"]
     assert {r["variant"] for r in csv.DictReader(open(folder / "table.csv"))} == {"nearest", "hold"}
+
+
+class SeededExecutor(tz.Executor):
+    """Episodes whose successes depend on the run's seed (a stand-in for a simulator)."""
+
+    name = "fake_seeded"
+
+    @dataclass
+    class Config:
+        episodes: int = 4
+
+    def run(self, detector, tracker, run_dir, seed):
+        return [{"episode": i, "scene": f"single/cube{i}", "kind": "single", "object": f"cube{i}",
+                 "success": i < seed + 1, "reason": "success" if i < seed + 1 else "timeout", "object_switches": 0,
+                 "wall_s": 0.1, "recording": ""} for i in range(self.cfg.episodes)]
+
+
+def test_an_executor_sweep_over_seeds(tmp_path, monkeypatch, register_plugin, fake_plugins, data_root):
+    register_plugin(make_plugin_module("tests-seeded", register_executors=[SeededExecutor]))
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "exec.yaml").write_text("experiment: exec_test\nmode: executor\ndetector: {name: fake_detector}\n"
+                                        "tracker: {name: fake_hold}\nexecutor: {name: fake_seeded}\n")
+    (tmp_path / "ex.yaml").write_text("sweep: ex\nbase: exec.yaml\nvariants:\n  hold: []\n")
+    folder = run_sweep(tmp_path / "ex.yaml", ["sweep.seeds=[0,1,2]"])
+    summary = json.loads((folder / "hold" / "summary.json").read_text())
+    rates = [json.loads((folder / "hold" / "parts" / f"seed{k}" / "summary.json").read_text())["success_rate"]
+             for k in (0, 1, 2)]
+    assert rates == [0.25, 0.5, 0.75]
+    assert summary["seeds"]["success_rate"]["mean"] == pytest.approx(0.5)
+    assert summary["seeds"]["success_rate"]["std"] == pytest.approx(0.25)
+    assert (folder / "hold" / "episodes.csv").is_file()
+    (row,) = list(csv.DictReader(open(folder / "table.csv")))
+    assert row["variant"] == "hold" and float(row["success_rate"]) == 0.25  # the first seed's
+    assert float(row["success_rate_seed_mean"]) == pytest.approx(0.5) and float(row["success_rate_seed_std"]) == 0.25

@@ -8,7 +8,8 @@ appear in one sweep; the CSV then has the union of the columns.
 Columns beyond those appear only when needed: with several seeds,
 ``seeds`` and, for each of :data:`SEED_COLUMNS`, ``<metric>_seed_mean`` and
 ``<metric>_seed_std`` (mean and standard deviation over seeds, beside the
-bootstrap interval over every sequence of every seed); when a variant
+bootstrap interval over every sequence of every seed; executor rows: the first
+seed's success rate, with ``success_rate_seed_mean`` / ``_std``); when a variant
 failed (its summary is ``{"failed": reason, "planned_splits": [...]}``),
 ``status`` (``ok`` or ``failed: <reason>``) with empty metrics on its rows.
 """
@@ -94,6 +95,11 @@ def executor_rows(summaries: Mapping[str, Mapping]) -> list[dict]:
             "episodes": s.get("episodes"), "successes": s.get("successes"), "success_rate": s.get("success_rate"),
             "object_switches": s.get("object_switches"),
         })
+        seeds = s.get("seeds")
+        if isinstance(seeds, Mapping) and isinstance(seeds.get("success_rate"), Mapping):
+            rows[-1]["seeds"] = len(seeds.get("seeds") or [])
+            rows[-1]["success_rate_seed_mean"] = seeds["success_rate"].get("mean")
+            rows[-1]["success_rate_seed_std"] = seeds["success_rate"].get("std")
         by_kind = s.get("by_kind") or {}
         for kind in EXECUTOR_KINDS:
             if isinstance(by_kind.get(kind), Mapping):
@@ -109,6 +115,8 @@ def to_csv(summaries: Mapping[str, Mapping]) -> str:
     if e_rows:
         columns += [c for c in EXECUTOR_COLUMNS if c not in columns]
         columns += [f"{k}_success_rate" for k in EXECUTOR_KINDS if any(f"{k}_success_rate" in r for r in e_rows)]
+        if any("success_rate_seed_mean" in r for r in e_rows):
+            columns += [c for c in ("seeds", "success_rate_seed_mean", "success_rate_seed_std") if c not in columns]
     buf = io.StringIO()
     writer = csv.DictWriter(buf, fieldnames=columns, extrasaction="ignore", lineterminator="\n")
     writer.writeheader()
