@@ -70,6 +70,7 @@ class ManiSkillExecutor(tz.Executor):
         lost_timeout_s: float = 4.0
         reacquire_after_s: float = 1.0
         reacquire_radius_m: float = 0.05
+        reacquire_predict: bool = True  # look where the lost target's estimated motion has carried it
         fault_timeout_s: float = 2.0
         camera_width: int = 256
         camera_height: int = 192

@@ -362,8 +362,11 @@ class Episode:
                 if sel.size:
                     new = out[int(sel[0])]
                 elif lost_since is not None and now - lost_since > cfg.reacquire_after_s and len(det.grasps):
-                    # Re-acquire: the best reachable detection near where the target was last seen.
-                    near = (ready_cam @ last_grasp.poses[0])[:3, 3]
+                    # Re-acquire: the best reachable detection near where the target was last seen,
+                    # carried along its estimated velocity since (it moved on while lost).
+                    near = (ready_cam @ last_grasp.poses[0])[:3, 3].copy()
+                    if cfg.reacquire_predict:
+                        near[:2] += vel[:2] * (now - last_seen)
                     i = self.choose(det.grasps, ready_cam, near=near)
                     if i >= 0:
                         new = det.grasps[i].with_columns(track_ids=np.array([0]))

@@ -1,10 +1,11 @@
 """Markdown tables of an executor sweep: success per scene kind, failure reasons, wall time.
 
-    python -m tz_maniskill.tables SWEEP_FOLDER [SWEEP_FOLDER ...]
+    python -m tz_maniskill.tables FOLDER [FOLDER ...]
 
-Reads each variant's ``summary.json`` (``by_kind``, ``reasons``, ``wall_s_per_episode``) under
-the sweep folders (a variant folder holds ``summary.json``) and prints three tables, one row per
-variant (prefixed by the folder's name when several folders are given).
+Reads the executor ``summary.json`` files (``by_kind``, ``reasons``, ``wall_s_per_episode``) of
+sweep folders (one per variant) and run folders (``tz run``), and prints three tables with one
+row per variant or tracker; runs of the same name (e.g. the same sweep run with other seeds) are
+pooled into one row.
 """
 
 from __future__ import annotations
@@ -17,16 +18,37 @@ from tracking_zoo.errors import DataError
 
 
 def load(folders: list[Path]) -> dict[str, dict]:
-    """{row label: summary} of every variant under ``folders`` (sorted by variant name)."""
+    """{row label: summary} of every variant / run under ``folders``, same labels pooled."""
     out: dict[str, dict] = {}
     for folder in folders:
-        files = sorted(Path(folder).glob("*/summary.json"))
-        if not files:
-            raise DataError(f"{folder}: no <variant>/summary.json (not a sweep folder?)")
-        for f in files:
-            label = f.parent.name if len(folders) == 1 else f"{Path(folder).name}/{f.parent.name}"
-            out[label] = json.loads(f.read_text())
-    return out
+        folder = Path(folder)
+        if (folder / "summary.json").is_file():
+            found = {json.loads((folder / "summary.json").read_text())["tracker"]["name"]: folder / "summary.json"}
+        else:
+            found = {f.parent.name: f for f in sorted(folder.glob("*/summary.json"))}
+        if not found:
+            raise DataError(f"{folder}: no summary.json and no <variant>/summary.json (not a run or sweep folder?)")
+        for label, f in found.items():
+            s = json.loads(f.read_text())
+            out[label] = pool(out[label], s) if label in out else s
+    return dict(sorted(out.items()))
+
+
+def pool(a: dict, b: dict) -> dict:
+    """Two executor summaries as one (counts added, wall time mean weighted by episodes, max of max)."""
+    by_kind = {}
+    for k in set(a.get("by_kind", {})) | set(b.get("by_kind", {})):
+        e = sum(x.get("by_kind", {}).get(k, {}).get("episodes", 0) for x in (a, b))
+        n = sum(x.get("by_kind", {}).get(k, {}).get("successes", 0) for x in (a, b))
+        by_kind[k] = {"episodes": e, "successes": n, "success_rate": n / e if e else 0.0}
+    reasons = {r: a.get("reasons", {}).get(r, 0) + b.get("reasons", {}).get(r, 0)
+               for r in set(a.get("reasons", {})) | set(b.get("reasons", {}))}
+    ea, eb = a["episodes"], b["episodes"]
+    wa, wb = a.get("wall_s_per_episode", {}), b.get("wall_s_per_episode", {})
+    wall = {"mean": (wa.get("mean", 0.0) * ea + wb.get("mean", 0.0) * eb) / max(ea + eb, 1),
+            "max": max(wa.get("max", 0.0), wb.get("max", 0.0))}
+    return {"episodes": ea + eb, "successes": a["successes"] + b["successes"], "by_kind": by_kind,
+            "reasons": reasons, "wall_s_per_episode": wall}
 
 
 def _kind(s: dict, kind: str) -> str:
