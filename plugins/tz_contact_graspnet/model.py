@@ -230,7 +230,9 @@ def _pairs_dense(pos: torch.Tensor, centres: torch.Tensor, r: float) -> tuple[np
         rows_all.append(rows + s)
         cols_all.append(cols)
         d_all.append((pos64[cols] - c.double()[rows]).square().sum(1).sqrt())
-    return tuple(torch.cat(x).cpu().numpy() for x in (rows_all, cols_all, d_all))
+    rows, cols, dist = (torch.cat(x).cpu().numpy() for x in (rows_all, cols_all, d_all))
+    keep = dist <= r
+    return rows[keep], cols[keep], dist[keep]
 
 
 class ContactGraspNet(nn.Module):
