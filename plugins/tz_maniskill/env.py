@@ -10,7 +10,7 @@ The scene (which objects, their convex parts and visual meshes, see :mod:`.asset
 motion (see :mod:`.motion`; the caller samples it from its seed).
 
 **Motion** (``motion_mode``). ``physics`` (the default): the objects are dynamic rigid bodies
-under gravity standing on a kinematic tray, a thin box larger than the camera's workspace that
+under gravity standing on a kinematic tray, a thin box larger than the workspace crop (0.9 m against 0.6 m) that
 every physics sub-step moves to the trajectory's next pose (a kinematic target, so its contacts
 see its velocity). Only friction carries the objects: they slip when the tray jerks, roll when
 round, turn with it, and are lifted off it by the gripper while it moves on. ``held``: no tray;
@@ -42,7 +42,7 @@ ROBOT_BASE = (-0.615, 0.0, 0.0)
 KP_POS = 20.0
 KP_YAW = 20.0
 MOTION_MODES = ("physics", "held")
-#: The tray of ``physics`` mode: side (m; it covers the workspace crop however it turns) and thickness (m).
+#: The tray of ``physics`` mode: side (m; nearly all of the 0.6 m workspace crop, however it turns) and thickness (m).
 TRAY_SIZE = 0.9
 TRAY_THICKNESS = 0.01
 #: Start pose of the arm: the hand straight down 0.4 m above the table centre, where the loop's
