@@ -1,9 +1,8 @@
-"""The plugin's own training-window generator (fallback while no dataset stream exists).
+"""The plugin's own training-window generator (``train.data=own`` / ``own_antipodal``).
 
-Documented fallback, as the issue allows: the shared ``moving_synth`` training
-stream and the ``antipodal`` detector were not available when training had to
-start, so this module makes its own data with trimesh primitives and open3d
-raycasting. One *window* is L frames of one scene: the reference frame 0 and
+The first phases of the shipped checkpoint trained on these windows, made with
+trimesh primitives and open3d raycasting, before the ``moving_synth`` training
+stream (``stream_windows.py``, the default) existed. One *window* is L frames of one scene: the reference frame 0 and
 L-1 later frames (the last one is "current"); objects move rigidly on the
 table between them (independently or all together), the camera is fixed.
 
