@@ -310,24 +310,19 @@ def plugin_config(kind: str, block: DictConfig) -> tuple[type, Any]:
     return cls, OmegaConf.to_object(merged)
 
 
-#: Summary keys of plugins that do not declare ``summary_keys``: the options the built-in ``gnn``
-#: tracker's summaries carried before plugins declared theirs.
-UNDECLARED_SUMMARY_KEYS: dict[str, tuple[str, ...]] = {"tracker": ("refine", "global_features")}
-
-
 def plugin_summary(kind: str, block: DictConfig) -> dict:
     """``{"name", <the plugin's summary_keys present in block>}``: the plugin's entry in summary.json.
 
-    The keys are the plugin class's ``summary_keys``; a plugin that declares none (None) gets
-    :data:`UNDECLARED_SUMMARY_KEYS` of its kind; an unregistered name gets just its name.
+    The keys are the plugin class's ``summary_keys``; a plugin that declares none (None) and an
+    unregistered name get just the name.
     """
     out: dict[str, Any] = {"name": str(block.name)}
     try:
         keys = registry.get(kind, str(block.name)).summary_keys
     except TrackingZooError:
         return out
-    if keys is None:
-        keys = UNDECLARED_SUMMARY_KEYS.get(kind, ())
+    if not keys:
+        return out
     plain = OmegaConf.to_container(block, resolve=True) if isinstance(block, DictConfig) else dict(block)
     for key in keys:
         if key in plain:

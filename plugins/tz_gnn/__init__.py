@@ -32,6 +32,7 @@ class GnnTracker(tz.Tracker):
     name: ClassVar[str] = "gnn"
     Config: ClassVar[type] = TrackerConfig
     TrainConfig: ClassVar[type] = TrainConfig
+    summary_keys: ClassVar[tuple[str, ...]] = ("refine", "global_features")
 
     def __init__(self, cfg: TrackerConfig) -> None:
         super().__init__(cfg)

@@ -126,8 +126,10 @@ def test_plugin_summary_carries_the_declared_keys(register_plugin, fake_plugins)
     detector = OmegaConf.create({"name": "fake_detector", "num_grasps": 7})
     assert plugin_summary("detector", detector) == {"name": "fake_detector", "num_grasps": 7}
     undeclared = OmegaConf.create({"name": "fake_hold", "refine": True, "keep": True})
-    assert plugin_summary("tracker", undeclared) == {"name": "fake_hold", "refine": True}
+    assert plugin_summary("tracker", undeclared) == {"name": "fake_hold"}  # nothing declared, nothing carried
     assert plugin_summary("tracker", OmegaConf.create({"name": "nobody"})) == {"name": "nobody"}
+    gnn = OmegaConf.create({"name": "gnn", "refine": False, "global_features": True, "num_threads": 1})
+    assert plugin_summary("tracker", gnn) == {"name": "gnn", "refine": False, "global_features": True}
 
 
 def test_plugin_defaults_come_from_the_package():
