@@ -262,3 +262,20 @@ def test_an_executor_sweep_over_seeds(tmp_path, monkeypatch, register_plugin, fa
     (row,) = list(csv.DictReader(open(folder / "table.csv")))
     assert row["variant"] == "hold" and float(row["success_rate"]) == 0.25  # the first seed's
     assert float(row["success_rate_seed_mean"]) == pytest.approx(0.5) and float(row["success_rate_seed_std"]) == 0.25
+
+
+def test_table_puts_both_protocols_side_by_side_whichever_is_the_headline():
+    strict = {"mgta": 0.5, "mgta_ci95": [0.4, 0.6], "trans_err_cm": 1.0, "rot_err_deg": 10.0, "protocol": "strict",
+              "mgta_published": 0.2, "mgta_published_ci95": [0.1, 0.3], "trans_err_cm_published": 3.0,
+              "rot_err_deg_published": 40.0}
+    published = {"mgta": 0.2, "mgta_ci95": [0.1, 0.3], "trans_err_cm": 3.0, "rot_err_deg": 40.0,
+                 "protocol": "published", "mgta_strict": 0.5, "mgta_strict_ci95": [0.4, 0.6],
+                 "trans_err_cm_strict": 1.0, "rot_err_deg_strict": 10.0, "mgta_published": 0.2}
+    row = "| 0.50 [0.40, 0.60] | 1.00 | 10.00 | 0.20 [0.10, 0.30] | 3.00 | 40.00 |"
+    for m in (strict, published):
+        md = to_markdown({"gnn": {"experiment": "e", "tracker": {"name": "gnn"}, "splits": {"seen": m}}})
+        assert f"| gnn | seen {row}" in md
+    without = dict(strict)
+    for k in [k for k in without if "published" in k]:
+        del without[k]
+    assert "published MGTA" not in to_markdown({"gnn": {"experiment": "e", "splits": {"seen": without}}})

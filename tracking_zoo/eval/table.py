@@ -153,6 +153,35 @@ def _seed_table(tracking: Mapping[str, Mapping], splits: list[str]) -> list[str]
             "sequence of every seed.", ""]
 
 
+def _by_protocol(m: Mapping, protocol: str) -> tuple[Any, list, Any, Any]:
+    """(MGTA, its 95 % interval, cm, deg) of one split summary under ``protocol`` (strict or
+    published), whichever of the two the run made its headline."""
+    suffix = "" if m.get("protocol", "strict") == protocol else f"_{protocol}"
+    return (m.get(f"mgta{suffix}"), m.get(f"mgta{suffix}_ci95") or [None, None],
+            m.get(f"trans_err_cm{suffix}"), m.get(f"rot_err_deg{suffix}"))
+
+
+def _protocols_table(tracking: Mapping[str, Mapping], splits: list[str]) -> list[str]:
+    """Strict and published MGTA side by side, for summaries that carry both (else nothing)."""
+    rows = []
+    for variant, s in tracking.items():
+        for sp in splits if not is_failed(s) else []:
+            m = s["splits"].get(sp)
+            if m is None or "mgta_published" not in m and "mgta_strict" not in m:
+                continue
+            cells = [variant, sp]
+            for protocol in ("strict", "published"):
+                mgta, ci, cm, deg = _by_protocol(m, protocol)
+                cells += [f"{_f(mgta)} [{_f(ci[0])}, {_f(ci[1])}]", _f(cm), _f(deg)]
+            rows.append("| " + " | ".join(cells) + " |")
+    if not rows:
+        return []
+    head = ["Method", "split", "strict MGTA", "cm", "deg", "published MGTA", "cm", "deg"]
+    return ["| " + " | ".join(head) + " |", "|" + "---|" * len(head), *rows, "",
+            "Both protocols (docs/evaluation.md): strict, 3 cm / 30 deg with symmetry and visibility; "
+            "published, 10 cm / 30 deg as TrackEval's CLEAR, per-sequence MOTA averaged.", ""]
+
+
 def _splits_in_order(summaries: Mapping[str, Mapping]) -> list[str]:
     seen: list[str] = []
     for s in summaries.values():
@@ -201,6 +230,7 @@ def to_markdown(summaries: Mapping[str, Mapping], title: str = "") -> str:
                     _f(m.get("tracker_ms_per_frame"), 1), _f(m.get("sequences")), _f(m.get("frames")),
                 ]) + " |")
         lines.append("")
+        lines += _protocols_table(tracking, splits)
         lines += _seed_table(tracking, splits)
     e_rows = executor_rows(summaries)
     if e_rows:
