@@ -45,7 +45,9 @@ def _speed_settings():
 def test_stress_sweep_gives_curves_and_break_points(tmp_path, capsys):
     folder = _sweep(tmp_path / "stress_speed" / "stamp", STRESS_MGTA, _speed_settings())
     assert main(["plot", str(folder)]) == 0
-    assert capsys.readouterr().out.strip().splitlines()[-1] == str(folder)
+    out = capsys.readouterr().out.strip().splitlines()
+    assert out[-1] == str(folder)
+    assert "| nearest | 0.40 | 3 |" in out and "| gnn | 0.80 | 4 |" in out  # the break points, as Markdown
     for name in ("mgta.png", "mgta.svg", "errors.png", "errors.svg"):
         assert (folder / name).stat().st_size > 1000
     assert (folder / "mgta.png").read_bytes()[:4] == b"\x89PNG"

@@ -37,9 +37,11 @@ def run(args: argparse.Namespace) -> int:
     paths, points = plot_sweep(folder)
     for p in paths:
         status(f"wrote {p}")
+    if points:  # a stress sweep: its break points as a Markdown table on stdout, the folder last
+        print(f"| tracker | base MGTA | below half of it at {points[0]['axis']} |")
+        print("|---|---|---|")
     for b in points:
         at = b["below_half_at"]
-        status(f"{b['variant']}: base MGTA {b['base_mgta']:.3f}; below half of it at {b['axis']} = "
-               + (f"{at:g}" if at != "" else "never in the swept range"))
+        print(f"| {b['variant']} | {b['base_mgta']:.2f} | " + (f"{at:g}" if at != "" else "not in the swept range") + " |")
     print(folder)
     return 0
