@@ -6,7 +6,7 @@ library's ``train`` set (never a benchmark object) by
 :mod:`tz_moving_synth.stream`, optionally with its
 augmentation (``train.augment``), and the detector's grasps on each observed
 cloud (``train.detector``, antipodal by default): the data the tracker meets at
-test time. A grasp's object is the one the contract's object-switch rule gives
+test time. A grasp's object is the one the object-switch rule of docs/definitions.md gives
 (the majority object among the observed points in its closing region; 0 = none,
 never labelled). Ground truth (object poses, point ids) is used only for labels
 and refinement targets.
