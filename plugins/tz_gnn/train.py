@@ -201,7 +201,8 @@ def forward_window(net, b: dict, use_global: bool = True, refine: bool = True, u
 
 def evaluate(net, batches: list[dict], tcfg: TrainConfig, use_pose: bool = True) -> dict:
     """Val figures on fixed windows: top-1 within the 3 cm / 30 deg gate (docs/definitions.md), errors
-    before / after refinement,    and the lost threshold that maximises an MGTA-like proxy (1 - (FN + FP) / GT)."""
+    before / after refinement, and the lost threshold that maximises an MGTA-like proxy
+    (1 - (FN + FP) / GT)."""
     import torch
 
     from .loss import contrastive_loss
