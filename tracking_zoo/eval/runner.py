@@ -105,7 +105,10 @@ class _SequenceRun:
                 computed.append(dets)
             self.det_ms.append(ms)
             if j == 0 and self.warmup.get("tracker", True):
-                self.tracker.reset(frame, dets, seq.references)  # untimed warm-up; the timed reset starts afresh
+                # Untimed warm-up of reset and update (first-call costs: a network's lazy set-up); the
+                # timed reset starts afresh, since a tracker's reset forgets everything before it.
+                self.tracker.reset(frame, dets, seq.references)
+                self.tracker.update(frame, dets)
                 self.warmup["tracker"] = False
             t0 = time.perf_counter()
             if j == 0:
