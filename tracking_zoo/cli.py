@@ -93,10 +93,11 @@ def cmd_plugins(args: argparse.Namespace) -> int:
     if args.json:
         print(json.dumps(doc, indent=2))
         return 0
+    width = max([len(item["name"]) for kind in registry.KINDS for item in doc[kind]] + [14])
     for kind in registry.KINDS:
         print(f"{kind}s:")
         for item in doc[kind]:
-            print(f"  {item['name']:<14} {item['distribution']} {item['version']}")
+            print(f"  {item['name']:<{width}} {item['distribution']} {item['version']}")
         if not doc[kind]:
             print("  (none)")
     if doc["failed"]:
