@@ -71,6 +71,14 @@ def transform_points(T: np.ndarray, p: np.ndarray) -> np.ndarray:
     return np.asarray(p, dtype=np.float64) @ T[:3, :3].T + T[:3, 3]
 
 
+def project_points(K: np.ndarray, p: np.ndarray) -> np.ndarray:
+    """Pixel coordinates (N, 2) (continuous, pixel centres at +0.5) of camera-frame points (N, 3)
+    through the pinhole matrix K (3, 3); NaN for points not in front of the camera."""
+    p = np.asarray(p, float)
+    z = np.where(p[:, 2] > 1e-9, p[:, 2], np.nan)
+    return np.stack([K[0, 0] * p[:, 0] / z + K[0, 2], K[1, 1] * p[:, 1] / z + K[1, 2]], axis=1)
+
+
 def rotation_angle(R: np.ndarray) -> np.ndarray:
     """Rotation angle in radians of rotations (..., 3, 3), in [0, pi]."""
     tr = np.trace(R, axis1=-2, axis2=-1)

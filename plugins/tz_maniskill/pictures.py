@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from tracking_zoo.atomic import atomic_write_bytes
-from tracking_zoo.geometry import invert_pose, transform_points
+from tracking_zoo.geometry import invert_pose, project_points, transform_points
 
 from .recording import gripper_lines
 
@@ -37,10 +37,7 @@ class Panel:
 
 def project(points_world: np.ndarray, intrinsics: np.ndarray, camera_pose: np.ndarray) -> np.ndarray:
     """(P, 3) world points -> (P, 2) pixel coordinates (u, v); NaN for points behind the camera."""
-    cam = transform_points(invert_pose(camera_pose), points_world)
-    z = cam[:, 2:3]
-    uv = (cam @ np.asarray(intrinsics, dtype=np.float64).T)[:, :2] / np.where(z > 1e-6, z, np.nan)
-    return uv
+    return project_points(np.asarray(intrinsics, dtype=np.float64), transform_points(invert_pose(camera_pose), points_world))
 
 
 class EpisodeStrip:

@@ -36,10 +36,3 @@ def camera_rays(K: np.ndarray, width: int, height: int) -> np.ndarray:
     v = np.arange(height) + 0.5
     uu, vv = np.meshgrid(u, v)
     return np.stack([(uu - K[0, 2]) / K[0, 0], (vv - K[1, 2]) / K[1, 1], np.ones_like(uu)], axis=-1)
-
-
-def project(K: np.ndarray, p: np.ndarray) -> np.ndarray:
-    """Pixel coordinates (N, 2) (continuous, pixel centres at +0.5) of camera-frame points (N, 3)."""
-    p = np.asarray(p, float)
-    z = np.where(p[:, 2] > 1e-9, p[:, 2], np.nan)
-    return np.stack([K[0, 0] * p[:, 0] / z + K[0, 2], K[1, 1] * p[:, 1] / z + K[1, 2]], axis=1)

@@ -53,3 +53,12 @@ def test_nms_matches_brute_force():
 def test_invert_pose():
     T = make_pose(Rotation.random(random_state=8).as_matrix(), [0.1, -0.2, 0.3])
     np.testing.assert_allclose(invert_pose(T) @ T, np.eye(4), atol=1e-12)
+
+
+def test_project_points_pinhole_and_behind_camera():
+    from tracking_zoo.geometry import project_points
+
+    K = np.array([[500.0, 0.0, 320.0], [0.0, 400.0, 180.0], [0.0, 0.0, 1.0]])
+    uv = project_points(K, np.array([[0.1, -0.2, 2.0], [0.0, 0.0, -1.0], [0.3, 0.3, 0.0]]))
+    np.testing.assert_allclose(uv[0], [320.0 + 25.0, 180.0 - 40.0])
+    assert np.isnan(uv[1:]).all()

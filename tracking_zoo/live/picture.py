@@ -9,17 +9,12 @@ import numpy as np
 from ..atomic import atomic_path
 from ..eval.recording import gripper_strips
 from ..frames import Frame
+from ..geometry import project_points
 from ..grasps import GraspGroup
 from .recording import score_colors
 
 #: Points drawn at most (a random subset beyond this).
 MAX_POINTS = 30000
-
-
-def _project(K: np.ndarray, p: np.ndarray) -> np.ndarray:
-    """Pixel coordinates (N, 2) of camera-frame points (N, 3) in front of the camera."""
-    z = np.maximum(p[:, 2], 1e-6)
-    return np.stack([K[0, 0] * p[:, 0] / z + K[0, 2], K[1, 1] * p[:, 1] / z + K[1, 2]], axis=1)
 
 
 def draw_grasps(path: str | Path, frame: Frame, grasps: GraspGroup, title: str = "", seed: int = 0) -> Path:
@@ -31,13 +26,12 @@ def draw_grasps(path: str | Path, frame: Frame, grasps: GraspGroup, title: str =
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    pts, cols = frame.points, frame.colors
-    front = pts[:, 2] > 0
-    pts, cols = pts[front], cols[front]
+    uv = project_points(frame.intrinsics, frame.points)
+    front = np.isfinite(uv).all(axis=1)
+    pts, cols, uv = frame.points[front], frame.colors[front], uv[front]
     if len(pts) > MAX_POINTS:
         idx = np.random.default_rng(seed).choice(len(pts), MAX_POINTS, replace=False)
-        pts, cols = pts[idx], cols[idx]
-    uv = _project(frame.intrinsics, pts.astype(np.float64))
+        pts, cols, uv = pts[idx], cols[idx], uv[idx]
     fig, ax = plt.subplots(figsize=(8, 8 * frame.image_size[1] / frame.image_size[0]), dpi=120)
     order = np.argsort(-pts[:, 2])  # far points first, near ones over them
     if len(cols) and np.ptp(cols, axis=0).max() < 1e-6:  # one colour (none in the file): shade by depth
@@ -48,9 +42,9 @@ def draw_grasps(path: str | Path, frame: Frame, grasps: GraspGroup, title: str =
     strips = gripper_strips(grasps)
     for i in reversed(range(len(grasps))):  # best grasp drawn last, on top
         for s in strips[2 * i : 2 * i + 2]:
-            s = s[s[:, 2] > 0]
-            if len(s) > 1:
-                q = _project(frame.intrinsics, s.astype(np.float64))
+            q = project_points(frame.intrinsics, s)
+            q = q[np.isfinite(q).all(axis=1)]
+            if len(q) > 1:
                 ax.plot(q[:, 0], q[:, 1], color=colors[i], linewidth=1.6 if i else 2.4)
     if len(uv):
         lo, hi = uv.min(axis=0), uv.max(axis=0)
