@@ -13,6 +13,7 @@ never read.
 
 from __future__ import annotations
 
+from abc import ABC, abstractmethod
 from dataclasses import asdict
 
 import numpy as np
@@ -59,7 +60,7 @@ class Pool:
         return [int(i) for i in np.linspace(0, len(self.frames) - 1, n).round()]
 
 
-class GnnCore:
+class GnnCore(ABC):
     """The network, the reference side and the memory of one tracked sequence.
 
     Subclasses implement ``step`` (one frame, in the reference camera's frame) and may extend
@@ -156,11 +157,11 @@ class GnnCore:
     def start(self, frame: Frame) -> None:
         """What the pipeline keeps from the reference frame (called at the end of ``reset``)."""
 
+    @abstractmethod
     def step(self, frame: Frame, det: GraspGroup, scene, crop, ds, dg, T_cam: np.ndarray | None) -> GraspGroup:
         """One frame: det (M,) the kept detections in the reference camera's frame, scene / crop this
         frame's encoder code and crop cloud, ds / dg the detector's features of det (or None), T_cam
         (4, 4) the move of this frame's points into the reference camera's frame (None: they are)."""
-        raise NotImplementedError
 
     # -- helpers -----------------------------------------------------------------------------
     def _kept(self, frame: Frame, det: GraspGroup) -> np.ndarray:
