@@ -88,6 +88,12 @@ class Recorder:
         self.rec.log(entity, rr.LineStrips3D(strips, colors=[COLORS[kind]] * len(strips), labels=labels or None,
                                              class_ids=[cid] * len(strips), show_labels=False))
 
+    def _cloud(self, entity: str, points: np.ndarray, colors: np.ndarray) -> None:
+        """Log a cloud (N, 3) with colours (N, 3), a random ``max_points`` of it when larger."""
+        n = len(points)
+        idx = self.rng.choice(n, self.max_points, replace=False) if n > self.max_points else np.arange(n)
+        self.rec.log(entity, self._rr.Points3D(points[idx], colors=colors[idx], radii=0.002))
+
     def frame(self, split: str, sequence: str, j: int, points: np.ndarray, colors: np.ndarray,
               references: GraspGroup | None, truth: GraspGroup, tracked: GraspGroup, scalars: dict[str, float],
               intrinsics: np.ndarray | None = None, image_size: tuple[int, int] | None = None) -> None:
@@ -103,9 +109,7 @@ class Recorder:
                 self.rec.log(f"{origin}/camera", rr.Pinhole(image_from_camera=np.asarray(intrinsics, np.float32),
                                                             resolution=[w, h], image_plane_distance=0.1), static=True)
         self.rec.set_time("frame", sequence=j)
-        n = len(points)
-        idx = self.rng.choice(n, self.max_points, replace=False) if n > self.max_points else np.arange(n)
-        self.rec.log(f"{origin}/cloud", rr.Points3D(points[idx], colors=colors[idx], radii=0.002))
+        self._cloud(f"{origin}/cloud", points, colors)
         if references is not None:
             self._grasps(f"{origin}/reference", references, "reference")
         self._grasps(f"{origin}/truth", truth, "truth")

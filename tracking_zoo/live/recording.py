@@ -43,9 +43,7 @@ class LiveRecorder(Recorder):
     def cloud(self, frame: Frame) -> None:
         """Log a frame's cloud at its frame number."""
         self.rec.set_time("frame", sequence=frame.index)
-        n = len(frame.points)
-        idx = np.sort(self.rng.choice(n, self.max_points, replace=False)) if n > self.max_points else np.arange(n)
-        self.rec.log(f"{ROOT}/cloud", self._rr.Points3D(frame.points[idx], colors=frame.colors[idx], radii=0.002))
+        self._cloud(f"{ROOT}/cloud", frame.points, frame.colors)
 
     def detections(self, grasps: GraspGroup) -> None:
         """Log detected grasps (best first), coloured by score, labelled by rank."""
