@@ -92,8 +92,8 @@ class Tracker(Plugin):
     the result.
 
     Warm-up: the runner calls ``reset`` twice on the first sequence of a run,
-    once untimed (so imports and first-call costs are not timed as per-frame
-    work) and then timed. ``reset`` must therefore start afresh every time,
+    once untimed followed by one untimed ``update`` on frame 0 (so imports and
+    first-call costs are not timed as per-frame work), and then timed. ``reset`` must therefore start afresh every time,
     dropping all state of an earlier call.
     """
 

@@ -41,6 +41,7 @@ from ..frames import Frame, SequenceTruth
 from ..grasps import GraspGroup
 from ..interfaces import Detections
 from ..registry import available
+from ..timing import timed
 from .metrics import SequenceEvaluator
 
 BASELINE = "nearest"
@@ -129,16 +130,13 @@ def bench_frames(cfg: DictConfig, split: str, count: int) -> tuple[list[Frame], 
 
 def _detect_all(detector, frames: list[Frame]) -> tuple[list[Detections], float]:
     detector.detect(frames[0])  # untimed: imports and first-call caches are not per-frame costs
-    dets, ms = [], []
-    for f in frames:
-        t0 = time.perf_counter()
-        dets.append(detector.detect(f))
-        ms.append((time.perf_counter() - t0) * 1e3)
-    return dets, float(np.median(ms))
+    dets, ms = zip(*(timed(detector.detect, f) for f in frames))
+    return list(dets), float(np.median(ms))
 
 
 def _track_all(tracker, frames, dets, truth, refs) -> tuple[float, float]:
-    tracker.reset(frames[0], dets[0], refs)  # untimed warm-up, as in the runner
+    tracker.reset(frames[0], dets[0], refs)  # untimed warm-up of reset and update, as in the runner
+    tracker.update(frames[0], dets[0])
     tracker.reset(frames[0], dets[0], refs)
     ev = SequenceEvaluator(truth, "bench")
     ev.add(0, frames[0].points, refs, dets[0].grasps)

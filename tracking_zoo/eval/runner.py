@@ -3,9 +3,9 @@
 Per split and sequence, every frame is detected (timed; or read from the
 detection cache together with the time it took when it was computed) and
 tracked (timed separately: ``reset`` on frame 0, ``update`` after), and the
-metrics are accumulated frame by frame. The first detection and the first
-``reset`` of a run are done once untimed before the timed call, so that import
-and first-call costs do not count as per-frame time. Writes ``per_sequence.csv``,
+metrics are accumulated frame by frame. The first detection, and the first
+``reset`` and ``update`` of a run, are done once untimed before the timed calls,
+so that import and first-call costs do not count as per-frame time. Writes ``per_sequence.csv``,
 ``recording.rrd``, ``per_output.csv`` (with ``eval.per_output``), ``outputs.npz``
 (with ``eval.export``) and, last,
 ``summary.json`` (its keys: docs/definitions.md).
@@ -28,6 +28,7 @@ from ..errors import ConfigError, PluginError
 from ..grasps import GraspGroup
 from ..interfaces import Detections
 from ..progress import track
+from ..timing import timed
 from .metrics import SequenceEvaluator, SequenceResult, summarize_split
 from .published import PublishedSequence, check_protocol, select_protocol, summarize_published
 from .settings import EvalConfig
@@ -99,9 +100,7 @@ class _SequenceRun:
                 if self.warmup.get("detector", True):
                     detector.detect(frame)  # untimed: first-call costs (imports, caches) are not per frame
                     self.warmup["detector"] = False
-                t0 = time.perf_counter()
-                dets = detector.detect(frame)
-                ms = (time.perf_counter() - t0) * 1e3
+                dets, ms = timed(detector.detect, frame)
                 computed.append(dets)
             self.det_ms.append(ms)
             if j == 0 and self.warmup.get("tracker", True):

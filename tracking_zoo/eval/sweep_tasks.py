@@ -22,6 +22,7 @@ from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
+from ..timing import timed
 from .fingerprint import FILE as FINGERPRINT
 
 EVENTS = "events.log"
@@ -159,9 +160,9 @@ def fill_detections(config: dict, split: str, env: dict[str, str] | None = None,
                 if detector is None:
                     detector = build("detector", cfg.detector)
                     detector.detect(frame)  # untimed: first-call costs are not per frame
-                t0 = time.perf_counter()
-                dets.append(detector.detect(frame))
-                ms.append((time.perf_counter() - t0) * 1e3)
+                d, t = timed(detector.detect, frame)
+                dets.append(d)
+                ms.append(t)
             cache.save(seq.name, dets, ms)
             computed += 1
     except Exception as exc:

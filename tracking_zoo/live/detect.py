@@ -19,7 +19,7 @@ from .clouds import Cloud, to_frame
 from .config import options
 from .picture import draw_grasps
 from .recording import LiveRecorder
-from .session import timed
+from ..timing import timed
 
 GRASPS = "grasps.npy"
 PICTURE = "grasps.png"

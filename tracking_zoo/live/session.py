@@ -2,16 +2,14 @@
 
 The same loop as ``tz run``'s (:mod:`tracking_zoo.eval.runner`) without ground truth: every frame
 is detected, then the tracker's ``reset`` (first frame) or ``update`` (later frames) is called,
-each timed on its own. As in ``tz run``, the first detection and the first ``reset`` are done once
-untimed before the timed call, so that import and first-call costs are not counted as latency;
-unlike ``tz run``, a first ``update`` (on the first frame) is also done untimed, since a tracker's
-first update can cost seconds more than the next ones (``gnn``'s did), which a robot should not
-wait for in its first tracked frame.
+each timed on its own. As in ``tz run``, the first detection, the first ``reset`` and a first
+``update`` (on the first frame) are done once untimed before the timed calls, so that import and
+first-call costs are not counted as latency (``gnn``'s first update cost seconds more than the
+next ones), and a robot does not wait for them in its first tracked frame.
 """
 
 from __future__ import annotations
 
-import time
 from dataclasses import dataclass
 
 import numpy as np
@@ -20,6 +18,7 @@ from ..errors import InputError, PluginError
 from ..frames import Frame
 from ..grasps import GraspGroup
 from ..interfaces import Detections, Detector, Tracker
+from ..timing import timed
 from .clouds import MAX_EXTENT, make_cloud, to_frame
 
 
@@ -42,13 +41,6 @@ class Step:
     def latency_ms(self) -> float:
         """Detection plus tracking time of this frame (ms)."""
         return self.detector_ms + self.tracker_ms
-
-
-def timed(fn, *args):
-    """``(fn(*args), wall time in ms)``."""
-    t0 = time.perf_counter()
-    out = fn(*args)
-    return out, (time.perf_counter() - t0) * 1e3
 
 
 class LiveTracker:
