@@ -8,8 +8,11 @@ A table sits between two markers, the first naming its command::
 
 The command runs in the repository root (``.venv/bin`` first on ``PATH``). When the last line it
 prints is a folder holding ``table.md`` (a sweep folder), that file, less its ``# title`` line, is
-spliced in; otherwise the lines of its output that start with ``|``. A command named by several
-markers runs once. A failing command stops the script and leaves every file as it was.
+spliced in; otherwise the lines of its output that start with ``|``: each run of consecutive ``|``
+lines is one table, and the tables are joined by a blank line, in the order printed. A command
+named by several markers runs once. A failing command stops the script and leaves every file as
+it was; each file is read again just before its tables are spliced in, so edits made while the
+commands ran are kept.
 
     python scripts/tables.py [--only TEXT] [--list] [FILE ...]
 
@@ -20,6 +23,7 @@ whose command contains TEXT; ``--list`` prints the commands without running them
 from __future__ import annotations
 
 import argparse
+import itertools
 import os
 import re
 import subprocess
@@ -40,7 +44,8 @@ def commands(text: str) -> list[str]:
 
 
 def table_of(output: str, cwd: Path = ROOT) -> str:
-    """The table a command's stdout stands for: its last line's ``table.md`` or its ``|`` lines."""
+    """The table a command's stdout stands for: its last line's ``table.md``, or its ``|`` lines
+    (each run of consecutive ones a table, the tables joined by a blank line)."""
     lines = output.strip().splitlines()
     if lines:
         folder = Path(lines[-1].strip())
@@ -50,10 +55,10 @@ def table_of(output: str, cwd: Path = ROOT) -> str:
             if body and body[0].startswith("# "):
                 body = body[1:]
             return "\n".join(body).strip() + "\n"
-    rows = [line for line in lines if line.startswith("|")]
-    if not rows:
+    groups = [list(g) for is_row, g in itertools.groupby(lines, key=lambda line: line.startswith("|")) if is_row]
+    if not groups:
         raise TableError("it printed neither a folder with table.md nor a Markdown table")
-    return "\n".join(rows) + "\n"
+    return "\n\n".join("\n".join(g) for g in groups) + "\n"
 
 
 def run(command: str, cwd: Path = ROOT) -> str:
@@ -107,7 +112,8 @@ def main(argv: list[str] | None = None) -> int:
         except TableError as exc:
             print(f"tables: {exc}", file=sys.stderr)
             return 1
-    for path, text in texts.items():
+    for path in texts:
+        text = path.read_text()  # again: the commands may have run for hours
         new = splice(text, tables)
         if new != text:
             tmp = path.with_name(f".{path.name}.tmp")

@@ -64,3 +64,16 @@ def test_main_rewrites_only_the_markers_it_ran(tmp_path):
     assert tables.main([str(path), "--only", "printf"]) == 0
     text = path.read_text()
     assert "| 1 |" in text and "stale" in text  # the exit-9 marker was not selected, so not run
+
+
+def test_separate_tables_in_the_output_stay_apart(tmp_path):
+    out = "progress 1/2\n| a |\n|---|\n| 1 |\nthreads 2:\n| b |\n|---|\n| 2 |\n{\"json\": 1}\n"
+    assert tables.table_of(out, tmp_path) == "| a |\n|---|\n| 1 |\n\n| b |\n|---|\n| 2 |\n"
+
+
+def test_edits_made_while_the_commands_ran_are_kept(tmp_path):
+    path = tmp_path / "README.md"
+    # the command edits the file, as a person might while a long sweep runs
+    path.write_text(f"Before.\n\n<!-- table: sed -i s/^Before/Edited/ {path}; echo '| 2 |' -->\n| 1 |\n<!-- /table -->\n")
+    assert tables.main([str(path)]) == 0
+    assert path.read_text().startswith("Edited.\n") and "\n| 2 |\n" in path.read_text()
