@@ -2,7 +2,7 @@
 
 Usage: .venv/bin/python benchmarks/bench_gnn.py [--threads 1] [--frames 8] [--targets 10] [--paper-sizes]
                                                  [--baseline pose6d] [-- key=value ...]
-Measures ``configs/tracker/gnn.yaml`` (the default configuration) with tracker
+Measures ``tz_gnn/defaults.yaml`` (the default configuration) with tracker
 key=value overrides (e.g. ``pipeline=pick``), and in the same loop, frame by frame on the same
 frames and detections, a baseline tracker (``--baseline``, its default config; ``none`` to skip),
 so that the ratio of the two holds on a loaded machine where the absolute times do not.
@@ -38,9 +38,8 @@ def main() -> None:
     from omegaconf import OmegaConf
 
     from tracking_zoo.config import load_file
-    from tracking_zoo.paths import project_root
 
-    block = load_file(project_root() / "configs/tracker/gnn.yaml").tracker
+    block = load_file("tracker:gnn").tracker
     block = OmegaConf.to_container(OmegaConf.merge(block, OmegaConf.from_dotlist(args.overrides)))
     block.pop("name", None)
 

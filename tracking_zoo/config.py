@@ -8,13 +8,11 @@ plugin block (``dataset``, ``detector``, ``tracker``, ``executor``) is
 validated against its plugin's ``Config`` dataclass, and filled with its
 defaults, before anything heavy is built.
 
-Plugins ship their defaults in their package (:func:`defaults_path`): a
+Plugins ship their defaults in their package (:func:`packaged_defaults`): a
 ``defaults.yaml`` beside the module that defines the plugin class, holding
 the plugin's block under its kind (``tracker: {name: ..., ...}``). An
-``include`` entry ``<kind>:<name>`` (``detector:antipodal``) names that file;
-``configs/<kind>/<name>.yaml`` in the checkout is the fallback for plugins
-that ship none, and an include of that path that does not exist reads the
-packaged file instead.
+``include`` entry ``<kind>:<name>`` (``detector:antipodal``) names that file,
+and an include of ``.../<kind>/<name>.yaml`` that does not exist reads it too.
 
 When an override changes a plugin block's ``name``, the block restarts from
 the new plugin's defaults (or just ``{name: ...}``) so that options of the
@@ -101,15 +99,6 @@ def packaged_defaults(kind: str, name: str) -> Path | None:
     return path if isinstance(block, dict) and block.get("name", name) == name else None
 
 
-def defaults_path(kind: str, name: str) -> Path | None:
-    """Where plugin ``name``'s defaults come from: its packaged file, else ``configs/<kind>/<name>.yaml``."""
-    found = packaged_defaults(kind, name)
-    if found is not None:
-        return found
-    local = project_root() / "configs" / kind / f"{name}.yaml"
-    return local if local.is_file() else None
-
-
 def _include_path(base: Path, entry: str) -> Path:
     """An ``include`` entry as a file: ``<kind>:<name>`` is the plugin's defaults; a path is relative to ``base``.
 
@@ -118,7 +107,7 @@ def _include_path(base: Path, entry: str) -> Path:
     """
     kind, sep, name = str(entry).partition(":")
     if sep and kind in PLUGIN_KINDS and "/" not in name:
-        found = defaults_path(kind, name)
+        found = packaged_defaults(kind, name)
         if found is None:
             raise ConfigError(f"{base}: include '{entry}': {kind} '{name}' ships no defaults file")
         return found
@@ -157,7 +146,7 @@ def _origin(origins: Mapping[str, str], key: str) -> str:
 
 # -- overrides ----------------------------------------------------------------------
 def _plugin_defaults(kind: str, name: str, origins: dict[str, str]) -> DictConfig:
-    default = defaults_path(kind, name)
+    default = packaged_defaults(kind, name)
     if default is not None:
         block = load_file(default, sub := {})
         for k, v in sub.items():

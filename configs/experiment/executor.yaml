@@ -1,7 +1,7 @@
 # Closed-loop grasping of moving objects (the paper's section 5.4, Tables 3-4 analogue):
 # the antipodal detector, a tracker, the maniskill executor.
 #   tz run configs/experiment/executor.yaml [tracker.name=nearest executor.episodes=10 executor.motion=held executor.tick_mode=fixed]
-include: [../tracker/gnn.yaml, executor:maniskill]
+include: [tracker:gnn, executor:maniskill]
 experiment: executor
 mode: executor
 seed: 0

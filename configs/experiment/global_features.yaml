@@ -1,7 +1,7 @@
 # The paper's Table 5 analogue: scenes of 2-4 identical objects placed close
 # together (split `identical`), graspnet detections, gnn with and without global
 # features (variants in configs/sweep/global_features.yaml).
-include: [dataset:moving_synth, detector:graspnet, ../tracker/gnn.yaml]
+include: [dataset:moving_synth, detector:graspnet, tracker:gnn]
 experiment: global_features
 mode: tracking
 seed: 0

@@ -1,7 +1,7 @@
 # The smallest end-to-end experiment: the quickstart split of moving_synth
 # (3 short sequences), the antipodal detector, the gnn tracker. Minutes on 2 cores.
 #   tz run configs/experiment/quickstart.yaml [tracker.name=nearest ...]
-include: [dataset:moving_synth, detector:antipodal, ../tracker/gnn.yaml]
+include: [dataset:moving_synth, detector:antipodal, tracker:gnn]
 experiment: quickstart
 mode: tracking
 seed: 0

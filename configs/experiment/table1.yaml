@@ -2,7 +2,7 @@
 # the graspnet detector (the trained baseline, as in the paper) with M = 1024 grasps,
 # the gnn tracker (variants in configs/sweep/table1.yaml). detector.name=antipodal
 # gives the analytic detector's table.
-include: [dataset:moving_synth, detector:graspnet, ../tracker/gnn.yaml]
+include: [dataset:moving_synth, detector:graspnet, tracker:gnn]
 experiment: table1
 mode: tracking
 seed: 0

@@ -6,7 +6,7 @@ overrides:
   - "tracker.name=gnn"
   - "eval.record=false"
 variants:
-  default: []                                            # configs/tracker/gnn.yaml as shipped
+  default: []                                            # tz_gnn/defaults.yaml as shipped
   no_refine: [tracker.refine=false]
   no_align: [tracker.align_dist=0.0]                     # the correspondence-voted motion alone
   no_rescue: [tracker.align_rescue=0.0]

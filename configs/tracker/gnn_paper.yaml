@@ -3,7 +3,7 @@
 # these sizes: `tz train tracker configs/train/gnn_paper.yaml` writes it (34.5 M parameters, 138 MB, so
 # under runs/, never committed). On 2 CPU cores it takes seconds per frame.
 #   tz run configs/experiment/table1_paper.yaml ['splits=[seen]' ...]
-include: [gnn.yaml]
+include: [tracker:gnn]
 tracker:
   checkpoint: runs/train_gnn_paper/gnn_paper.pt
   device: auto

@@ -3,7 +3,7 @@
 # The shipped checkpoint: 1000 steps on `own`, 350 on `own_antipodal`, 1100 on `moving_synth`,
 # then 1301 on `moving_synth` with follow-style windows at lr 5e-4 (its manifest.json lists the
 # phases); 2.70 h in all on one CPU thread.
-include: [../tracker/gnn.yaml]
+include: [tracker:gnn]
 train:
   out: checkpoints/gnn/gnn.pt
   work_dir: runs/train_gnn

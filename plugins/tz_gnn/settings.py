@@ -1,7 +1,7 @@
 """Config dataclasses of the gnn tracker and its training (light: no torch).
 
 All field types are OmegaConf-compatible, and the defaults are what ships:
-``TrackerConfig()`` is the tracker ``configs/tracker/gnn.yaml`` builds (a test
+``TrackerConfig()`` is the tracker ``tz_gnn/defaults.yaml`` builds (a test
 holds them equal). ``ModelConfig`` fixes the architecture; a checkpoint stores
 it and loading refuses a different one. The paper's sizes are a preset,
 ``configs/tracker/gnn_paper.yaml``.

@@ -133,12 +133,11 @@ def test_plugin_summary_carries_the_declared_keys(register_plugin, fake_plugins)
 
 
 def test_plugin_defaults_come_from_the_package():
-    from tracking_zoo.config import defaults_path, load_file, packaged_defaults
+    from tracking_zoo.config import load_file, packaged_defaults
     from tracking_zoo.paths import project_root
 
     path = packaged_defaults("tracker", "nearest")
     assert path is not None and path.name == "defaults.yaml" and path.parent.name == "tz_nearest"
-    assert defaults_path("tracker", "nearest") == path
     assert packaged_defaults("tracker", "no_such_tracker") is None
     by_name = load_file("tracker:nearest")
     legacy = load_file(project_root() / "configs" / "tracker" / "nearest.yaml")  # moved: read from the package

@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 
 from tracking_zoo import registry
-from tracking_zoo.config import compose, defaults_path, packaged_defaults
+from tracking_zoo.config import compose, packaged_defaults
 from tracking_zoo.grasps import GraspGroup
 from tracking_zoo.interfaces import Detections
 from tracking_zoo.paths import project_root
@@ -56,14 +56,13 @@ def test_summary_keys_are_config_fields(info):
 
 @pytest.mark.parametrize("info", _plugins(), ids=_id)
 def test_packaged_defaults_compose(info):
-    path = defaults_path(info.kind, info.name)
+    path = packaged_defaults(info.kind, info.name)
     if path is None:
         pytest.skip(f"{info.name} ships no defaults file")
     cfg = compose(path)
     assert cfg[info.kind].name == info.name
-    if packaged_defaults(info.kind, info.name) is not None:
-        twin = project_root() / "configs" / info.kind / f"{info.name}.yaml"
-        assert not twin.is_file(), f"{info.name}: defaults in its package and in {twin}; keep one"
+    twin = project_root() / "configs" / info.kind / f"{info.name}.yaml"
+    assert not twin.is_file(), f"{info.name}: defaults in its package and in {twin}; keep one"
 
 
 @pytest.mark.parametrize("info", _plugins("detector"), ids=_id)

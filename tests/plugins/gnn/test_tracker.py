@@ -42,7 +42,7 @@ def _run(trk, frames, dets, targets=None):
 
 
 def test_python_defaults_are_the_shipped_config():
-    """TrackerConfig() and configs/tracker/gnn.yaml (through an experiment) build the same tracker, and
+    """TrackerConfig() and tz_gnn/defaults.yaml (through an experiment) build the same tracker, and
     TrainConfig() is configs/train/gnn.yaml's train block."""
     from tracking_zoo.config import compose, plugin_config, validate_train_block
     from tz_gnn.settings import TrainConfig

@@ -1,5 +1,5 @@
-# The gnn tracker (plugins/tz_gnn/README.md lists every option; the rest keep their defaults,
-# tz_gnn/settings.py). The paper's sizes are configs/tracker/gnn_paper.yaml.
+# Defaults of the gnn tracker (README.md beside this file lists every option; the rest keep
+# their dataclass defaults, settings.py). The paper's sizes: configs/tracker/gnn_paper.yaml.
 tracker:
   name: gnn
   pipeline: hybrid                     # hybrid: correspondence votes + ICP (default) | pick: the paper's best-matching detection
