@@ -1,13 +1,14 @@
 """ms per frame of contact_graspnet beside antipodal and graspnet, at 20000 points, M = 1024, on 1 and 2 threads.
 
-    python benchmarks/bench_contact_graspnet.py [--frames 5] [--threads 1 2] [--num-grasps 1024]
+    python benchmarks/bench_contact_graspnet.py [--frames 5] [--threads 1 2] [--num-grasps 1024] [--markdown]
 
 Each detector runs its packaged defaults (``detector:NAME``) on the CPU with M = --num-grasps.
 Clouds are frames of the moving_synth quickstart split (generated on first use). For each thread
 count (torch's; open3d and BLAS as each detector sets them) every detector runs one warm-up frame,
 then the detectors take turns frame by frame, so that a shared machine's load falls on all of them
 alike. Prints wall and CPU (process) ms per frame (median), each detector's wall time as a ratio
-to antipodal's in the same run, the load average, and one JSON line.
+to antipodal's in the same run, the load average, and one JSON line; with ``--markdown`` also
+one Markdown table of the same figures (a row per thread count and detector).
 """
 
 from __future__ import annotations
@@ -46,6 +47,7 @@ def main() -> None:
     ap.add_argument("--threads", type=int, nargs="+", default=[1, 2])
     ap.add_argument("--num-grasps", type=int, default=1024)
     ap.add_argument("--detectors", nargs="+", default=list(DETECTORS))
+    ap.add_argument("--markdown", action="store_true", help="also print the figures as one Markdown table")
     args = ap.parse_args()
     import torch
 
@@ -76,6 +78,18 @@ def main() -> None:
                   f"x{r[f'ratio_to_{args.detectors[0]}']:.2f} of {args.detectors[0]}")
     print(json.dumps({"points": int(len(frames[0].points)), "num_grasps": args.num_grasps, "frames": len(frames),
                       "load_average": round(os.getloadavg()[0], 2), "threads": results}))
+    if args.markdown:
+        print(markdown(results, args.detectors[0]))
+
+
+def markdown(results: dict[str, dict], base: str) -> str:
+    """``results`` ({threads: {detector: figures}}) as a Markdown table, a row per thread count and detector."""
+    lines = [f"| threads | detector | wall ms | CPU ms | wall / {base} |", "|---|---|---|---|---|"]
+    for threads, by_detector in results.items():
+        for name, r in by_detector.items():
+            lines.append(f"| {threads} | {name} | {r['ms_median']:.0f} | {r['cpu_ms_median']:.0f} | "
+                         f"{r[f'ratio_to_{base}']:.2f} |")
+    return "\n".join(lines)
 
 
 if __name__ == "__main__":
