@@ -213,19 +213,34 @@ def main() -> None:
     print(table(report))
 
 
+#: the table's row labels
+LABELS = {
+    "default": "default: the hybrid pipeline as it runs",
+    "reacquire": "reacquire: each gross failure put back on the truth once",
+    "pick_ceiling": "pick_ceiling: the truth-nearest detection, every present target-frame",
+    "pick_ceiling_gated": "pick_ceiling_gated: the same, only where it is inside the gate",
+    "refine_on_ceiling": "refine_on_ceiling: the truth-nearest detection, then the refiner",
+}
+
+
 def table(report: dict) -> str:
-    """The report as a markdown table: a row per measurement, a column per split."""
+    """The report as a Markdown table: a row per measurement (MGTA with the mean rotation error),
+    the detector recall and the re-acquisition counts, a column per split."""
     splits = list(report["splits"])
-    lines = ["| | " + " | ".join(splits) + " |", "|---|" + "---|" * len(splits)]
+    lines = ["| | " + " | ".join(f"{s} ({report['splits'][s]['sequences']} seq.)" for s in splits) + " |",
+             "|---|" + "---|" * len(splits)]
     for r in ROWS:
         cells = [f"{report['splits'][s][r]['mgta']:.3f} ({report['splits'][s][r]['rot_err_deg']:.1f} deg)" for s in splits]
-        lines.append(f"| {r} MGTA (rot err) | " + " | ".join(cells) + " |")
+        lines.append(f"| {LABELS[r]} | " + " | ".join(cells) + " |")
+    lines.append("| detector recall | " + " | ".join(f"{report['splits'][s]['default']['detector_recall']:.2f}"
+                                                   for s in splits) + " |")
     cells = []
     for s in splits:
         q = report["splits"][s]["reacquisition"]
-        med = q["median_frames_to_next_failure"]
-        cells.append(f"{q['corrections']} / {q['failed_again']} / {'-' if med is None else f'{med:.0f}'}")
-    lines.append("| put back / failed again / median frames to it | " + " | ".join(cells) + " |")
+        med, mean = q["median_frames_to_next_failure"], q["mean_frames_to_next_failure"]
+        cells.append(f"{q['corrections']} / {q['failed_again']} / "
+                     + ("-" if med is None else f"{med:.0f} ({mean:.1f})"))
+    lines.append("| reacquire: put back / failed again / median (mean) frames until it did | " + " | ".join(cells) + " |")
     return "\n".join(lines)
 
 
