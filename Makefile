@@ -18,7 +18,8 @@ clean-runs:
 	rm -rf runs
 
 # Regenerate every table in README.md, plugins/*/README.md and docs/ from the command named beside
-# it (scripts/tables.py; the sweeps take what they take: Table 1 is hours on 2 cores).
+# it (scripts/tables.py; the commands take what they take: the executor sweep and the soak are an
+# hour or more each on 2 cores, the whole run several hours).
 .PHONY: tables
 tables:
 	@.venv/bin/python scripts/tables.py
