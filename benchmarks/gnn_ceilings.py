@@ -36,7 +36,15 @@ import numpy as np
 from tracking_zoo.eval.metrics import GATE_R, GATE_T, SequenceEvaluator, set_distances, summarize_split
 from tracking_zoo.grasps import GraspGroup
 
-ROWS = ("default", "reacquire", "pick_ceiling", "pick_ceiling_gated", "refine_on_ceiling")
+#: the measurements, in the table's order, with their row labels
+LABELS = {
+    "default": "default: the hybrid pipeline as it runs",
+    "reacquire": "reacquire: each gross failure put back on the truth once",
+    "pick_ceiling": "pick_ceiling: the truth-nearest detection, every present target-frame",
+    "pick_ceiling_gated": "pick_ceiling_gated: the same, only where it is inside the gate",
+    "refine_on_ceiling": "refine_on_ceiling: the truth-nearest detection, then the refiner",
+}
+ROWS = tuple(LABELS)
 
 
 def truth_sets(truth, j: int, K: int, steps: int) -> list:
@@ -211,16 +219,6 @@ def main() -> None:
         if args.out:
             Path(args.out).write_text(json.dumps(report, indent=2) + "\n")
     print(table(report))
-
-
-#: the table's row labels
-LABELS = {
-    "default": "default: the hybrid pipeline as it runs",
-    "reacquire": "reacquire: each gross failure put back on the truth once",
-    "pick_ceiling": "pick_ceiling: the truth-nearest detection, every present target-frame",
-    "pick_ceiling_gated": "pick_ceiling_gated: the same, only where it is inside the gate",
-    "refine_on_ceiling": "refine_on_ceiling: the truth-nearest detection, then the refiner",
-}
 
 
 def table(report: dict) -> str:
