@@ -131,6 +131,10 @@ class TrainConfig:
     # global features) make the windows; its outputs are cached per sequence (feature_cache)
     detector: Dict[str, Any] = field(default_factory=lambda: {"name": "antipodal", "num_grasps": 1024})
     feature_cache: bool = True  # keep each unaugmented sequence's detections under $TRACKING_ZOO_DATA/gnn_features
+    # moving_synth: > 0 draws every window from a fixed set of this many sequences, each generated and
+    # detected once (fill the cache first: python -m tz_gnn.prefill), so a step costs the network alone;
+    # 0 = a new sequence every time (cheap detectors)
+    sequences: int = 0
     steps: int = 20000
     max_hours: float = 3.0  # stop (and save) after this wall time
     lr: float = 5e-4

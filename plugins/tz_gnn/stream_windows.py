@@ -17,6 +17,11 @@ in a feature cache, ``$TRACKING_ZOO_DATA/gnn_features/<detector>-<key>/``, keyed
 with the detector's config and identity (``detection_cache.detector_identity``: its
 plugin's version and the digests of the files it names) and the stream's
 settings, so later training stretches on the same sequences cost only the network.
+With ``pool`` > 0 (``train.sequences``) the windows come from a fixed set of that many
+sequences (indices 0 .. pool-1 of the stream), each generated and detected once and then
+kept in memory (about 70 MB a sequence with graspnet's 256-d features at 1024 grasps): the
+set the feature cache was filled for (``python -m tz_gnn.prefill``), so a step costs the
+network alone. Without a pool every sequence is new, which suits a cheap detector.
 """
 
 from __future__ import annotations
@@ -47,16 +52,21 @@ class StreamWindows:
     augment: scale of the stream's augmentation (1 = the paper's ranges, 0 = none); frames: length
     of each generated sequence (windows are drawn from it, so gaps reach frames - 1); detector: the
     detector block (default: antipodal with ``detector_grasps``); cache: keep the detections of
-    unaugmented sequences in the feature cache.
+    unaugmented sequences in the feature cache; pool: > 0 draws every window from sequences
+    0 .. pool-1 (unaugmented only), each generated and detected once per process.
     """
 
     def __init__(self, length: int = 4, grasps: int = 256, detector_grasps: int = 1024, seed: int = 0,
-                 augment: float = 0.0, frames: int = 16, detector: dict | None = None, cache: bool = True) -> None:
+                 augment: float = 0.0, frames: int = 16, detector: dict | None = None, cache: bool = True,
+                 pool: int = 0) -> None:
         from tz_moving_synth import Config
         from tz_moving_synth.generate import GENERATOR_REVISION
         from tz_moving_synth.stream import StreamSettings, TrainingStream
 
-        self.grasps, self.augment = grasps, augment
+        if pool > 0 and augment > 0:
+            raise ValueError("a fixed pool of sequences (train.sequences > 0) needs train.augment=0")
+        self.grasps, self.augment, self.pool = grasps, augment, pool
+        self._memo: dict[int, tuple[dict, list]] = {}  # pool index -> (whole-sequence window, detections)
         s = StreamSettings(objects="train", window=length, frames=max(frames, length), seed=seed, augment=augment > 0,
                            max_object_shift=0.2 * augment, max_object_rot_deg=30.0 * augment,
                            max_scene_rot_deg=30.0 * augment)
@@ -72,8 +82,46 @@ class StreamWindows:
     def window(self, rng: np.random.Generator) -> list[SynthFrame]:
         """The next window; a new sequence (index drawn from ``rng``) is generated when the last is used up."""
         if not self._queue:
-            self._queue = self._cut(int(rng.integers(0, 2**31 - 1)), rng)
+            self._queue = self._cut(int(rng.integers(0, self.pool if self.pool > 0 else 2**31 - 1)), rng)
         return self._queue.pop(0)
+
+    def fill(self, indices) -> int:
+        """Generate and detect the sequences ``indices`` into the feature cache (those not cached yet);
+        returns how many were detected. Needs the cache (unaugmented windows)."""
+        if self.cache is None:
+            raise ValueError("nothing to fill: the feature cache is off (train.feature_cache=false or train.augment > 0)")
+        done = 0
+        for index in indices:
+            if self.cache.load(f"stream_{int(index):010d}", self.stream.settings.frames) is None:
+                self._sequence(int(index), np.random.default_rng(0), keep=False)
+                done += 1
+        return done
+
+    def _sequence(self, index: int, rng: np.random.Generator, keep: bool = True) -> tuple[dict, list]:
+        """Sequence ``index`` as one whole-length window and its detections (cached, and kept in memory
+        when a pool is used and ``keep``)."""
+        if index in self._memo:
+            return self._memo[index]
+        from tz_moving_synth.generate import generate_sequence
+        from tz_moving_synth.objects_io import models_by_name
+        from tz_moving_synth.stream import make_window
+
+        s = self.stream.settings
+        if self._models is None:
+            self._models = list(models_by_name(s.objects).values())
+        arrays, _ = generate_sequence(self.stream.cfg, "stream", index, self._models, with_references=False)
+        w = make_window(arrays, 0, dataclasses.replace(s, window=s.frames), rng)
+        name = f"stream_{index:010d}"
+        hit = None if self.cache is None else self.cache.load(name, s.frames)
+        if hit is not None:
+            dets = hit[0]
+        else:
+            dets = [self._detect(f) for f in self._observed(w, arrays)]
+            if self.cache is not None:
+                self.cache.save(name, dets, [0.0] * len(dets))
+        if self.pool > 0 and keep:
+            self._memo[index] = (w, dets)
+        return w, dets
 
     def _cut(self, index: int, rng: np.random.Generator) -> list[list[SynthFrame]]:
         """All windows of one generated sequence, in a random order.
@@ -88,16 +136,18 @@ class StreamWindows:
         from tz_moving_synth.stream import make_window
 
         s = self.stream.settings
-        if self._models is None:
-            self._models = list(models_by_name(s.objects).values())
-        arrays, _ = generate_sequence(self.stream.cfg, "stream", index, self._models, with_references=False)
         L = s.window
         if self.augment > 0:
-            windows = [self._frames(make_window(arrays, start, s, rng), arrays, rng)
-                       for start in range(0, s.frames - L + 1, max(1, L - 1))]
+            if self._models is None:
+                self._models = list(models_by_name(s.objects).values())
+            arrays, _ = generate_sequence(self.stream.cfg, "stream", index, self._models, with_references=False)
+            windows = []
+            for start in range(0, s.frames - L + 1, max(1, L - 1)):
+                w = make_window(arrays, start, s, rng)
+                windows.append(self._frames(w, [self._detect(f) for f in self._observed(w, arrays)], rng))
         else:
-            whole = self._frames(make_window(arrays, 0, dataclasses.replace(s, window=s.frames), rng), arrays, rng,
-                                 f"stream_{index:010d}")
+            w, dets = self._sequence(index, rng)
+            whole = self._frames(w, dets, rng)
             windows = []
             for _ in range(max(1, s.frames // 2)):  # a reference frame and L-1 later frames at random gaps
                 start = int(rng.integers(0, s.frames - L + 1))
@@ -105,31 +155,32 @@ class StreamWindows:
                 windows.append([whole[start]] + [whole[i] for i in later])
         return [windows[i] for i in rng.permutation(len(windows))]
 
-    def _frames(self, w: dict, arrays: dict, rng: np.random.Generator, name: str | None = None) -> list[SynthFrame]:
-        """SynthFrames of a window ``w``, ``grasps`` detections each; ``name``: the sequence's key in the cache."""
-        from tracking_zoo.eval.metrics import object_under
+    def _observed(self, w: dict, arrays: dict) -> list:
+        """The :class:`tracking_zoo.frames.Frame` of every frame of a window ``w``."""
         from tracking_zoo.frames import Frame
 
         K = np.asarray(arrays["intrinsics"], dtype=np.float64)
         cfg = self.stream.cfg
+        return [Frame(w["points"][i].numpy(), w["colors"][i].numpy(), i / cfg.fps, K, w["camera_poses"][i].numpy(),
+                      (int(cfg.width), int(cfg.height)), i) for i in range(len(w["points"]))]
+
+    def _frames(self, w: dict, dets: list, rng: np.random.Generator) -> list[SynthFrame]:
+        """SynthFrames of a window ``w`` and its detections, ``grasps`` of them drawn per frame."""
+        from tracking_zoo.eval.metrics import object_under
+
         ids = w["object_ids"].numpy()
-        frames = [Frame(w["points"][i].numpy(), w["colors"][i].numpy(), i / cfg.fps, K, w["camera_poses"][i].numpy(),
-                        (int(cfg.width), int(cfg.height)), i) for i in range(len(w["points"]))]
-        hit = None if name is None or self.cache is None else self.cache.load(name, len(frames))
-        dets = hit[0] if hit is not None else [self._detect(f) for f in frames]
-        if hit is None and name is not None and self.cache is not None:
-            self.cache.save(name, dets, [0.0] * len(dets))
         out = []
-        for i, (frame, d) in enumerate(zip(frames, dets)):
+        for i, d in enumerate(dets):
             if len(d.grasps) == 0:
                 raise RuntimeError("the detector found no grasp")
+            points = w["points"][i].numpy()
             pick = rng.choice(len(d.grasps), self.grasps, replace=len(d.grasps) < self.grasps)
             g = d.grasps[pick]
-            obj = object_under(frame.points, w["point_object_ids"][i].numpy(), g)
+            obj = object_under(points, w["point_object_ids"][i].numpy(), g)
             poses = {int(o): w["object_poses"][i, k].numpy() for k, o in enumerate(ids) if o > 0}
             seeds = None if d.seed_features is None else np.asarray(d.seed_features)[pick]
-            out.append(SynthFrame(frame.points, frame.colors, g.rotation_matrices.copy(), g.translations.copy(), obj,
-                                  poses, frame.camera_pose, seeds, d.global_feature))
+            out.append(SynthFrame(points, w["colors"][i].numpy(), g.rotation_matrices.copy(), g.translations.copy(), obj,
+                                  poses, w["camera_poses"][i].numpy(), seeds, d.global_feature))
         return out
 
     def _detect(self, frame):

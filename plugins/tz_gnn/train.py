@@ -46,7 +46,7 @@ def window_source(tcfg: TrainConfig, mcfg: ModelConfig, seed: int):
         from .stream_windows import StreamWindows
 
         return StreamWindows(mcfg.window, tcfg.grasps_per_frame, seed=seed, augment=tcfg.augment, frames=tcfg.stream_frames,
-                             detector=dict(tcfg.detector), cache=tcfg.feature_cache)
+                             detector=dict(tcfg.detector), cache=tcfg.feature_cache, pool=tcfg.sequences)
     if mcfg.detector_feature_dim:
         from tracking_zoo.errors import ConfigError
 

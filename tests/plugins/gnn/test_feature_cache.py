@@ -86,3 +86,38 @@ def test_a_short_stretch_on_detector_features_trains_and_tracks_with_them(tmp_pa
     assert sorted(trk.update(frames[1], dets[1]).track_ids.tolist()) == [0, 1, 2]
     with pytest.raises(tz.errors.InputError, match="seed_features"):
         trk.update(frames[2], tz.Detections(dets[2].grasps))  # a detector without features
+
+
+def test_a_pool_draws_windows_from_its_sequences_detected_once(data_root, featured):
+    """train.sequences: windows come from sequences 0 .. N-1 only, each detected once per process; fill()
+    detects a pool ahead (what ``python -m tz_gnn.prefill`` runs) so a training process reads the cache."""
+    from tz_gnn.stream_windows import StreamWindows
+
+    filler = StreamWindows(length=3, grasps=16, frames=4, detector=featured, pool=2)
+    assert filler.fill([0, 1]) == 2 and CALLS["n"] == 8
+    assert filler.fill([0, 1]) == 0 and CALLS["n"] == 8  # already cached
+    names = sorted(p.stem for p in (data_root / "gnn_features").rglob("stream_*.npz"))
+    assert names == ["stream_0000000000", "stream_0000000001"]
+    sw = StreamWindows(length=3, grasps=16, frames=4, detector=featured, pool=2)
+    rng = np.random.default_rng(0)
+    windows = [sw.window(rng) for _ in range(12)]  # 2 windows a sequence (frames / 2): 6 sequence draws
+    assert CALLS["n"] == 8  # every one from the cache (and the memory after that)
+    assert len(windows) == 12 and all(len(w) == 3 for w in windows)
+    with pytest.raises(ValueError, match="augment"):
+        StreamWindows(length=3, frames=4, detector=featured, pool=2, augment=1.0)
+
+
+def test_prefill_fills_its_part_of_the_pool(data_root, featured):
+    from tz_gnn.prefill import prefill
+
+    from tracking_zoo.errors import ConfigError
+
+    cfg = OmegaConf.create({"tracker": {"name": "gnn"},
+                            "train": {"data": "moving_synth", "detector": featured, "stream_frames": 4, "sequences": 3,
+                                      "val_windows": 1}})
+    assert prefill(cfg, part=1, parts=2) == 1  # sequence 1 only, no validation sequence
+    assert [p.stem for p in (data_root / "gnn_features").rglob("stream_*.npz")] == ["stream_0000000001"]
+    assert prefill(cfg, part=0, parts=2) == 2  # sequences 0 and 2, and the validation stream's first
+    assert len(list((data_root / "gnn_features").rglob("stream_*.npz"))) == 4
+    with pytest.raises(ConfigError, match="train.sequences"):
+        prefill(OmegaConf.merge(cfg, {"train": {"sequences": 0}}))

@@ -1,0 +1,8 @@
+# The gnn tracker on graspnet's frozen features: the grasp features' seed and global parts are the
+# graspnet detector's own 256-d point features (Detections.seed_features / global_feature), so it
+# runs only with detector.name=graspnet. Its checkpoint: tz train tracker configs/train/gnn_graspnet.yaml.
+include: [tracker:gnn]
+tracker:
+  checkpoint: checkpoints/gnn/gnn_graspnet.pt
+  features: detector
+  model: {detector_feature_dim: 256}
