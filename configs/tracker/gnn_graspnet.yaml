@@ -3,6 +3,6 @@
 # runs only with detector.name=graspnet. Its checkpoint: tz train tracker configs/train/gnn_graspnet.yaml.
 include: [tracker:gnn]
 tracker:
-  checkpoint: checkpoints/gnn/gnn_graspnet.pt
+  checkpoint: checkpoints/gnn_graspnet/gnn.pt
   features: detector
   model: {detector_feature_dim: 256}

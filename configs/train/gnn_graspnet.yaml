@@ -6,9 +6,9 @@
 #   tz train tracker configs/train/gnn_graspnet.yaml [train.device=auto ...]
 include: [gnn.yaml, ../tracker/gnn_graspnet.yaml]
 train:
-  out: checkpoints/gnn/gnn_graspnet.pt
+  out: checkpoints/gnn_graspnet/gnn.pt
   work_dir: runs/train_gnn_graspnet
   detector: {name: graspnet, num_grasps: 1024}
-  sequences: 128          # the fixed set (about 70 MB each in memory while training)
+  sequences: 96           # the fixed set (about 70 MB each in memory while training)
   val_windows: 40
   max_hours: 1.5

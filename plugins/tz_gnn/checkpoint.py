@@ -27,10 +27,19 @@ def save_checkpoint(path: Path, payload: dict[str, Any], manifest: dict[str, Any
     """Write ``payload`` (torch-serialisable: ``state_dict``, ``arch`` ...) and its manifest.
 
     The manifest gets format, file name, bytes and sha256 added; returns it.
-    ``manifest_path`` defaults to ``manifest.json`` beside the weights.
+    ``manifest_path`` defaults to ``manifest.json`` beside the weights. A folder holds one
+    checkpoint: a manifest there that describes another file is a CheckpointError, nothing written.
     """
     import torch
 
+    mpath = manifest_path or path.with_name(MANIFEST)
+    if mpath.is_file():
+        try:
+            other = json.loads(mpath.read_text()).get("file")
+        except (ValueError, AttributeError):
+            other = None
+        if other not in (None, path.name):
+            raise CheckpointError(f"{mpath} is the manifest of {other}: give checkpoint {path.name} a folder of its own")
     buf = io.BytesIO()
     torch.save(payload, buf)
     data = buf.getvalue()
@@ -43,7 +52,7 @@ def save_checkpoint(path: Path, payload: dict[str, Any], manifest: dict[str, Any
         "sha256": hashlib.sha256(data).hexdigest(),
         **manifest,
     }
-    atomic_write_bytes(manifest_path or path.with_name(MANIFEST), (json.dumps(full, indent=2) + "\n").encode())
+    atomic_write_bytes(mpath, (json.dumps(full, indent=2) + "\n").encode())
     return full
 
 

@@ -303,6 +303,7 @@ def train(config) -> Path:
     step, wall_before = 0, 0.0
     history: list[dict] = []
     phases: list[dict] = []
+    stretches: list[dict] = []  # one entry per process that trained: its steps, wall time and last val figures
     last = work / "last.pt"
     if tcfg.resume and last.is_file():
         st = torch.load(last, map_location="cpu", weights_only=False)
@@ -315,6 +316,7 @@ def train(config) -> Path:
         rng.bit_generator.state = st["rng"]
         step, wall_before, history = st["step"], st["wall_s"], st.get("history", [])
         phases = st.get("phases", [{"data": "own", "from_step": 0}])
+        stretches = st.get("stretches", [])
         print(f"resumed from {last} at step {step}")
     elif tcfg.init:
         from .checkpoint import load_checkpoint
@@ -323,12 +325,15 @@ def train(config) -> Path:
         net.load_state_dict(payload["state_dict"])
         step, wall_before = int(man.get("steps", 0)), float(man.get("wall_time_s", 0.0))
         phases = list(man.get("data", {}).get("phases", []))
+        stretches = list(man.get("stretches", []))
         print(f"started from {tcfg.init} (step {step}, {wall_before / 3600:.2f} h of training so far)")
     phase = {"data": tcfg.data}
     if tcfg.follow_noise_t > 0 or tcfg.follow_noise_deg > 0:  # follow-style windows are a phase of their own
         phase.update(follow_noise_t=tcfg.follow_noise_t, follow_noise_deg=tcfg.follow_noise_deg)
     if not phases or {k: v for k, v in phases[-1].items() if k != "from_step"} != phase:
         phases.append({**phase, "from_step": step})
+    stretch = {"from_step": step, "to_step": step, "wall_s": 0.0, "device": device, "started": time.strftime("%Y-%m-%dT%H:%M:%S")}
+    stretches.append(stretch)
     net.to(device)
     gen = window_source(tcfg, mcfg, tcfg.seed)
     vgen = window_source(tcfg, mcfg, tcfg.seed + 1_000_003)  # another stream of scenes
@@ -351,9 +356,14 @@ def train(config) -> Path:
     print(f"gnn: {count_parameters(net)} parameters, device {device}, from step {step} to {tcfg.steps}")
 
     def save_all(final_val: dict | None) -> None:
+        stretch.update(to_step=step, wall_s=round(time.time() - t0, 1))
+        if final_val is not None:
+            stretch["val"] = {k: final_val[k] for k in ("top1_within_gate", "mgta_proxy", "pick_t_mean", "pick_r_mean",
+                                                        "ref_t_mean", "ref_r_mean") if k in final_val}
         payload = {"state_dict": {k: v.cpu() for k, v in net.state_dict().items()}, "arch": asdict(mcfg)}
         torch.save({**payload, "optimizer": opt.state_dict(), "rng": rng.bit_generator.state, "step": step,
-                    "wall_s": wall_before + time.time() - t0, "history": history, "phases": phases}, work / "last.tmp")
+                    "wall_s": wall_before + time.time() - t0, "history": history, "phases": phases, "stretches": stretches},
+                   work / "last.tmp")
         (work / "last.tmp").replace(last)
         if final_val is not None:
             recent = history[-50:]
@@ -364,6 +374,7 @@ def train(config) -> Path:
                 "git_commit": git_commit(),
                 "steps": step,
                 "wall_time_s": round(wall_before + time.time() - t0, 1),
+                "stretches": stretches,
                 "device": device,
                 "parameters": count_parameters(net),
                 "final_losses": {k: float(np.mean([h[k] for h in recent])) for k in ("loss", "loss_c", "loss_rt")} if recent else {},

@@ -186,6 +186,24 @@ def test_object_under_majority_and_none():
     assert (object_under(frame.points, ft.point_object_ids, air) == -1).all()
 
 
+def test_object_under_equals_the_dense_closing_region_count():
+    """The KD-tree search gives what counting every point in every closing region gives."""
+    from tracking_zoo.gripper import closing_region_mask
+
+    rng = np.random.default_rng(4)
+    pts = rng.uniform(-0.08, 0.08, (3000, 3))
+    ids = rng.integers(0, 4, len(pts))
+    R = Rotation.random(200, random_state=5).as_matrix()
+    t = rng.uniform(-0.05, 0.05, (200, 3))
+    t[:20] += 0.5  # regions in the air
+    g = GraspGroup.from_parts(R, t, widths=rng.uniform(0.01, 0.1, 200),
+                              depths=rng.uniform(0.0, 0.04, 200))
+    mask = closing_region_mask(pts, g) & (ids > 0)[None]
+    dense = [int(np.bincount(ids[m]).argmax()) if m.any() else -1 for m in mask]
+    assert object_under(pts, ids, g).tolist() == dense
+    assert (np.array(dense) > 0).sum() > 150 and (np.array(dense) == -1).sum() > 0  # both cases occur
+
+
 def test_bad_track_ids_raise():
     seq = make_sequence(num_frames=2)
     truth = seq.truth()

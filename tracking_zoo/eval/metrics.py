@@ -115,13 +115,26 @@ def assign(cost: np.ndarray) -> list[tuple[int, int]]:
 def object_under(points: np.ndarray, point_object_ids: np.ndarray, grasps: GraspGroup) -> np.ndarray:
     """(M,) int64: the majority object id (> 0) among ``points`` (N, 3) inside each
     grasp's closing region, or -1 when the region holds no object point."""
+    from scipy.spatial import cKDTree
+
+    from ..gripper import FINGER_LENGTH, closing_region_mask
+
     out = np.full(len(grasps), -1, dtype=np.int64)
-    if len(grasps) == 0:
-        return out
     ids = np.asarray(point_object_ids, dtype=np.int64)
-    mask = closing_region_mask(np.asarray(points, dtype=np.float64), grasps) & (ids > 0)[None]
-    for i in range(len(grasps)):
-        inside = ids[mask[i]]
+    on = ids > 0
+    if len(grasps) == 0 or not on.any():
+        return out
+    pts, ids = np.asarray(points, dtype=np.float64)[on], ids[on]
+    # Only points within the ball around each grasp centre that holds its closing-region box are tested
+    # (the dense (M, N) mask costs about 0.7 s for 256 grasps on 20,000 points).
+    d = grasps.depths
+    reach = np.sqrt(np.maximum(np.abs(d), np.abs(d - FINGER_LENGTH)) ** 2 + (grasps.widths / 2) ** 2 + (grasps.heights / 2) ** 2)
+    near = cKDTree(pts).query_ball_point(grasps.translations, reach * (1 + 1e-9))
+    for i, cand in enumerate(near):
+        if not cand:
+            continue
+        cand = np.asarray(cand)
+        inside = ids[cand[closing_region_mask(pts[cand], grasps[i : i + 1])[0]]]
         if inside.size:
             out[i] = int(np.bincount(inside).argmax())
     return out

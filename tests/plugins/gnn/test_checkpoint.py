@@ -27,6 +27,16 @@ def test_round_trip_and_manifest(tmp_path, tiny):
         assert torch.equal(a, b)
 
 
+def test_a_second_checkpoint_in_the_folder_is_refused(tmp_path, tiny):
+    """One manifest per folder: saving another file there would leave the first unverifiable."""
+    net, path, manifest = _save(tmp_path, tiny)
+    with pytest.raises(CheckpointError, match="manifest of gnn.pt"):
+        save_checkpoint(tmp_path / "other.pt", {"state_dict": net.state_dict(), "arch": asdict(tiny)}, {"steps": 1})
+    assert not (tmp_path / "other.pt").exists()
+    load_checkpoint(path, asdict(tiny))  # the first still verifies
+    save_checkpoint(path, {"state_dict": net.state_dict(), "arch": asdict(tiny)}, {"steps": 4})  # the same file: fine
+
+
 def test_truncated_file_is_refused(tmp_path, tiny):
     _, path, _ = _save(tmp_path, tiny)
     data = path.read_bytes()

@@ -1,0 +1,14 @@
+# The gnn tracker on graspnet's frozen features (configs/experiment/table1_gnn_graspnet.yaml) on Table 1's
+# splits, for what its learned parts add: gnn / align_only, the learned correspondences over ICP alone
+# (refine off, as in configs/sweep/gnn_parts.yaml); paper_pick / paper_pick_no_refine, the paper's pipeline
+# with and without refinement; gnn_m512 / gnn_m1024 / gnn_m2048, the number of detections M.
+sweep: gnn_graspnet
+base: ../experiment/table1_gnn_graspnet.yaml
+variants:
+  gnn: [tracker.refine=false]
+  align_only: [tracker.refine=false, tracker.transfer_min_inliers=1000000]
+  paper_pick: [tracker.pipeline=pick]
+  paper_pick_no_refine: [tracker.pipeline=pick, tracker.refine=false]
+  gnn_m512: [detector.num_grasps=512]
+  gnn_m1024: [detector.num_grasps=1024]
+  gnn_m2048: [detector.num_grasps=2048]
