@@ -1,13 +1,15 @@
 """Tracker time per frame of the gnn tracker at M = 512 / 1024 / 2048 detections.
 
 Usage: .venv/bin/python benchmarks/bench_gnn.py [--threads 1] [--frames 8] [--targets 10] [--paper-sizes]
-                                                 [--baseline pose6d] [-- key=value ...]
+                                                 [--baseline pose6d] [--detector graspnet] [-- key=value ...]
 Measures ``tz_gnn/defaults.yaml`` (the default configuration) with tracker
 key=value overrides (e.g. ``pipeline=pick``), and in the same loop, frame by frame on the same
 frames and detections, a baseline tracker (``--baseline``, its default config; ``none`` to skip),
 so that the ratio of the two holds on a loaded machine where the absolute times do not.
-Frames and detections come from the plugin's own scene generator (tz_gnn.synth);
-only ``update`` is timed (the reference features are computed once in ``reset``).
+Frames and detections come from the plugin's own scene generator (tz_gnn.synth), or with
+``--detector`` from that registered detector at ``num_grasps`` = M on the same frames (needed for
+``features=detector``: e.g. ``--detector graspnet`` with the overrides of
+configs/tracker/gnn_graspnet.yaml); only ``update`` is timed (the reference features are computed once in ``reset``).
 Prints one line per M (wall time and process CPU time; with one thread the CPU
 time is what the frame costs on an otherwise idle core) and the load average
 (the machine is shared, so wall times under load are upper bounds).
@@ -33,6 +35,7 @@ def main() -> None:
     ap.add_argument("--paper-sizes", action="store_true", help="the paper's sizes with random weights")
     ap.add_argument("--no-refine", action="store_true")
     ap.add_argument("--checkpoint", default=None, help='weights to load ("" = random weights of the default sizes)')
+    ap.add_argument("--detector", default=None, help="detections from this registered detector (untimed) instead of the generator's grasps")
     ap.add_argument("overrides", nargs="*", help="tracker keys, key=value")
     args = ap.parse_args()
     from omegaconf import OmegaConf
@@ -70,7 +73,11 @@ def main() -> None:
         gen = WindowGenerator(args.frames + 1, M)
         win = gen.window(np.random.default_rng(M))
         frames = [Frame(f.points, f.colors, float(i), Kmat, f.camera_pose, (IMAGE_W, IMAGE_H), i) for i, f in enumerate(win)]
-        dets = [Detections(GraspGroup.from_parts(f.grasp_R, f.grasp_t)) for f in win]
+        if args.detector:
+            det = build("detector", OmegaConf.create({"name": args.detector, "num_grasps": M}))
+            dets = [det.detect(f) for f in frames]
+        else:
+            dets = [Detections(GraspGroup.from_parts(f.grasp_R, f.grasp_t)) for f in win]
         trk = GnnTracker(TrackerConfig(checkpoint=ckpt, model=model, **block))
         other = None if base is None else build("tracker", base)
         targets = dets[0].grasps[np.arange(args.targets)].with_columns(track_ids=np.arange(args.targets))

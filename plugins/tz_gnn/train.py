@@ -35,7 +35,7 @@ from .settings import ModelConfig, TrainConfig
 DATA_DESCRIPTIONS = {
     "own": "tz_gnn.synth (own generator: primitives, own sampler)",
     "own_antipodal": "tz_gnn.synth (own generator: library train set, antipodal detector)",
-    "moving_synth": "tz_moving_synth.stream (train objects) + antipodal detector, via tz_gnn.stream_windows",
+    "moving_synth": "tz_moving_synth.stream (train objects) + {detector} detector, via tz_gnn.stream_windows",
 }
 DATA_SOURCES = tuple(DATA_DESCRIPTIONS)
 
@@ -369,7 +369,8 @@ def train(config) -> Path:
             recent = history[-50:]
             manifest = {
                 "config": {"model": asdict(mcfg), "train": asdict(tcfg)},
-                "data": {"source": DATA_DESCRIPTIONS[tcfg.data], "phases": phases,
+                "data": {"source": DATA_DESCRIPTIONS[tcfg.data].format(detector=tcfg.detector.get("name", "antipodal")),
+                         "sequences": tcfg.sequences or "a new one each time", "phases": phases,
                          "format_version": data_format_version(tcfg.data)},
                 "git_commit": git_commit(),
                 "steps": step,

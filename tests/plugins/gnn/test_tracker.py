@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 import torch
 
-from tracking_zoo.errors import ConfigError
+from tracking_zoo.errors import ConfigError, InputError
 from tracking_zoo.grasps import GraspGroup
 from tracking_zoo.paths import project_root
 from tz_gnn import GnnTracker, TrackerConfig
@@ -312,8 +312,29 @@ def test_two_runs_with_alignment_are_bit_identical(tmp_path, tiny, window):
 
 
 def test_update_before_reset_is_an_input_error(tmp_path, tiny, window):
-    from tracking_zoo.errors import InputError
-
     frames, dets = as_frames(window)
     with pytest.raises(InputError, match="reset"):
         _tiny_tracker(tmp_path, tiny).update(frames[1], dets[1])
+
+
+def test_shipped_graspnet_feature_checkpoint_tracks_on_graspnet_detections(window):
+    """configs/tracker/gnn_graspnet.yaml: the shipped checkpoint trained on graspnet's frozen features runs
+    on graspnet's own detections of a rendered scene, in both pipelines."""
+    from omegaconf import OmegaConf
+
+    from tracking_zoo.config import build, compose
+
+    cfg = compose(project_root() / "configs/experiment/table1_gnn_graspnet.yaml")
+    frames, _ = as_frames(window)
+    det = build("detector", OmegaConf.create({"name": "graspnet", "num_grasps": 256}))
+    dets = [det.detect(f) for f in frames]
+    assert dets[0].seed_features.shape == (len(dets[0].grasps), 256)
+    # pick: never lost (its val-chosen threshold outputs almost nothing), so every pick is the network's
+    for pipeline, extra in (("hybrid", {}), ("pick", {"lost_threshold": -1e9})):
+        trk = build("tracker", OmegaConf.merge(cfg.tracker, {"pipeline": pipeline, **extra}))
+        assert trk.manifest["config"]["model"]["detector_feature_dim"] == 256 and trk.manifest["steps"] > 0
+        outs = _run(trk, frames, dets)
+        assert all(set(o.track_ids.tolist()) <= set(range(10, 15)) for o in outs)
+        assert sum(len(o) for o in outs) >= 5  # the targets are output, not all lost at once
+    with pytest.raises(InputError, match="seed_features"):
+        trk.update(frames[1], type(dets[1])(dets[1].grasps))  # detections without the features it was trained on
