@@ -34,11 +34,11 @@ def score(checkpoints: list[str], config: str, windows: int) -> list[dict]:
     from tz_gnn.checkpoint import load_checkpoint
     from tz_gnn.model import GnnNet
     from tz_gnn.settings import ModelConfig, TrainConfig
-    from tz_gnn.train import evaluate, make_batch, window_source
+    from tz_gnn.train import VAL_SEED_OFFSET, evaluate, make_batch, window_source
 
     torch.set_num_threads(1)
     tcfg = validate_train_block(compose(config), TrainConfig)
-    seed = tcfg.seed + 1_000_003  # the stream train() validates on
+    seed = tcfg.seed + VAL_SEED_OFFSET  # the stream train() validates on
     nets = []
     for path in checkpoints:
         payload, manifest = load_checkpoint(resolve_path(path))

@@ -2,7 +2,7 @@
 
 With ``train.sequences`` = N the gnn trains on sequences 0 .. N-1 of the moving_synth training
 stream, each detected once by ``train.detector`` into ``$TRACKING_ZOO_DATA/gnn_features/``.
-Detection is what costs (graspnet: about a second a frame on one core), so it can be done ahead,
+Detection is what costs (graspnet: 13-27 s of one core for a 40-frame sequence, its generation included), so it can be done ahead,
 in ``n`` processes at once (``--part 0/2`` and ``--part 1/2`` on two cores), each taking every
 n-th sequence; the validation sequences (another stream) are filled by the first part. The training
 run then reads the same cache (the key is the detector's config and identity and the stream's settings).
@@ -19,30 +19,27 @@ def prefill(config, part: int = 0, parts: int = 1) -> int:
     windows' sequences) into the feature cache; ``config``: a composed training config. Returns how many
     sequences were detected (cached ones are skipped)."""
     import numpy as np
-    from omegaconf import OmegaConf
 
     from tracking_zoo.config import validate_train_block
     from tracking_zoo.errors import ConfigError
 
-    from .settings import TrackerConfig, TrainConfig
-    from .train import window_source
+    from .settings import TrainConfig
+    from .train import VAL_SEED_OFFSET, tracker_config, window_source
 
     tcfg: TrainConfig = validate_train_block(config, TrainConfig)
     if tcfg.data != "moving_synth" or tcfg.sequences <= 0:
         raise ConfigError("prefill needs train.data=moving_synth and train.sequences > 0 (the fixed set to detect)")
     if not 0 <= part < parts:
         raise ConfigError(f"--part {part}/{parts}: the part must be in 0 .. {parts - 1}")
-    tr_block = OmegaConf.to_container(config.get("tracker", {}), resolve=True) or {}
-    tr_block.pop("name", None)
-    mcfg = OmegaConf.to_object(OmegaConf.merge(OmegaConf.structured(TrackerConfig), tr_block)).model
+    mcfg = tracker_config(config).model
     if tcfg.num_threads:
         import torch
 
         torch.set_num_threads(tcfg.num_threads)  # one process per core
     done = 0
     if part == 0:  # the validation windows, drawn exactly as train() draws them
-        vgen = window_source(tcfg, mcfg, tcfg.seed + 1_000_003)
-        vrng = np.random.default_rng(tcfg.seed + 1_000_003)
+        vgen = window_source(tcfg, mcfg, tcfg.seed + VAL_SEED_OFFSET)
+        vrng = np.random.default_rng(tcfg.seed + VAL_SEED_OFFSET)
         for _ in range(tcfg.val_windows):
             vgen.window(vrng)
     gen = window_source(tcfg, mcfg, tcfg.seed)

@@ -35,6 +35,11 @@ from .synth import SynthFrame
 FORMAT_VERSION = "gnn-moving-synth-2"  # 2: a reference frame + later frames at random gaps
 
 
+def _name(index: int) -> str:
+    """A training-stream sequence's key in the feature cache."""
+    return f"stream_{index:010d}"
+
+
 def feature_cache(detector: dict, stream_doc: dict):
     """The :class:`tracking_zoo.eval.detection_cache.DetectionCache` of ``detector`` (a detector block)
     on the training stream described by ``stream_doc`` (its settings and generator revision)."""
@@ -92,7 +97,7 @@ class StreamWindows:
             raise ValueError("nothing to fill: the feature cache is off (train.feature_cache=false or train.augment > 0)")
         done = 0
         for index in indices:
-            if self.cache.load(f"stream_{int(index):010d}", self.stream.settings.frames) is None:
+            if self.cache.load(_name(int(index)), self.stream.settings.frames) is None:
                 self._sequence(int(index), np.random.default_rng(0), keep=False)
                 done += 1
         return done
@@ -111,7 +116,7 @@ class StreamWindows:
             self._models = list(models_by_name(s.objects).values())
         arrays, _ = generate_sequence(self.stream.cfg, "stream", index, self._models, with_references=False)
         w = make_window(arrays, 0, dataclasses.replace(s, window=s.frames), rng)
-        name = f"stream_{index:010d}"
+        name = _name(index)
         hit = None if self.cache is None else self.cache.load(name, s.frames)
         if hit is not None:
             dets = hit[0]

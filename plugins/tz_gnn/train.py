@@ -27,7 +27,7 @@ from tracking_zoo.devices import resolve_device
 from tracking_zoo.geometry import pairwise_grasp_distance
 from tracking_zoo.paths import resolve_path
 
-from .settings import ModelConfig, TrainConfig
+from .settings import ModelConfig, TrackerConfig, TrainConfig
 
 #: train.data values: the plugin's generator with primitives + its own sampler, or with the
 #: object library's train set + the antipodal detector (see tz_gnn.synth.WindowGenerator), or
@@ -38,6 +38,17 @@ DATA_DESCRIPTIONS = {
     "moving_synth": "tz_moving_synth.stream (train objects) + {detector} detector, via tz_gnn.stream_windows",
 }
 DATA_SOURCES = tuple(DATA_DESCRIPTIONS)
+#: added to train.seed for the validation stream (other scenes than training's; its rng has the same seed)
+VAL_SEED_OFFSET = 1_000_003
+
+
+def tracker_config(config):
+    """The :class:`TrackerConfig` of a composed training config's ``tracker:`` block (its ``name`` dropped)."""
+    from omegaconf import OmegaConf
+
+    block = OmegaConf.to_container(config.get("tracker", {}), resolve=True) or {}
+    block.pop("name", None)
+    return OmegaConf.to_object(OmegaConf.merge(OmegaConf.structured(TrackerConfig), block))
 
 
 def window_source(tcfg: TrainConfig, mcfg: ModelConfig, seed: int):
@@ -276,7 +287,6 @@ def train(config) -> Path:
     from .checkpoint import save_checkpoint
     from .loss import contrastive_loss, transformation_loss
     from .model import GnnNet, count_parameters
-    from .settings import TrackerConfig
 
     try:
         from tracking_zoo.config import validate_train_block
@@ -284,10 +294,7 @@ def train(config) -> Path:
         tcfg: TrainConfig = OmegaConf.to_object(OmegaConf.merge(OmegaConf.structured(TrainConfig), config.get("train", {})))
     else:
         tcfg = validate_train_block(config, TrainConfig)
-    tr_block = OmegaConf.to_container(config.get("tracker", {}), resolve=True) or {}
-    tr_block.pop("name", None)
-    trk: TrackerConfig = OmegaConf.to_object(OmegaConf.merge(OmegaConf.structured(TrackerConfig), tr_block))
-    mcfg = trk.model
+    mcfg = tracker_config(config).model
     if tcfg.num_threads:
         torch.set_num_threads(tcfg.num_threads)
     device = str(resolve_device(tcfg.device, "train.device"))
@@ -336,8 +343,8 @@ def train(config) -> Path:
     stretches.append(stretch)
     net.to(device)
     gen = window_source(tcfg, mcfg, tcfg.seed)
-    vgen = window_source(tcfg, mcfg, tcfg.seed + 1_000_003)  # another stream of scenes
-    vrng = np.random.default_rng(tcfg.seed + 1_000_003)
+    vgen = window_source(tcfg, mcfg, tcfg.seed + VAL_SEED_OFFSET)  # another stream of scenes
+    vrng = np.random.default_rng(tcfg.seed + VAL_SEED_OFFSET)
     val = []
     while len(val) < tcfg.val_windows:
         try:

@@ -36,12 +36,13 @@ from dataclasses import asdict, dataclass, field
 
 import numpy as np
 from scipy.optimize import linear_sum_assignment
+from scipy.spatial import cKDTree
 
 from ..conventions import SAME_GRASP_ANGLE, SAME_GRASP_DIST
 from ..errors import InputError
 from ..frames import SequenceTruth
 from ..geometry import grasp_rotation_distance
-from ..gripper import closing_region_mask
+from ..gripper import FINGER_LENGTH, closing_region_mask
 from ..grasps import GraspGroup
 from .bootstrap import bootstrap_mgta_ci, mgta
 
@@ -115,10 +116,6 @@ def assign(cost: np.ndarray) -> list[tuple[int, int]]:
 def object_under(points: np.ndarray, point_object_ids: np.ndarray, grasps: GraspGroup) -> np.ndarray:
     """(M,) int64: the majority object id (> 0) among ``points`` (N, 3) inside each
     grasp's closing region, or -1 when the region holds no object point."""
-    from scipy.spatial import cKDTree
-
-    from ..gripper import FINGER_LENGTH, closing_region_mask
-
     out = np.full(len(grasps), -1, dtype=np.int64)
     ids = np.asarray(point_object_ids, dtype=np.int64)
     on = ids > 0
