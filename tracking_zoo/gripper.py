@@ -33,6 +33,35 @@ def closing_region_mask(points: np.ndarray, grasps: GraspGroup) -> np.ndarray:
     return (x > d - FINGER_LENGTH) & (x < d) & (np.abs(y) < w / 2) & (np.abs(z) < h / 2)
 
 
+def centred_on_points(points: np.ndarray, grasp: GraspGroup, reach: float = 0.03, min_points: int = 10,
+                      passes: int = 3) -> GraspGroup:
+    """``grasp`` (one row) moved along its third (z) and closing (y) axes to the middle of the
+    ``points`` (N, 3, the grasp's frame of reference) that its fingers would close on.
+
+    The points taken are those of the closing region widened to ``|z| < reach`` (m): along z the
+    grasp moves to the middle of their extent, then along y to the middle of the extent of those
+    now between the pads (``|z| < h/2``); ``passes`` rounds, so that an object the widened region
+    cuts is centred too. Orientation, width and depth are kept. Where the region holds fewer than
+    ``min_points`` points the grasp stays where it is. Returns a new one-row group.
+    """
+    points = np.asarray(points, dtype=np.float64)
+    g = grasp[0]
+    d, w, h = float(g.depths[0]), float(g.widths[0]), float(g.heights[0])
+    for _ in range(passes):
+        local = points_in_grasp_frames(points, g)[0]
+        x, y, z = local[:, 0], local[:, 1], local[:, 2]
+        near = (x > d - FINGER_LENGTH) & (x < d) & (np.abs(y) < w / 2) & (np.abs(z) < reach)
+        if near.sum() < min_points:
+            break
+        dz = 0.5 * (z[near].min() + z[near].max())
+        between = near & (np.abs(z - dz) < h / 2)
+        dy = 0.5 * (y[between].min() + y[between].max()) if between.sum() >= min_points else 0.0
+        pose = g.poses[0].copy()
+        pose[:3, 3] += pose[:3, 1] * dy + pose[:3, 2] * dz
+        g = g.with_poses(pose[None])
+    return g
+
+
 def finger_contact_points(grasps: GraspGroup) -> np.ndarray:
     """Nominal finger-pad centres (M, 2, 3) at the open width, at the grasp centre's depth."""
     R = grasps.rotation_matrices
@@ -41,4 +70,4 @@ def finger_contact_points(grasps: GraspGroup) -> np.ndarray:
     return np.stack([t - half, t + half], axis=1)
 
 
-__all__ = ["FINGER_LENGTH", "FINGER_WIDTH", "closing_region_mask", "finger_contact_points", "points_in_grasp_frames"]
+__all__ = ["FINGER_LENGTH", "FINGER_WIDTH", "centred_on_points", "closing_region_mask", "finger_contact_points", "points_in_grasp_frames"]

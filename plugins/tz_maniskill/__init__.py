@@ -56,6 +56,7 @@ class ManiSkillExecutor(tz.Executor):
         max_wrist_turn_deg: float = 110.0  # beyond this from the ready orientation, take the grasp's flip
         max_object_speed_est_mps: float = 0.3
         arm_lag_s: float = 0.1  # lag of the arm's position loop behind a moving goal (commands lead by it)
+        centre_reach_m: float = 0.03  # centre each tracked grasp on the points its fingers would close on, within this along the pads (0: off)
         approach_s: float = 0.3
         settle_s: float = 0.5  # after the approach, follow at most this long for the TCP to arrive
         settle_tol_m: float = 0.005

@@ -192,6 +192,16 @@ class MovingGraspEnv(BaseEnv):
 
         return np.stack([sapien_pose_to_matrix(a.pose.p[0].numpy(), a.pose.q[0].numpy()) for a in self.objects]) if self.objects else np.zeros((0, 4, 4))
 
+    def support_pose(self) -> np.ndarray:
+        """(4, 4) world pose of what carries the objects now: the tray (``physics``) or the virtual
+        tray the driven objects follow (``held``; identity when nothing moves)."""
+        x, y, yaw = self.motion.pose(self.sim_time) if self.motion is not None else (0.0, 0.0, 0.0)
+        out = np.eye(4)
+        c, s = np.cos(yaw), np.sin(yaw)
+        out[:2, :2] = [[c, -s], [s, c]]
+        out[:3, 3] = [x, y, self.support_top()]
+        return out
+
     def object_seg_ids(self) -> list[int]:
         """Segmentation id of each object, in ``scene_objects`` order."""
         return [int(a.per_scene_id[0]) for a in self.objects]

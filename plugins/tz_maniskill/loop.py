@@ -28,7 +28,7 @@ import torch
 
 from tracking_zoo.errors import TrackingZooError
 from tracking_zoo.geometry import invert_pose, rotation_angle
-from tracking_zoo.gripper import closing_region_mask
+from tracking_zoo.gripper import centred_on_points, closing_region_mask
 from tracking_zoo.grasps import GraspGroup
 
 from . import frames
@@ -38,6 +38,8 @@ from .recording import EpisodeRecorder
 
 #: Panda's largest opening (m).
 PANDA_MAX_WIDTH = 0.08
+#: Points this far above the support's top (m) count as objects when a grasp is centred.
+SUPPORT_MARGIN_M = 0.005
 
 
 @dataclass
@@ -62,6 +64,18 @@ class EpisodeStats:
     close_err_m: float = float("nan")  # TCP to commanded grasp pose when the gripper closes
     finger_gap_m: float = float("nan")  # finger opening after closing (0: closed on nothing)
     lift_m: float = 0.0
+    # Judge only: how far the target object moved on its support (m) while tracked (target chosen
+    # -> last approach starts), during the approach (-> fingers start closing) and while closing,
+    # and how far it had tipped (deg) when the fingers started closing.
+    slide_track_m: float = float("nan")
+    slide_approach_m: float = float("nan")
+    slide_close_m: float = float("nan")
+    tilt_deg: float = float("nan")
+    # Judge only: the commanded grasp against the target grasp carried with its object to the
+    # moment the fingers start closing (m): along the approach, closing and third axes of the grasp.
+    grasp_err_approach_m: float = float("nan")
+    grasp_err_closing_m: float = float("nan")
+    grasp_err_side_m: float = float("nan")
     aborts: int = 0  # approaches called off (TCP too far from the grasp to close) and re-aligned
     latency_ms: list = field(default_factory=list)  # simulated time each perception's command acted
     cpu_ms: list = field(default_factory=list)  # process CPU time of each detect + track (wall / CPU: the machine's load)
@@ -103,6 +117,8 @@ class Episode:
         self.gripper_open = 1.0
         self.command = self.tcp()
         self.ready_rot: np.ndarray | None = None
+        self.start_on_support: np.ndarray | None = None
+        self.target_in_object: np.ndarray | None = None
         self.k = 0
 
     # -- robot -------------------------------------------------------------------------------
@@ -169,6 +185,24 @@ class Episode:
         seg = ob.point_seg[mask]
         counts = [int(np.sum(seg == oid)) for oid in self.obj_ids]
         return int(np.argmax(counts)) if counts and max(counts) > 0 else -1
+
+    def on_support(self, i: int) -> np.ndarray | None:
+        """Judge only: (4, 4) pose of object ``i`` in the frame of its support, None for no object."""
+        if i < 0:
+            return None
+        return invert_pose(self.env.support_pose()) @ self.env.object_poses()[i]
+
+    def slide(self, before: np.ndarray | None, i: int) -> float:
+        """Judge only: distance (m) object ``i`` moved on its support since pose ``before`` (nan: none)."""
+        now = self.on_support(i)
+        return float("nan") if before is None or now is None else float(np.linalg.norm(now[:3, 3] - before[:3, 3]))
+
+    def centred(self, grasp: GraspGroup, ob: Observation) -> GraspGroup:
+        """``grasp`` (one row, ready camera frame) centred between the fingers on the points of ``ob``
+        above the support (within ``centre_reach_m`` along the pads): the executor's own correction
+        of a grasp that is a little off its object, from the same perception; the tracker keeps its own."""
+        above = ob.world_points[:, 2] > self.floor + SUPPORT_MARGIN_M
+        return centred_on_points(ob.frame.points[above], grasp, reach=self.cfg.centre_reach_m) if above.any() else grasp
 
     # -- grasp geometry ----------------------------------------------------------------------
     def grasp_tcp(self, g: GraspGroup, ready_pose: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -273,6 +307,9 @@ class Episode:
             self.k += 1
             self.advance(search_wait)
         target_obj = self.object_under(ob, target)
+        self.start_on_support = self.on_support(target_obj)
+        if target_obj >= 0:  # judge only: the target grasp in its object's frame
+            self.target_in_object = invert_pose(env.object_poses()[target_obj]) @ (ready_cam @ target.poses[0])
         st.object = self.names[target_obj] if target_obj >= 0 else "none"
         was_on_target = target_obj >= 0
         tracked, tracked_t, vel = target, env.sim_time, np.zeros(3)
@@ -317,8 +354,7 @@ class Episode:
                     if (fresh and errors[0] < cfg.exec_xy_m and errors[1] < cfg.exec_dist_m
                             and errors[2] < np.deg2rad(cfg.exec_rot_deg)):
                         st.time_to_execute_s = float(now - t_start)
-                        if self.execute(tcp_goal, vel if cfg.predict else np.zeros(3), target_obj,
-                                        float(tracked.widths[0]), float(tracked.depths[0])):
+                        if self.execute(tracked, tracked_t, vel if cfg.predict else np.zeros(3), ready_cam, target_obj):
                             return
                         fresh = False  # called off: align again on the next perception
                         continue
@@ -347,21 +383,8 @@ class Episode:
             if ob is None:
                 st.out_of_view_ticks += 1
             else:
-                t0, c0 = time.perf_counter(), time.process_time()
-                det = self.detector.detect(ob.frame)
-                t1 = time.perf_counter()
-                if len(det.grasps) == 0:
-                    st.no_grasp_ticks += 1
-                out = self.tracker.update(ob.frame, det)
-                t2 = time.perf_counter()
-                st.cpu_ms.append(1e3 * (time.process_time() - c0))
-                st.detect_ms.append(1e3 * (t1 - t0))
-                st.track_ms.append(1e3 * (t2 - t1))
-                latency = t2 - t0 if cfg.latency_clock == "wall" else st.cpu_ms[-1] / 1e3
-                sel = np.nonzero(out.track_ids == 0)[0]
-                if sel.size:
-                    new = out[int(sel[0])]
-                elif lost_since is not None and now - lost_since > cfg.reacquire_after_s and len(det.grasps):
+                new, latency, det = self.perceive(ob)
+                if new is None and lost_since is not None and now - lost_since > cfg.reacquire_after_s and len(det.grasps):
                     # Re-acquire: the best reachable detection near where the target was last seen,
                     # carried along its estimated velocity since (it moved on while lost).
                     near = (ready_cam @ last_grasp.poses[0])[:3, 3].copy()
@@ -372,6 +395,8 @@ class Episode:
                         new = det.grasps[i].with_columns(track_ids=np.array([0]))
                         self.tracker.reset(ob.frame, det, new)
                         st.reacquisitions += 1
+            if new is not None and ob is not None and cfg.centre_reach_m > 0:
+                new = self.centred(new, ob)
             # Judge: object switches (ground truth; never shown to the tracker).
             if new is not None and ob is not None:
                 under = self.object_under(ob, new)
@@ -397,6 +422,24 @@ class Episode:
                 if env.sim_time - last_seen > cfg.lost_timeout_s:
                     st.reason = "target_lost"
                     return
+
+    def perceive(self, ob: Observation) -> tuple[GraspGroup | None, float, Any]:
+        """Detect and track on ``ob``: (the target's row or None, the latency in s on the
+        configured clock, the detections); the timings go to the stats."""
+        st = self.stats
+        t0, c0 = time.perf_counter(), time.process_time()
+        det = self.detector.detect(ob.frame)
+        t1 = time.perf_counter()
+        if len(det.grasps) == 0:
+            st.no_grasp_ticks += 1
+        out = self.tracker.update(ob.frame, det)
+        t2 = time.perf_counter()
+        st.cpu_ms.append(1e3 * (time.process_time() - c0))
+        st.detect_ms.append(1e3 * (t1 - t0))
+        st.track_ms.append(1e3 * (t2 - t1))
+        latency = t2 - t0 if self.cfg.latency_clock == "wall" else st.cpu_ms[-1] / 1e3
+        sel = np.nonzero(out.track_ids == 0)[0]
+        return (out[int(sel[0])] if sel.size else None), latency, det
 
     def wait_for(self, latency: float) -> float:
         """Simulated seconds the last command acts while a perception runs: ``tick_s`` (fixed), or
@@ -443,18 +486,24 @@ class Episode:
         pose[2, 3] = min(self.cfg.ready_height_m, pose[2, 3] + self.cfg.hover_up_m)
         return pose
 
-    def execute(self, tcp_goal: np.ndarray, vel: np.ndarray, target_obj: int, width: float = 0.0, depth: float = 0.0) -> bool:
-        """Approach, close, lift, hold; sets the outcome. False: called off before closing (the TCP
-        did not get within ``abort_close_m`` of the grasp; at most ``max_aborts`` times), backed off
-        to the pre-grasp and hover height, no outcome set."""
+    def execute(self, tracked: GraspGroup, tracked_t: float, vel: np.ndarray, ready_cam: np.ndarray,
+                target_obj: int) -> bool:
+        """Approach, close, lift, hold the grasp ``tracked`` (one row, ready camera frame, seen at
+        ``tracked_t``, moving at ``vel`` (3,) m/s); sets the outcome. False: called off before
+        closing (the TCP did not get within ``abort_close_m`` of the grasp; at most ``max_aborts``
+        times), backed off to the pre-grasp and hover height, no outcome set."""
         cfg, st, env = self.cfg, self.stats, self.env
+        width, depth = float(tracked.widths[0]), float(tracked.depths[0])
         follow = vel.copy()
         follow[2] = 0.0
-        goal = tcp_goal.copy()
-        goal[2, 3] = max(goal[2, 3], self.floor + cfg.min_tcp_height_m)
-        # The pre-grasp was aimed at "now + one tick"; the approach carries on along the estimated motion.
         # The arm's position loop lags a moving goal; the commands lead it by arm_lag_s along the motion.
         lead = follow * cfg.arm_lag_s
+        st.slide_track_m = self.slide(self.start_on_support, target_obj)
+        at_approach = self.on_support(target_obj)
+        goal = self.grasp_tcp(tracked, ready_cam)[1]
+        goal[:3, 3] += follow * (env.sim_time - tracked_t)
+        goal[2, 3] = max(goal[2, 3], self.floor + cfg.min_tcp_height_m)
+        # The pre-grasp was aimed at "now + one tick"; the approach carries on along the estimated motion.
         led = goal.copy()
         led[:3, 3] += lead
         if not self.move_to(led, cfg.approach_s, follow=follow):
@@ -473,6 +522,15 @@ class Episode:
             back[2, 3] += cfg.hover_up_m
             self.move_to(back, cfg.approach_s, follow=follow)
             return False
+        at_close = self.on_support(target_obj)
+        if self.target_in_object is not None:
+            truth = env.object_poses()[target_obj] @ self.target_in_object
+            commanded = frames.tcp_to_grasp(goal, depth)
+            e = truth[:3, :3].T @ (commanded[:3, 3] - truth[:3, 3])
+            st.grasp_err_approach_m, st.grasp_err_closing_m, st.grasp_err_side_m = (float(v) for v in e)
+        st.slide_approach_m = self.slide(at_approach, target_obj)
+        if at_close is not None and self.start_on_support is not None:
+            st.tilt_deg = float(np.rad2deg(np.arccos(np.clip(at_close[:3, 2] @ self.start_on_support[:3, 2], -1.0, 1.0))))
         env.release()  # held mode: the objects stop when the gripper closes
         self.gripper_open = -1.0
         if self.support_moves:
@@ -482,6 +540,7 @@ class Episode:
             self.set_command(self.command)
             self.advance(cfg.close_s)
         self.picture("close", None, goal, depth=depth, width=width)
+        st.slide_close_m = self.slide(at_close, target_obj)
         st.finger_gap_m = float(env.agent.robot.get_qpos()[0, -2:].sum())
         z0 = env.object_poses()[:, 2, 3].copy()
         up = self.command.copy()

@@ -181,10 +181,18 @@ def test_fail_fast_stops_at_the_first_failure(sweep_file, boom_plugin):
     ("sweep.seedz=[0]", "Did you mean 'seeds'"),
     ("sweep.seeds=[0,0]", "distinct integers"),
     ("sweep.fail_fast=maybe", "true or false"),
+    ("sweep.variants=[hodl]", "'hodl' is not a variant of .*mini.yaml. Did you mean 'hold'"),
 ])
 def test_bad_sweep_keys(sweep_file, item, message):
     with pytest.raises(ConfigError, match=message):
         run_sweep(sweep_file, [item])
+
+
+def test_variants_runs_only_the_named_ones(sweep_file):
+    folder = run_sweep(sweep_file, ["sweep.variants=[hold]"])
+    assert (folder / "hold" / "summary.json").is_file() and not (folder / "nearest").exists()
+    rows = list(csv.DictReader(open(folder / "table.csv")))
+    assert {r["variant"] for r in rows} == {"hold"}
 
 
 def test_bad_variant_fails_before_running(sweep_file, tmp_path):

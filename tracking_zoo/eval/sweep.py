@@ -52,6 +52,7 @@ class SweepSettings:
     seeds: run every variant once per seed (``seed=<k>``); None: the config's seed only.
     fail_fast: stop at the first failed run.
     num_cpus: CPUs reserved by each Ray task.
+    variants: run only these of the sweep file's variants (None: all of them).
     """
 
     backend: str = "local"
@@ -59,6 +60,7 @@ class SweepSettings:
     seeds: list[int] | None = None
     fail_fast: bool = False
     num_cpus: float = 1.0
+    variants: list[str] | None = None
 
 
 @dataclass
@@ -112,6 +114,11 @@ def parse_settings(overrides: list[str]) -> SweepSettings:
         raise ConfigError(f"sweep.num_cpus must be a number > 0; got {s.num_cpus!r}")
     if s.address is not None:
         s.address = str(s.address)
+    if s.variants is not None:
+        chosen = s.variants if isinstance(s.variants, list) else [s.variants]
+        if not chosen or not all(isinstance(v, str) for v in chosen):
+            raise ConfigError(f"sweep.variants must be a list of variant names, e.g. [gnn,align_only]; got {s.variants!r}")
+        s.variants = chosen
     return s
 
 
@@ -246,6 +253,12 @@ def run_sweep(sweep_path: str | Path, overrides: list[str] | None = None, resume
         cli = cli or stored_cli
         cli_sweep = stored_sweep + cli_sweep
     settings = parse_settings(common_sweep + cli_sweep)
+    if settings.variants is not None:
+        unknown = [v for v in settings.variants if v not in variants]
+        if unknown:
+            raise ConfigError(f"sweep.variants: '{unknown[0]}' is not a variant of {sweep_path}."
+                              f"{did_you_mean(unknown[0], list(variants))} Variants: {', '.join(variants)}")
+        variants = {v: variants[v] for v in settings.variants}
     # Compose every variant first: a bad override fails before hours of work.
     def compose_seed(variant: str, seed: int | None = None):
         extra = [] if seed is None else [f"seed={seed}"]
