@@ -71,6 +71,7 @@ class ManiSkillExecutor(tz.Executor):
         lost_timeout_s: float = 4.0
         reacquire_after_s: float = 1.0
         reacquire_radius_m: float = 0.05
+        regrasp_after_s: float = 1.0  # a target out of reach this long is replaced by the nearest reachable detection within reacquire_radius_m (0: off)
         reacquire_predict: bool = True  # look where the lost target's estimated motion has carried it
         fault_timeout_s: float = 2.0
         camera_width: int = 256

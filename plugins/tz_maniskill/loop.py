@@ -57,6 +57,7 @@ class EpisodeStats:
     no_grasp_ticks: int = 0
     lost_ticks: int = 0
     reacquisitions: int = 0
+    regrasps: int = 0  # out-of-reach targets replaced by the nearest reachable detection
     ik_failures: int = 0
     out_of_reach_ticks: int = 0
     out_of_view_ticks: int = 0
@@ -384,6 +385,16 @@ class Episode:
                 st.out_of_view_ticks += 1
             else:
                 new, latency, det = self.perceive(ob)
+                if (new is not None and reach_fail_since is not None and cfg.regrasp_after_s > 0
+                        and now - reach_fail_since > cfg.regrasp_after_s and len(det.grasps)):
+                    # The tracked grasp has stayed out of the arm's reach: take the nearest reachable
+                    # detection around it instead (the same part of the object, seen another way).
+                    i = self.choose(det.grasps, ready_cam, near=(ready_cam @ new.poses[0])[:3, 3])
+                    if i >= 0:
+                        new = det.grasps[i].with_columns(track_ids=np.array([0]))
+                        self.tracker.reset(ob.frame, det, new)
+                        st.regrasps += 1
+                        reach_fail_since = None
                 if new is None and lost_since is not None and now - lost_since > cfg.reacquire_after_s and len(det.grasps):
                     # Re-acquire: the best reachable detection near where the target was last seen,
                     # carried along its estimated velocity since (it moved on while lost).

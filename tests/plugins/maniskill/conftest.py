@@ -21,3 +21,10 @@ def topdown_detector(register_plugin):
     """Registers the ``topdown_test`` detector for one test."""
     register_plugin(make_plugin_module("tests-maniskill", register_detectors=[maniskill_fakes.TopDownDetector]))
     return maniskill_fakes.TopDownDetector
+
+
+@pytest.fixture
+def tilting_tracker(register_plugin):
+    """Registers the ``tilting_test`` tracker (its target always out of reach) for one test."""
+    register_plugin(make_plugin_module("tests-maniskill-tilting", register_trackers=[maniskill_fakes.TiltingTracker]))
+    return maniskill_fakes.TiltingTracker

@@ -56,6 +56,28 @@ def test_one_real_episode_under_physics_lifts_the_object_10_cm(tmp_path, data_ro
 
 
 @pytest.mark.slow
+@pytest.mark.parametrize("regrasp_after_s", [1.0, 0.0])
+def test_a_target_out_of_reach_is_replaced_by_a_reachable_detection(tmp_path, data_root, topdown_detector,
+                                                                     tilting_tracker, regrasp_after_s):
+    cfg = validate(OmegaConf.create({
+        "experiment": "executor_regrasp", "mode": "executor", "seed": 0,
+        "detector": {"name": "topdown_test"}, "tracker": {"name": "tilting_test"},
+        "executor": {"name": "maniskill", "episodes": 1, "scenes": "single", "episode_limit": 1, "objects": "seen",
+                     "tick_mode": "fixed", "max_tracking_s": 4.0, "record": False, "pictures": False,
+                     "regrasp_after_s": regrasp_after_s},
+    }), {})
+    run = RunDir(tmp_path / "run")
+    execute(cfg, run)
+    with open(run.path / "episodes.csv") as fh:
+        (row,) = list(csv.DictReader(fh))
+    if regrasp_after_s > 0:
+        # every tracked grasp is tipped out of reach, so the executor keeps taking reachable detections
+        assert int(row["regrasps"]) >= 2 and row["reason"] != "out_of_reach", row
+    else:
+        assert int(row["regrasps"]) == 0 and row["reason"] == "out_of_reach", row
+
+
+@pytest.mark.slow
 def test_held_objects_follow_their_trajectory_and_fall_once_released(data_root):
     from tz_maniskill import ManiSkillExecutor, assets
     from tz_maniskill.motion import sample_motion

@@ -65,3 +65,28 @@ class TopDownDetector(tz.Detector):
         g = tz.GraspGroup.from_parts(cam[:, :3, :3], cam[:, :3, 3], scores=np.array(scores), widths=np.array(widths),
                                      depths=self.cfg.depth)
         return tz.Detections(g.sort_by_score()[: self.cfg.num_grasps])
+
+
+class TiltingTracker(tz.Tracker):
+    """Follows its target to the nearest detection each frame and reports it tipped by ``tilt_deg``
+    about the closing axis: a grasp the arm cannot reach (the executor's tilt limit is 45 deg)."""
+
+    name = "tilting_test"
+
+    @dataclass
+    class Config:
+        tilt_deg: float = 70.0
+
+    def reset(self, frame: tz.Frame, detections: tz.Detections, targets: tz.GraspGroup) -> None:
+        self.last = targets[0]
+
+    def update(self, frame: tz.Frame, detections: tz.Detections) -> tz.GraspGroup:
+        from scipy.spatial.transform import Rotation
+
+        g = detections.grasps
+        if len(g):
+            i = int(np.argmin(np.linalg.norm(g.translations - self.last.translations[0], axis=1)))
+            self.last = g[i].with_columns(track_ids=self.last.track_ids)
+        pose = self.last.poses[0].copy()
+        pose[:3, :3] = Rotation.from_rotvec(np.deg2rad(self.cfg.tilt_deg) * pose[:3, 1]).as_matrix() @ pose[:3, :3]
+        return self.last.with_poses(pose[None])
