@@ -59,7 +59,12 @@ def from_network(points: np.ndarray, approach: np.ndarray, baseline: np.ndarray,
 def to_graspnet(g: ContactGrasps, margin: float = WIDTH_MARGIN) -> GraspGroup:
     """The graspnet-layout GraspGroup of the same grasps (module docstring), in the same order."""
     a = np.asarray(g.approach, np.float64)
+    a = a / np.linalg.norm(a, axis=-1, keepdims=True)
+    # The network's two unit vectors are orthogonal only to float32 precision (up to ~3e-4 seen):
+    # the baseline is made exactly orthogonal to the approach (Gram-Schmidt), the approach kept.
     b = np.asarray(g.baseline, np.float64)
+    b = b - np.sum(a * b, axis=-1, keepdims=True) * a
+    b = b / np.linalg.norm(b, axis=-1, keepdims=True)
     w = np.clip(np.asarray(g.widths, np.float64), 0.0, PANDA_MAX_WIDTH)
     R = np.stack([a, b, np.cross(a, b)], axis=-1)
     t = np.asarray(g.contacts, np.float64) + w[:, None] / 2 * b

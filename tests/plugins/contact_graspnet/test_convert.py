@@ -76,3 +76,18 @@ def test_signed_network_width_turns_the_baseline():
     wide = from_network(np.zeros((2, 3)), np.array([[0, 0, -1.0]] * 2), np.array([[1.0, 0, 0]] * 2),
                         np.array([0.2, -0.2]), np.ones(2))
     np.testing.assert_allclose(wide.widths, [PANDA_MAX_WIDTH, PANDA_MAX_WIDTH])
+
+
+def test_float32_network_axes_give_orthonormal_rotations():
+    # the network's approach and baseline are unit vectors orthogonal only to float32 precision
+    rng = np.random.default_rng(0)
+    a = rng.normal(size=(256, 3))
+    a /= np.linalg.norm(a, axis=1, keepdims=True)
+    b = np.cross(a, rng.normal(size=(256, 3)))
+    b /= np.linalg.norm(b, axis=1, keepdims=True)
+    b = (b + 3e-4 * a).astype(np.float32)  # 3e-4 off orthogonal, as seen from the shipped weights
+    cg = ContactGrasps(contacts=rng.normal(size=(256, 3)) * 0.1, approach=a.astype(np.float32), baseline=b,
+                       widths=np.full(256, 0.04), scores=np.ones(256))
+    R = to_graspnet(cg).rotation_matrices  # GraspGroup refuses rotations more than 1e-4 off orthonormal
+    assert np.abs(np.einsum("nji,njk->nik", R, R) - np.eye(3)).max() < 1e-9
+    np.testing.assert_allclose(R[:, :, 0], a, atol=1e-6)  # the approach is kept
