@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import math
 
+import roma  # at import (the tracker's build), not in the first update: it costs about 2.4 s once
 import torch
 import torch.nn.functional as F
 from torch import nn
@@ -25,8 +26,6 @@ IDENTITY_6D = (1.0, 0.0, 0.0, 1.0, 0.0, 0.0)  # rows of the (3, 2) matrix [[1,0]
 
 def rotation_from_6d(x: torch.Tensor) -> torch.Tensor:
     """6D rotation code (..., 6) (a (3, 2) matrix, row-major) -> rotation (..., 3, 3) by Gram-Schmidt."""
-    import roma
-
     return roma.special_gramschmidt(x.reshape(*x.shape[:-1], 3, 2), epsilon=1e-8)
 
 
