@@ -198,6 +198,19 @@ class Episode:
         now = self.on_support(i)
         return float("nan") if before is None or now is None else float(np.linalg.norm(now[:3, 3] - before[:3, 3]))
 
+    def judge_close(self, goal: np.ndarray, depth: float, i: int, at_approach: np.ndarray | None) -> np.ndarray | None:
+        """Judge only, as the fingers start closing on the TCP pose ``goal`` (4, 4): the stats' slide
+        during the approach, tilt and grasp errors of object ``i``; returns its pose on the support."""
+        st, at_close = self.stats, self.on_support(i)
+        st.slide_approach_m = self.slide(at_approach, i)
+        if at_close is not None and self.start_on_support is not None:
+            st.tilt_deg = float(np.rad2deg(np.arccos(np.clip(at_close[:3, 2] @ self.start_on_support[:3, 2], -1.0, 1.0))))
+        if self.target_in_object is not None:
+            truth = self.env.object_poses()[i] @ self.target_in_object
+            e = truth[:3, :3].T @ (frames.tcp_to_grasp(goal, depth)[:3, 3] - truth[:3, 3])
+            st.grasp_err_approach_m, st.grasp_err_closing_m, st.grasp_err_side_m = (float(v) for v in e)
+        return at_close
+
     def centred(self, grasp: GraspGroup, ob: Observation) -> GraspGroup:
         """``grasp`` (one row, ready camera frame) centred between the fingers on the points of ``ob``
         above the support (within ``centre_reach_m`` along the pads): the executor's own correction
@@ -533,15 +546,7 @@ class Episode:
             back[2, 3] += cfg.hover_up_m
             self.move_to(back, cfg.approach_s, follow=follow)
             return False
-        at_close = self.on_support(target_obj)
-        if self.target_in_object is not None:
-            truth = env.object_poses()[target_obj] @ self.target_in_object
-            commanded = frames.tcp_to_grasp(goal, depth)
-            e = truth[:3, :3].T @ (commanded[:3, 3] - truth[:3, 3])
-            st.grasp_err_approach_m, st.grasp_err_closing_m, st.grasp_err_side_m = (float(v) for v in e)
-        st.slide_approach_m = self.slide(at_approach, target_obj)
-        if at_close is not None and self.start_on_support is not None:
-            st.tilt_deg = float(np.rad2deg(np.arccos(np.clip(at_close[:3, 2] @ self.start_on_support[:3, 2], -1.0, 1.0))))
+        at_close = self.judge_close(goal, depth, target_obj, at_approach)
         env.release()  # held mode: the objects stop when the gripper closes
         self.gripper_open = -1.0
         if self.support_moves:

@@ -41,6 +41,10 @@ def test_one_real_episode_under_physics_lifts_the_object_10_cm(tmp_path, data_ro
     assert row["motion"] == "physics" and on_disk["executor"]["motion"] == "physics"
     assert summary["successes"] == 1, row
     assert float(row["lift_m"]) >= 0.10
+    # The judge's account of the grasp: the box stayed put on the tray until the fingers closed on it,
+    # and the hand closed within a pad's half span (1 cm) of the target grasp along the pads.
+    assert float(row["slide_track_m"]) < 0.005 and float(row["slide_approach_m"]) < 0.005, row
+    assert abs(float(row["grasp_err_side_m"])) < 0.01 and float(row["tilt_deg"]) < 5.0, row
     # The episode's picture strip: four wrist-camera panels side by side.
     import matplotlib.image
 
