@@ -23,14 +23,16 @@ def points_in_grasp_frames(points: np.ndarray, grasps: GraspGroup) -> np.ndarray
     return np.einsum("mji,mnj->mni", R, points[None, :, :] - t[:, None, :])
 
 
+def _in_closing_region(local: np.ndarray, depth, width, half_height) -> np.ndarray:
+    """Which points (..., 3), in a grasp's frame, lie in its closing region with ``|z| < half_height``."""
+    x, y, z = local[..., 0], local[..., 1], local[..., 2]
+    return (x > depth - FINGER_LENGTH) & (x < depth) & (np.abs(y) < width / 2) & (np.abs(z) < half_height)
+
+
 def closing_region_mask(points: np.ndarray, grasps: GraspGroup) -> np.ndarray:
     """(M, N) bool: which points lie in each grasp's closing region."""
     local = points_in_grasp_frames(points, grasps)
-    d = grasps.depths[:, None]
-    w = grasps.widths[:, None]
-    h = grasps.heights[:, None]
-    x, y, z = local[..., 0], local[..., 1], local[..., 2]
-    return (x > d - FINGER_LENGTH) & (x < d) & (np.abs(y) < w / 2) & (np.abs(z) < h / 2)
+    return _in_closing_region(local, grasps.depths[:, None], grasps.widths[:, None], grasps.heights[:, None] / 2)
 
 
 def centred_on_points(points: np.ndarray, grasp: GraspGroup, reach: float = 0.03, min_points: int = 10,
@@ -49,8 +51,8 @@ def centred_on_points(points: np.ndarray, grasp: GraspGroup, reach: float = 0.03
     d, w, h = float(g.depths[0]), float(g.widths[0]), float(g.heights[0])
     for _ in range(passes):
         local = points_in_grasp_frames(points, g)[0]
-        x, y, z = local[:, 0], local[:, 1], local[:, 2]
-        near = (x > d - FINGER_LENGTH) & (x < d) & (np.abs(y) < w / 2) & (np.abs(z) < reach)
+        y, z = local[:, 1], local[:, 2]
+        near = _in_closing_region(local, d, w, reach)
         if near.sum() < min_points:
             break
         dz = 0.5 * (z[near].min() + z[near].max())

@@ -33,6 +33,9 @@ from mani_skill.envs.sapien_env import BaseEnv
 from mani_skill.utils.registration import register_env
 from mani_skill.utils.scene_builder.table import TableSceneBuilder
 from mani_skill.utils.structs.pose import Pose
+from scipy.spatial.transform import Rotation
+
+from tracking_zoo.geometry import make_pose
 
 from .motion import TrayMotion
 
@@ -196,11 +199,7 @@ class MovingGraspEnv(BaseEnv):
         """(4, 4) world pose of what carries the objects now: the tray (``physics``) or the virtual
         tray the driven objects follow (``held``; identity when nothing moves)."""
         x, y, yaw = self.motion.pose(self.sim_time) if self.motion is not None else (0.0, 0.0, 0.0)
-        out = np.eye(4)
-        c, s = np.cos(yaw), np.sin(yaw)
-        out[:2, :2] = [[c, -s], [s, c]]
-        out[:3, 3] = [x, y, self.support_top()]
-        return out
+        return make_pose(Rotation.from_euler("z", yaw).as_matrix(), np.array([x, y, self.support_top()]))
 
     def object_seg_ids(self) -> list[int]:
         """Segmentation id of each object, in ``scene_objects`` order."""

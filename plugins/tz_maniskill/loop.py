@@ -399,25 +399,21 @@ class Episode:
             else:
                 new, latency, det = self.perceive(ob)
                 if (new is not None and reach_fail_since is not None and cfg.regrasp_after_s > 0
-                        and now - reach_fail_since > cfg.regrasp_after_s and len(det.grasps)):
+                        and now - reach_fail_since > cfg.regrasp_after_s):
                     # The tracked grasp has stayed out of the arm's reach: take the nearest reachable
                     # detection around it instead (the same part of the object, seen another way).
-                    i = self.choose(det.grasps, ready_cam, near=(ready_cam @ new.poses[0])[:3, 3])
-                    if i >= 0:
-                        new = det.grasps[i].with_columns(track_ids=np.array([0]))
-                        self.tracker.reset(ob.frame, det, new)
+                    swap = self.retarget(ob, det, ready_cam, (ready_cam @ new.poses[0])[:3, 3])
+                    if swap is not None:
+                        new, reach_fail_since = swap, None
                         st.regrasps += 1
-                        reach_fail_since = None
-                if new is None and lost_since is not None and now - lost_since > cfg.reacquire_after_s and len(det.grasps):
+                if new is None and lost_since is not None and now - lost_since > cfg.reacquire_after_s:
                     # Re-acquire: the best reachable detection near where the target was last seen,
                     # carried along its estimated velocity since (it moved on while lost).
                     near = (ready_cam @ last_grasp.poses[0])[:3, 3].copy()
                     if cfg.reacquire_predict:
                         near[:2] += vel[:2] * (now - last_seen)
-                    i = self.choose(det.grasps, ready_cam, near=near)
-                    if i >= 0:
-                        new = det.grasps[i].with_columns(track_ids=np.array([0]))
-                        self.tracker.reset(ob.frame, det, new)
+                    new = self.retarget(ob, det, ready_cam, near)
+                    if new is not None:
                         st.reacquisitions += 1
             if new is not None and ob is not None and cfg.centre_reach_m > 0:
                 new = self.centred(new, ob)
@@ -446,6 +442,16 @@ class Episode:
                 if env.sim_time - last_seen > cfg.lost_timeout_s:
                     st.reason = "target_lost"
                     return
+
+    def retarget(self, ob: Observation, det: Any, ready_cam: np.ndarray, near: np.ndarray) -> GraspGroup | None:
+        """The reachable detection of ``det`` nearest ``near`` (3,) world, within ``reacquire_radius_m``,
+        as the new target (track id 0; the tracker is reset on it); None when there is none."""
+        i = self.choose(det.grasps, ready_cam, near=near)
+        if i < 0:
+            return None
+        target = det.grasps[i].with_columns(track_ids=np.array([0]))
+        self.tracker.reset(ob.frame, det, target)
+        return target
 
     def perceive(self, ob: Observation) -> tuple[GraspGroup | None, float, Any]:
         """Detect and track on ``ob``: (the target's row or None, the latency in s on the
