@@ -1,7 +1,7 @@
 """The gnn network's correspondence figures of several checkpoints on the same validation windows.
 
     python benchmarks/gnn_window_val.py CHECKPOINT [CHECKPOINT ...] [--config configs/train/gnn_graspnet.yaml]
-                                        [--windows 40] [--markdown]
+                                        [--windows 40] [--markdown] [--set train.follow_noise_t=0 ...]
 
 The windows are those a training run validates on (the training config's val stream of
 moving_synth training objects, its detector's grasps; read from the feature cache). Each checkpoint
@@ -9,7 +9,9 @@ is scored with its own architecture from its manifest, so one trained on the enc
 one on the detector's frozen features meet the same frames, grasps and targets. Printed per
 checkpoint: top-1 within the gate (the share of target-frames whose best-scoring detection is the
 same grasp, 3 cm / 30 deg, of those where one exists), the MGTA-like proxy at the best lost
-threshold, and the picks' and refined errors (cm, deg) on the correct picks. The truth is read here
+threshold, and the picks' and refined errors (cm, deg) on the correct picks. ``--set`` overrides the
+training config, e.g. ``train.follow_noise_t=0 train.follow_noise_deg=0`` places the reference side at
+its reference poses, as the pick pipeline does. The truth is read here
 only to label windows and score picks, as in training.
 """
 
@@ -24,7 +26,7 @@ import numpy as np
 COLUMNS = ("top1_within_gate", "mgta_proxy", "pick_t_mean", "pick_r_mean", "ref_t_mean", "ref_r_mean")
 
 
-def score(checkpoints: list[str], config: str, windows: int) -> list[dict]:
+def score(checkpoints: list[str], config: str, windows: int, overrides: list[str] | None = None) -> list[dict]:
     """One dict per checkpoint: its path, its feature source and :func:`tz_gnn.train.evaluate`'s figures."""
     import torch
     from omegaconf import OmegaConf
@@ -37,7 +39,7 @@ def score(checkpoints: list[str], config: str, windows: int) -> list[dict]:
     from tz_gnn.train import VAL_SEED_OFFSET, evaluate, make_batch, window_source
 
     torch.set_num_threads(1)
-    tcfg = validate_train_block(compose(config), TrainConfig)
+    tcfg = validate_train_block(compose(config, overrides), TrainConfig)
     seed = tcfg.seed + VAL_SEED_OFFSET  # the stream train() validates on
     nets = []
     for path in checkpoints:
@@ -67,8 +69,9 @@ def main() -> int:
     ap.add_argument("--config", default="configs/train/gnn_graspnet.yaml", help="the training config whose val windows are used")
     ap.add_argument("--windows", type=int, default=40)
     ap.add_argument("--markdown", action="store_true")
+    ap.add_argument("--set", nargs="*", default=[], metavar="KEY=VALUE", help="overrides of the training config")
     args = ap.parse_args()
-    rows = score(args.checkpoints, args.config, args.windows)
+    rows = score(args.checkpoints, args.config, args.windows, args.set)
     if not args.markdown:
         print(json.dumps(rows, indent=2))
         return 0
