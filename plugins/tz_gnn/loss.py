@@ -34,6 +34,13 @@ def contrastive_loss(S: torch.Tensor, labels: torch.Tensor, valid: torch.Tensor 
     return row_loss[rows].mean()
 
 
+def rotation_angle(R_pred: torch.Tensor, R_gt: torch.Tensor) -> torch.Tensor:
+    """Flip-aware geodesic angle (rad) per pair: (..., 3, 3) x2 -> (...), the smaller over R_gt and R_gt F."""
+    M = R_pred.transpose(-1, -2) @ R_gt
+    tr = torch.maximum(M.diagonal(dim1=-2, dim2=-1).sum(-1), M[..., 0, 0] - M[..., 1, 1] - M[..., 2, 2])
+    return torch.arccos(((tr - 1) / 2).clamp(-1, 1))
+
+
 def rotation_loss(R_pred: torch.Tensor, R_gt: torch.Tensor) -> torch.Tensor:
     """Flip-aware ||R_pred^T R_gt - I||_F per pair: (..., 3, 3) x2 -> (...)."""
     eye = torch.eye(3, dtype=R_pred.dtype, device=R_pred.device)

@@ -140,10 +140,7 @@ class TrainConfig:
     lr: float = 5e-4
     weight_decay: float = 1e-4
     targets: int = 30  # K reference grasps per window (padded by repetition)
-    grasps_per_frame: int = 256  # detected grasps per training frame (the candidates a target is matched against)
-    # frame-0 detections that join the targets on the reference side (the tracker's context_grasps);
-    # the candidates of later frames stay grasps_per_frame
-    context_grasps: int = 256
+    grasps_per_frame: int = 256  # detected grasps per training frame
     tau: float = 0.1
     beta: float = 1.0
     global_dropout: float = 0.25  # share of windows trained without global features (for the ablation)
@@ -152,9 +149,6 @@ class TrainConfig:
     # their objects to each later frame and then off by a random error per object of about this size (m, deg)
     follow_noise_t: float = 0.02
     follow_noise_deg: float = 15.0
-    # share of windows whose reference side keeps its reference poses, as the pick pipeline matches it
-    # (the rest are placed as the hybrid places them, with follow_noise_*); 0 = all hybrid-placed
-    pick_share: float = 0.0
     refine_after: int = 300  # steps of correspondence only before the refinement loss joins
     # a shipped checkpoint to start from when work_dir holds no last.pt: its weights, steps, wall time
     # and phases (from its manifest) carry over, the optimiser starts afresh ("" = from scratch)

@@ -2,7 +2,7 @@
 
 Each step takes one window (reference frame 0 + L-1 later frames). Side A of
 every pair (0, j) is the K targets (frame-0 detections, jittered like given
-labels) plus `train.context_grasps` frame-0 detections as context; side B is frame j's
+labels) plus the frame-0 detections as context; side B is frame j's
 detections. Labels: same object and, after moving the side-A grasp by the
 object's motion, within 3 cm and 45 deg (flip-aware). The refiner gets, per
 target, the top-1 pick of every frame (argmax of S, detached) and is
@@ -129,15 +129,13 @@ def make_batch(frames, mcfg: ModelConfig, tcfg: TrainConfig, rng: np.random.Gene
     pick = on_obj[rng.choice(len(on_obj), K, replace=len(on_obj) < K)]
     tR, tt = _jitter(f0.grasp_R[pick], f0.grasp_t[pick], rng)
     tobj = f0.grasp_obj[pick]
-    C = min(tcfg.context_grasps, len(f0.grasp_t))  # the grasps were drawn at random: the first C are a random subset
-    A_R = np.concatenate([tR, f0.grasp_R[:C]])
-    A_t = np.concatenate([tt, f0.grasp_t[:C]])
-    A_obj = np.concatenate([tobj, f0.grasp_obj[:C]])
+    A_R = np.concatenate([tR, f0.grasp_R])
+    A_t = np.concatenate([tt, f0.grasp_t])
+    A_obj = np.concatenate([tobj, f0.grasp_obj])
     labels, admissible, gt_R, gt_t, place_R, place_t = [], [], [], [], [], []
-    follow = (tcfg.follow_noise_t > 0 or tcfg.follow_noise_deg > 0) and not rng.random() < tcfg.pick_share
     for f in frames[1:]:
         mR, mt = _move(A_R, A_t, A_obj, f0.obj_poses, f.obj_poses)
-        if follow:
+        if tcfg.follow_noise_t > 0 or tcfg.follow_noise_deg > 0:
             pR, pt = _misplace(mR, mt, A_obj, tcfg.follow_noise_t, np.deg2rad(tcfg.follow_noise_deg), rng)
             place_R.append(pR)
             place_t.append(pt)
@@ -171,7 +169,6 @@ def make_batch(frames, mcfg: ModelConfig, tcfg: TrainConfig, rng: np.random.Gene
         "gt_R": T(np.stack(gt_R)),  # (L-1, K, 3, 3)
         "gt_t": T(np.stack(gt_t)),
         "K": K,
-        "C": C,
         "L": L,
     }
 
@@ -180,12 +177,12 @@ def forward_window(net, b: dict, use_global: bool = True, refine: bool = True, u
     """Run the net on one window batch; returns S (L-1, K+M, M), picks (L-1, K) and refined poses."""
     import torch
 
-    K, L, C = b["K"], b["L"], b["C"]
+    K, L = b["K"], b["L"]
     crop_xyz, crop_rgb = b["crop"][..., :3], b["crop"][..., 3:]
     if "seeds" in b:  # the detector's features: no encoder pass (its backbone stays frozen, its output cached)
         scene = scene0 = None
         det = {"det_seeds": b["seeds"], "det_glob": b["glob"]}
-        det0 = {"det_seeds": b["seeds"][:1, :C], "det_glob": b["glob"][:1]}
+        det0 = {"det_seeds": b["seeds"][:1], "det_glob": b["glob"][:1]}
         det_t = {"det_seeds": b["t_seeds"], "det_glob": b["glob"][:1]}
     else:
         scene = net.features.encode(b["enc"][..., :3], b["enc"][..., 3:])
@@ -195,11 +192,10 @@ def forward_window(net, b: dict, use_global: bool = True, refine: bool = True, u
     ft = net.features(scene0, crop_xyz[:1], crop_rgb[:1], b["tR"], b["tt"], use_global, use_pose=use_pose, **det_t)  # (1, K, D)
     if "place_R" in b:  # follow: reference parts with the pose code of where the tracker would place them
         x = torch.cat([net.features.parts(scene0, crop_xyz[:1], crop_rgb[:1], b["tR"], b["tt"], use_global, **det_t),
-                       net.features.parts(scene0, crop_xyz[:1], crop_rgb[:1], b["R"][:1, :C], b["t"][:1, :C], use_global,
-                                          **det0)], 1)
+                       net.features.parts(scene0, crop_xyz[:1], crop_rgb[:1], b["R"][:1], b["t"][:1], use_global, **det0)], 1)
         A = net.features.finish(x.expand(L - 1, -1, -1), b["place_R"], b["place_t"], use_pose)
     else:
-        A = torch.cat([ft, fg[:1, :C]], 1).expand(L - 1, -1, -1)
+        A = torch.cat([ft, fg[:1]], 1).expand(L - 1, -1, -1)
     S = net.match(A, fg[1:])
     out = {"S": S}
     picks = S[:, :K].detach().argmax(-1)  # (L-1, K)
@@ -220,7 +216,7 @@ def evaluate(net, batches: list[dict], tcfg: TrainConfig, use_pose: bool = True)
     (1 - (FN + FP) / GT)."""
     import torch
 
-    from .loss import contrastive_loss
+    from .loss import contrastive_loss, rotation_angle
 
     hits, counted, best_scores, correct = 0, 0, [], []
     err = {"pick_t": [], "pick_r": [], "ref_t": [], "ref_r": []}
@@ -243,9 +239,7 @@ def evaluate(net, batches: list[dict], tcfg: TrainConfig, use_pose: bool = True)
             if sel.any():
                 for tag, R, t in pairs:
                     dt = (t - b["gt_t"]).norm(dim=-1)[sel]
-                    M = R.transpose(-1, -2) @ b["gt_R"]
-                    tr = torch.maximum(M.diagonal(dim1=-2, dim2=-1).sum(-1), M[..., 0, 0] - M[..., 1, 1] - M[..., 2, 2])
-                    dr = torch.arccos(((tr - 1) / 2).clamp(-1, 1))[sel]
+                    dr = rotation_angle(R, b["gt_R"])[sel]
                     err[f"{tag}_t"].append(dt)
                     err[f"{tag}_r"].append(dr)
     net.train()
@@ -341,10 +335,6 @@ def train(config) -> Path:
     phase = {"data": tcfg.data}
     if tcfg.follow_noise_t > 0 or tcfg.follow_noise_deg > 0:  # follow-style windows are a phase of their own
         phase.update(follow_noise_t=tcfg.follow_noise_t, follow_noise_deg=tcfg.follow_noise_deg)
-    if tcfg.pick_share > 0:
-        phase["pick_share"] = tcfg.pick_share
-    if tcfg.grasps_per_frame > tcfg.context_grasps:  # the reference side holds a subset of the candidates
-        phase.update(grasps_per_frame=tcfg.grasps_per_frame, context_grasps=tcfg.context_grasps)
     if not phases or {k: v for k, v in phases[-1].items() if k != "from_step"} != phase:
         phases.append({**phase, "from_step": step})
     stretch = {"from_step": step, "to_step": step, "wall_s": 0.0, "device": device, "started": time.strftime("%Y-%m-%dT%H:%M:%S")}

@@ -83,32 +83,6 @@ def test_follow_training_places_the_reference_side_with_one_rigid_error_per_obje
     assert S_follow.shape == S_plain.shape and not torch.allclose(S_follow, S_plain)
 
 
-def test_pick_windows_keep_reference_poses_and_a_context_subset(tiny):
-    """train.pick_share / train.context_grasps: a pick-placed window has no follow placement, the
-    reference side holds the targets and context_grasps frame-0 detections while the later frames keep
-    all grasps_per_frame candidates, and the window runs on it."""
-    import numpy as np
-
-    from tz_gnn.model import GnnNet
-    from tz_gnn.settings import TrainConfig
-    from tz_gnn.synth import WindowGenerator
-    from tz_gnn.train import forward_window, make_batch
-
-    frames = WindowGenerator(3, 32).window(np.random.default_rng(7))
-    pick = make_batch(frames, tiny, TrainConfig(targets=4, grasps_per_frame=32, context_grasps=8, pick_share=1.0),
-                      np.random.default_rng(0))
-    assert "place_R" not in pick and pick["labels"].shape == (2, 4 + 8, 32)
-    follow = make_batch(frames, tiny, TrainConfig(targets=4, grasps_per_frame=32, context_grasps=8, pick_share=0.0),
-                        np.random.default_rng(0))
-    assert follow["place_R"].shape == (2, 4 + 8, 3, 3)
-    shares = [("place_R" in make_batch(frames, tiny, TrainConfig(targets=4, grasps_per_frame=32, pick_share=0.5), rng))
-              for rng in map(np.random.default_rng, range(20))]
-    assert 0 < sum(shares) < 20  # both placements occur
-    net = GnnNet(tiny)
-    for b in (pick, follow):
-        assert forward_window(net, b, refine=False)["S"].shape == (2, 4 + 8, 32)
-
-
 def test_init_starts_from_a_checkpoint_with_its_steps_and_phases(tmp_path, tiny):
     """train.init: a new run starts at the checkpoint's weights, step count and phases, and adds a phase
     when its data differ."""
