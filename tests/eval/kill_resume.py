@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import csv
 import json
+import math
 import os
 import random
 import signal
@@ -20,6 +21,19 @@ def table(folder: Path) -> list[dict]:
     """table.csv rows without the timing columns."""
     with open(folder / "table.csv", newline="") as fh:
         return [{k: v for k, v in r.items() if k not in TIMING} for r in csv.DictReader(fh)]
+
+
+def tables_agree(a: list[dict], b: list[dict], rel: float = 1e-9) -> bool:
+    """The same rows, text fields equal and numbers within ``rel`` of each other: Ray's workers run
+    their BLAS on one thread each (Ray sets OMP_NUM_THREADS), so sums may differ in the last digits."""
+
+    def same(x: str, y: str) -> bool:
+        try:
+            return math.isclose(float(x), float(y), rel_tol=rel, abs_tol=1e-12)
+        except ValueError:
+            return x == y
+
+    return len(a) == len(b) and all(r.keys() == q.keys() and all(same(r[k], q[k]) for k in r) for r, q in zip(a, b))
 
 
 def run(cmd: list[str], cwd: Path, env: dict) -> int:

@@ -14,7 +14,7 @@ from pathlib import Path
 
 import pytest
 
-from kill_resume import TIMING, kill_and_resume, table
+from kill_resume import TIMING, kill_and_resume, table, tables_agree
 
 ray = pytest.importorskip("ray")
 
@@ -72,7 +72,7 @@ def test_ray_table_equals_local(cluster):
     _, root, _ = cluster
     on_ray = run_sweep(root / "tiny.yaml", ["sweep.backend=ray", "sweep.num_cpus=1"])  # first: on empty caches
     local = run_sweep(root / "tiny.yaml", [])
-    assert table(on_ray) == table(local)
+    assert tables_agree(table(on_ray), table(local)), (table(on_ray), table(local))
     rows = list(csv.DictReader(open(on_ray / "table.csv")))
     assert [r["variant"] for r in rows] == ["nearest", "pose6d"] and set(TIMING) <= set(rows[0])
     assert float(rows[0]["detector_recall"]) > 0  # a table with something in it
