@@ -87,11 +87,12 @@ class ReferenceAligner:
         n, d, tol = self.plane
         return pts[np.abs(pts @ n + d) > tol]
 
-    def align(self, points: np.ndarray, targets: np.ndarray, init: np.ndarray) -> Alignment:
+    def align(self, points: np.ndarray, targets: np.ndarray, init: np.ndarray, check_dist: float = 0.0) -> Alignment:
         """Register targets' neighbourhoods (indices (F,)) onto points (N, 3), starting at init (F, 4, 4).
 
         Returns the refined motions and their fitness (share of source points with a
-        correspondence within ``dist``; 0 where a neighbourhood or the cloud is too small).
+        correspondence within ``dist``, or within ``check_dist`` m when it is > 0; 0 where a
+        neighbourhood or the cloud is too small). A target index may repeat, one row per start.
         """
         T = np.array(init, dtype=np.float64, copy=True)
         fit = np.zeros(len(targets))
@@ -120,6 +121,8 @@ class ReferenceAligner:
                 start = reg.registration_icp(src, tgt, self.dist, start, p2p, crit).transformation
             res = reg.registration_icp(src, tgt, self.dist, start, est, crit)
             T[j], fit[j] = np.asarray(res.transformation), res.fitness
+            if check_dist > 0:
+                fit[j] = reg.evaluate_registration(src, tgt, check_dist, res.transformation).fitness
         return Alignment(T, fit)
 
 

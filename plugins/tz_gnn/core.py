@@ -3,6 +3,9 @@
 At ``reset`` the reference side is computed once: the targets' grasp features and
 those of the reference frame's detections (the context), their parts without the
 pose code (the hybrid pipeline re-adds it where it places them) and their poses.
+With the detector's features a target takes the seed feature of its anchor, the
+nearest reference detection, so what matches it stands for the anchor
+(``anchor_poses``; the targets themselves otherwise).
 Every ``update`` drops detections approaching from below, brings the frame into
 the reference camera's frame (``camera_compensation``), encodes it and hands the
 rest to the pipeline's ``step`` (``pick.py``, ``hybrid.py``); the answer goes
@@ -115,11 +118,14 @@ class GnnCore(ABC):
             keep = self._kept(frame, det)[: self.cfg.context_grasps]
             ds, dg = self._det_inputs(detections, keep)
             t_seeds = None
-            if ds is not None:  # targets take the seed feature of the nearest detection
+            self.anchor_poses = targets.poses  # (K, 4, 4) what each target's features stand for
+            if ds is not None:  # targets take the seed feature of the nearest detection, their anchor
                 if len(keep) == 0:
                     raise InputError("tracker.features=detector needs detections in the reference frame")
                 near = np.linalg.norm(targets.translations[:, None] - det.translations[keep][None], axis=-1).argmin(1)
                 t_seeds = ds[:, torch.as_tensor(near, device=self.device)]
+                if self.cfg.anchor_offset:
+                    self.anchor_poses = det[keep].poses[near]
             poses = np.concatenate([targets.poses, det[keep].poses]) if len(keep) else targets.poses
             seeds = None if ds is None else torch.cat([t_seeds, ds], 1)
             R, t = self._tensor(poses[:, :3, :3]), self._tensor(poses[:, :3, 3])

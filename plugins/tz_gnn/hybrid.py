@@ -14,16 +14,21 @@ Per target k and frame:
 3. align (``align_dist`` > 0): ICP of the target's reference neighbourhood onto the
    cloud (``align.py``) from the voted motion; a target without enough votes is
    aligned from its last estimate and found at a fitness of ``align_rescue``;
-4. refinement (``refine``) of the result with the target's memory.
+4. re-acquisition (``reacquire`` > 0): a target still not found is aligned from each of
+   its ``reacquire`` best-scoring detections (the target's own row of the scores, both
+   gripper flips: the motion that brings its reference grasp onto the detection) and found at the
+   best fit when ``reacquire_fitness`` of its points lie within ``reacquire_check`` of the cloud;
+5. refinement (``refine``) of the result with the target's memory.
 
 The output is the (refined) estimate, scored by its vote count (the ICP fitness for
-a rescued target); a target not found keeps its estimate and is absent.
+a rescued or re-acquired target); a target not found keeps its estimate and is absent.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
+from tracking_zoo.conventions import GRIPPER_FLIP
 from tracking_zoo.frames import Frame
 from tracking_zoo.geometry import transform_points
 from tracking_zoo.grasps import GraspGroup
@@ -56,7 +61,7 @@ class HybridRuntime(GnnCore):
         for k in range(K):
             if local[k] is None:
                 continue
-            placed, cols, Sk = local[k]
+            placed, cols, Sk, _ = local[k]
             rows, mcols = mutual_matches(Sk) if self.cfg.transfer_mutual else (np.arange(len(Sk)), Sk.argmax(1))
             m = estimate_motion(placed[rows, :3, 3], det[cols[mcols]].translations, self.cfg.transfer_inlier)
             if m is None or m.inliers < self.cfg.transfer_min_inliers:
@@ -65,7 +70,10 @@ class HybridRuntime(GnnCore):
             moved.append(m.T @ self.estimate[k])
             self.last_scores[k] = m.inliers
         if self.aligner is not None:
-            found, moved = self._align(frame, found, moved, T_cam)
+            pts = transform_points(np.eye(4) if T_cam is None else T_cam, frame.points)  # (N, 3) float64
+            found, moved = self._align(pts, found, moved)
+            if self.cfg.reacquire > 0:
+                found, moved = self._reacquire(pts, det, local, found, moved)
         if not found:
             self._advance(found, None, None)
             return GraspGroup.empty()
@@ -91,7 +99,7 @@ class HybridRuntime(GnnCore):
 
     def _follow_scores(self, det: GraspGroup, feats) -> list:
         """Per target (context poses (R, 4, 4) placed at its estimate, detection indices (Mk,), the
-        context's scores against them (R, Mk)), None where no detection is near. The detections'
+        context's scores against them (R, Mk), the target's own scores (Mk,)), None where no detection is near. The detections'
         features come from ``feats(indices)``, computed only for those some target looks at."""
         import torch
 
@@ -135,15 +143,14 @@ class HybridRuntime(GnnCore):
         Sb = self.net.match(q, fd[0, torch.as_tensor(cols_i, device=dev)], torch.as_tensor(va, device=dev),
                             torch.as_tensor(vb, device=dev)).cpu().numpy()
         for b, (k, rows, cols, moved) in enumerate(batch):
-            local[k] = (moved[1:], cols, Sb[b, 1 : len(rows), : len(cols)])
+            local[k] = (moved[1:], cols, Sb[b, 1 : len(rows), : len(cols)], Sb[b, 0, : len(cols)])
         return local
 
-    def _align(self, frame, found: list, moved: list, T_cam) -> tuple[list, list]:
-        """The poses (4, 4) of targets ``found`` refined by ICP of their reference neighbourhoods (the
-        voted pose stays where the fit is poor); with ``align_rescue``, targets without enough votes are
-        aligned from their last estimate and found when the fit reaches it. Returns the found targets
-        and their poses, in target order."""
-        pts = transform_points(np.eye(4) if T_cam is None else T_cam, frame.points)  # (N, 3) float64
+    def _align(self, pts: np.ndarray, found: list, moved: list) -> tuple[list, list]:
+        """The poses (4, 4) of targets ``found`` refined by ICP of their reference neighbourhoods onto
+        pts (N, 3) (the voted pose stays where the fit is poor); with ``align_rescue``, targets without
+        enough votes are aligned from their last estimate and found when the fit reaches it. Returns the
+        found targets and their poses, in target order."""
         start = dict(zip(found, moved))
         rescue = [k for k in range(len(self.targets)) if k not in start] if self.cfg.align_rescue > 0 else []
         ks = list(start) + rescue
@@ -158,6 +165,38 @@ class HybridRuntime(GnnCore):
                 self.last_scores[k] = max(self.last_scores[k], float(a.fitness[j]))
         for k in start:
             out.setdefault(k, start[k])
+        order = sorted(out)
+        return order, [out[k] for k in order]
+
+    def _reacquire(self, pts: np.ndarray, det: GraspGroup, local: list, found: list, moved: list) -> tuple[list, list]:
+        """Targets not ``found`` with detections near: ICP of their reference neighbourhoods onto pts
+        (N, 3) from the motions that bring its reference grasp onto one of its ``reacquire`` best-scoring
+        detections, either gripper flip; found at the best fit when ``reacquire_fitness`` of the
+        aligned points lie within ``reacquire_check`` of the cloud. Returns the found targets and their poses (4, 4), in target order."""
+        have = set(found)
+        ks, inits = [], []
+        flips = (np.eye(4), np.diag([*np.diag(GRIPPER_FLIP), 1.0]))
+        det_poses = det.poses
+        for k, entry in enumerate(local):
+            if k in have or entry is None:
+                continue
+            _, cols, _, s = entry
+            P_inv = np.linalg.inv(self.ref_poses[k])
+            for c in cols[np.argsort(-s, kind="stable")[: self.cfg.reacquire]]:
+                for F in flips:
+                    ks.append(k)
+                    inits.append(det_poses[c] @ F @ P_inv)
+        if not ks:
+            return found, moved
+        a = self.aligner.align(pts, np.asarray(ks, dtype=int), np.stack(inits), check_dist=self.cfg.reacquire_check)
+        out = dict(zip(found, moved))
+        ks_a = np.asarray(ks)
+        for k in np.unique(ks_a):
+            j = np.nonzero(ks_a == k)[0]
+            best = j[int(np.argmax(a.fitness[j]))]
+            if a.fitness[best] >= self.cfg.reacquire_fitness:
+                out[int(k)] = a.T[best] @ self.ref_poses[k]
+                self.last_scores[k] = float(a.fitness[best])
         order = sorted(out)
         return order, [out[k] for k in order]
 

@@ -4,7 +4,10 @@ Every frame the GNN matches the reference side (targets + reference-frame contex
 with ``match_to=previous`` each target's previous pick and the previous frame's
 detections) against all kept detections, S = <f1, f2> / d. Per target the
 best-scoring detection is the pick (``pick=nearest``: of those within
-``pick_margin`` of the best, the one nearest the last output); below
+``pick_margin`` of the best, the one nearest the last output). With the
+detector's features a target is represented by its anchor, the nearest
+reference detection (whose seed feature it takes), so the output is the pick
+moved by the target's offset from its anchor (``anchor_offset``). Below
 ``lost_threshold`` the target is lost (absent, memory untouched) until a
 detection scores high enough again. With ``refine`` the pick is refined with the
 target's memory (``core.GnnCore._refine``).
@@ -36,6 +39,8 @@ class PickRuntime(GnnCore):
         self.last_pose = list(zip(self.targets.rotation_matrices, self.targets.translations))
         self.prev_feats = [None] * K  # (D,) features of each target's last pick (match_to=previous)
         self.prev_context = None  # (1, C, D) the previous frame's detections
+        # each target's pose in its anchor's frame: a pick stands for the anchor (core.GnnCore.reset)
+        self.offset = np.linalg.inv(self.anchor_poses) @ self.targets.poses
 
     def step(self, frame, det, scene, crop, ds, dg, T_cam) -> GraspGroup:
         K = len(self.targets)
@@ -56,8 +61,8 @@ class PickRuntime(GnnCore):
         if self.cfg.pick == "nearest":
             idx[found] = self._nearest_picks(S[found], found, det, idx[found], last_pose)
         picked = det[idx[found]]
-        R = picked.rotation_matrices.copy()
-        t = picked.translations.copy()
+        moved = picked.poses @ self.offset[found]
+        R, t = moved[:, :3, :3], moved[:, :3, 3]
         if self.cfg.refine:
             R, t = self._refine(frame, scene, crop, found, fd[0, idx[found]], R, t, self._seeds_at(ds, idx[found]), dg)
         for j, k in enumerate(found):

@@ -83,6 +83,10 @@ class TrackerConfig:
     # pick_margin of the best, the one nearest the target's last output (not in the paper)
     pick: PickRule = "argmax"
     pick_margin: float = 0.1
+    # features=detector: a target takes the seed feature of its anchor, the nearest reference detection,
+    # so its pick stands for the anchor: the output is the pick moved by the target's pose relative to
+    # the anchor (no effect with the encoder's features)
+    anchor_offset: bool = True
     max_jump: float = 0.0  # m; > 0 gates candidates around the last tracked position (not in the paper; 0 = off)
     # -- pipeline=hybrid -----------------------------------------------------------------------
     # each target's reference side is matched with its pose code placed at the target's last estimate
@@ -103,6 +107,13 @@ class TrackerConfig:
     # > 0: a target without transfer_min_inliers votes is aligned from its last estimate and found
     # when the fit reaches this fitness (0 = off)
     align_rescue: float = 0.7
+    # > 0: a target still not found is aligned from each of its this many best-scoring detections
+    # (the motion that brings its reference grasp onto one, either gripper flip) and found at the
+    # best fit when reacquire_fitness of its points lie within reacquire_check m of the cloud (0 = off).
+    # The check is tighter than align_dist: at the ICP's own 1.5 cm a wrong patch fits as well.
+    reacquire: int = 0  # 4 in configs/tracker/gnn_graspnet.yaml
+    reacquire_fitness: float = 0.9
+    reacquire_check: float = 0.005  # m
     align_point_to_point: bool = True  # a point-to-point ICP pass first (point-to-plane alone diverges from starts 1-3 cm off)
     # torch's and open3d's threads (0 = their defaults). 1 by default: on a shared 2-core machine two
     # intra-op torch threads contend badly, and open3d's ICP is bit-reproducible only on one thread.

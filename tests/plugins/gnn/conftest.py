@@ -23,6 +23,18 @@ def window():
     return WindowGenerator(4, 64).window(np.random.default_rng(7))
 
 
+@pytest.fixture(scope="session")
+def graspnet_detections(window):
+    """graspnet's detections (256 grasps, with seed features) of the window's frames."""
+    from omegaconf import OmegaConf
+
+    from tracking_zoo.config import build
+
+    frames, _ = as_frames(window)
+    det = build("detector", OmegaConf.create({"name": "graspnet", "num_grasps": 256}))
+    return [det.detect(f) for f in frames]
+
+
 def as_frames(window):
     """SynthFrames -> (Frames, Detections) as a tracker sees them (no ground truth)."""
     from tz_gnn.synth import FOCAL, IMAGE_H, IMAGE_W

@@ -275,7 +275,7 @@ def test_hybrid_follows_a_shifted_scene_by_icp_from_the_last_estimate(tmp_path, 
     shift = np.array([0.008, -0.004, 0.0])
     moved = Frame(f0.points + shift.astype(np.float32), f0.colors, 0.1, f0.intrinsics, f0.camera_pose, f0.image_size, 1)
     shifted = dets[0].grasps.transform(np.block([[np.eye(3), shift[:, None]], [np.zeros((1, 3)), np.ones((1, 1))]]))
-    trk = _tiny_tracker(tmp_path, tiny, refine=False, transfer_min_inliers=10**6, align_rescue=0.5)
+    trk = _tiny_tracker(tmp_path, tiny, refine=False, transfer_min_inliers=10**6, align_rescue=0.5, reacquire=0)
     targets = _targets(dets[0])
     trk.reset(f0, dets[0], targets)
     out = trk.update(moved, Detections(shifted))
@@ -283,6 +283,30 @@ def test_hybrid_follows_a_shifted_scene_by_icp_from_the_last_estimate(tmp_path, 
     idx = out.track_ids - 10
     assert np.allclose(out.translations, targets.translations[idx] + shift, atol=2e-3)
     assert np.allclose(out.rotation_matrices, targets.rotation_matrices[idx], atol=0.05)
+
+
+def test_hybrid_reacquires_a_target_from_its_best_matching_detections(tmp_path, tiny, window):
+    """A jump of 8 cm is beyond the ICP from the last estimate: without votes the targets are lost,
+    unless re-acquisition starts the ICP at detections, here all of them (the tiny net's scores are
+    random), which brings most targets onto the jump (a patch can also fit a larger face elsewhere)."""
+    from tracking_zoo import Detections, Frame
+
+    frames, dets = as_frames(window)
+    f0 = frames[0]
+    shift = np.array([0.08, 0.0, 0.0])
+    moved = Frame(f0.points + shift.astype(np.float32), f0.colors, 0.1, f0.intrinsics, f0.camera_pose, f0.image_size, 1)
+    shifted = Detections(dets[0].grasps.transform(np.block([[np.eye(3), shift[:, None]], [np.zeros((1, 3)), np.ones((1, 1))]])))
+    targets = _targets(dets[0])
+    kw = dict(refine=False, transfer_min_inliers=10**6, align_rescue=0.9, follow_detections=0)
+    lost = _tiny_tracker(tmp_path, tiny, reacquire=0, **kw)
+    lost.reset(f0, dets[0], targets)
+    assert len(lost.update(moved, shifted)) == 0
+    trk = _tiny_tracker(tmp_path, tiny, reacquire=len(shifted.grasps), **kw)
+    trk.reset(f0, dets[0], targets)
+    out = trk.update(moved, shifted)
+    assert len(out) >= 3 and np.all(out.scores >= 0.9)  # ICP fitness
+    err = np.linalg.norm(out.translations - targets.translations[out.track_ids - 10] - shift, axis=1)
+    assert (err <= 3e-3).sum() >= 3
 
 
 def test_hybrid_with_align_moves_but_never_drops_the_voted_targets(tmp_path, tiny, window):
@@ -317,7 +341,7 @@ def test_update_before_reset_is_an_input_error(tmp_path, tiny, window):
         _tiny_tracker(tmp_path, tiny).update(frames[1], dets[1])
 
 
-def test_shipped_graspnet_feature_checkpoint_tracks_on_graspnet_detections(window):
+def test_shipped_graspnet_feature_checkpoint_tracks_on_graspnet_detections(window, graspnet_detections):
     """configs/tracker/gnn_graspnet.yaml: the shipped checkpoint trained on graspnet's frozen features runs
     on graspnet's own detections of a rendered scene, in both pipelines."""
     from omegaconf import OmegaConf
@@ -326,8 +350,7 @@ def test_shipped_graspnet_feature_checkpoint_tracks_on_graspnet_detections(windo
 
     cfg = compose(project_root() / "configs/experiment/table1_gnn_graspnet.yaml")
     frames, _ = as_frames(window)
-    det = build("detector", OmegaConf.create({"name": "graspnet", "num_grasps": 256}))
-    dets = [det.detect(f) for f in frames]
+    dets = graspnet_detections
     assert dets[0].seed_features.shape == (len(dets[0].grasps), 256)
     # pick: never lost (its val-chosen threshold outputs almost nothing), so every pick is the network's
     for pipeline, extra in (("hybrid", {}), ("pick", {"lost_threshold": -1e9})):
@@ -338,3 +361,32 @@ def test_shipped_graspnet_feature_checkpoint_tracks_on_graspnet_detections(windo
         assert sum(len(o) for o in outs) >= 5  # the targets are output, not all lost at once
     with pytest.raises(InputError, match="seed_features"):
         trk.update(frames[1], type(dets[1])(dets[1].grasps))  # detections without the features it was trained on
+
+
+def test_pick_moves_each_pick_by_its_targets_anchor_offset(window, graspnet_detections):
+    """With the detector's features a target takes the seed feature of its anchor (the nearest reference
+    detection). Shown the reference frame again, the shipped checkpoint picks the anchors, and with
+    anchor_offset the outputs are the targets themselves, not their anchors."""
+    from omegaconf import OmegaConf
+    from scipy.spatial.transform import Rotation
+
+    from tracking_zoo.config import build, compose
+
+    cfg = compose(project_root() / "configs/experiment/table1_gnn_graspnet.yaml")
+    frames, _ = as_frames(window)
+    det = graspnet_detections[0]
+    local = np.eye(4)
+    local[:3, :3] = Rotation.from_euler("x", 20, degrees=True).as_matrix()
+    local[:3, 3] = [0.0, 0.01, 0.0]
+    targets = _targets(det, 5)
+    targets = targets.with_poses(targets.poses @ local)  # off their detections by 1 cm, 20 deg
+    out = {}
+    for offset in (False, True):
+        trk = build("tracker", OmegaConf.merge(cfg.tracker, {"pipeline": "pick", "lost_threshold": -1e9,
+                                                             "refine": False, "anchor_offset": offset}))
+        trk.reset(frames[0], det, targets)
+        out[offset] = trk.update(frames[0], det)
+        assert out[offset].track_ids.tolist() == list(range(10, 15))
+    on_target = lambda g: np.linalg.norm(g.translations - targets.translations, axis=1) < 1e-4  # noqa: E731
+    assert not on_target(out[False]).any()  # without the offset every output is a detection
+    assert on_target(out[True]).sum() >= 3
