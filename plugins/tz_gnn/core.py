@@ -4,8 +4,8 @@ At ``reset`` the reference side is computed once: the targets' grasp features an
 those of the reference frame's detections (the context), their parts without the
 pose code (the hybrid pipeline re-adds it where it places them) and their poses.
 With the detector's features a target takes the seed feature of its anchor, the
-nearest reference detection, so what matches it stands for the anchor
-(``anchor_poses``; the targets themselves otherwise).
+nearest reference detection, so the pick pipeline reads its pick as the anchor's
+counterpart (``anchor_poses``; the targets themselves otherwise).
 Every ``update`` drops detections approaching from below, brings the frame into
 the reference camera's frame (``camera_compensation``), encodes it and hands the
 rest to the pipeline's ``step`` (``pick.py``, ``hybrid.py``); the answer goes
