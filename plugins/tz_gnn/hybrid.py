@@ -28,9 +28,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from tracking_zoo.conventions import GRIPPER_FLIP
 from tracking_zoo.frames import Frame
-from tracking_zoo.geometry import transform_points
+from tracking_zoo.geometry import flip_grasp_rotation, make_pose, transform_points
 from tracking_zoo.grasps import GraspGroup
 
 from .core import GnnCore, poses
@@ -170,22 +169,21 @@ class HybridRuntime(GnnCore):
 
     def _reacquire(self, pts: np.ndarray, det: GraspGroup, local: list, found: list, moved: list) -> tuple[list, list]:
         """Targets not ``found`` with detections near: ICP of their reference neighbourhoods onto pts
-        (N, 3) from the motions that bring its reference grasp onto one of its ``reacquire`` best-scoring
-        detections, either gripper flip; found at the best fit when ``reacquire_fitness`` of the
-        aligned points lie within ``reacquire_check`` of the cloud. Returns the found targets and their poses (4, 4), in target order."""
+        (N, 3) from the motions that bring the reference grasp onto one of its ``reacquire``
+        best-scoring detections, either gripper flip; found at the best fit when ``reacquire_fitness``
+        of the aligned points lie within ``reacquire_check`` of the cloud. Returns the found targets
+        and their poses (4, 4), in target order."""
         have = set(found)
         ks, inits = [], []
-        flips = (np.eye(4), np.diag([*np.diag(GRIPPER_FLIP), 1.0]))
-        det_poses = det.poses
         for k, entry in enumerate(local):
             if k in have or entry is None:
                 continue
             _, cols, _, s = entry
-            P_inv = np.linalg.inv(self.ref_poses[k])
-            for c in cols[np.argsort(-s, kind="stable")[: self.cfg.reacquire]]:
-                for F in flips:
-                    ks.append(k)
-                    inits.append(det_poses[c] @ F @ P_inv)
+            G = det[cols[np.argsort(-s, kind="stable")[: self.cfg.reacquire]]].poses  # (n, 4, 4)
+            flipped = make_pose(flip_grasp_rotation(G[:, :3, :3]), G[:, :3, 3])
+            starts = np.stack([G, flipped], 1).reshape(-1, 4, 4) @ np.linalg.inv(self.ref_poses[k])
+            ks.extend([k] * len(starts))
+            inits.extend(starts)
         if not ks:
             return found, moved
         a = self.aligner.align(pts, np.asarray(ks, dtype=int), np.stack(inits), check_dist=self.cfg.reacquire_check)
@@ -199,6 +197,5 @@ class HybridRuntime(GnnCore):
                 self.last_scores[k] = float(a.fitness[best])
         order = sorted(out)
         return order, [out[k] for k in order]
-
 
 __all__ = ["HybridRuntime"]
