@@ -21,6 +21,14 @@ variants:
   check5_fit95: [tracker.reacquire_fitness=0.95]
   check5_fit90_top8: [tracker.reacquire=8]
   check3_fit90: [tracker.reacquire_check=0.003]
+  # starts only from detections the target's own row scores at least this high
+  score04: [tracker.reacquire_min_score=0.4]
+  score05: [tracker.reacquire_min_score=0.5]
+  score06: [tracker.reacquire_min_score=0.6]
+  score07: [tracker.reacquire_min_score=0.7]
+  score08: [tracker.reacquire_min_score=0.8]
+  score06_fit80: [tracker.reacquire_min_score=0.6, tracker.reacquire_fitness=0.8]
+  score06_top8: [tracker.reacquire_min_score=0.6, tracker.reacquire=8]
   # the pick pipeline, never lost, with and without the anchor offset
   pick_all_no_anchor: [tracker.pipeline=pick, tracker.lost_threshold=-1.0e9, tracker.anchor_offset=false]
   pick_all: [tracker.pipeline=pick, tracker.lost_threshold=-1.0e9]

@@ -9,3 +9,4 @@ tracker:
   features: detector
   model: {detector_feature_dim: 256}
   reacquire: 4
+  reacquire_min_score: 0.6   # on this checkpoint's score scale (docs/studies/gnn-reacquisition.md)

@@ -15,9 +15,10 @@ Per target k and frame:
    cloud (``align.py``) from the voted motion; a target without enough votes is
    aligned from its last estimate and found at a fitness of ``align_rescue``;
 4. re-acquisition (``reacquire`` > 0): a target still not found is aligned from each of
-   its ``reacquire`` best-scoring detections (the target's own row of the scores, both
-   gripper flips: the motion that brings its reference grasp onto the detection) and found at the
-   best fit when ``reacquire_fitness`` of its points lie within ``reacquire_check`` of the cloud;
+   its ``reacquire`` best-scoring detections (the target's own row of the scores, those scoring at
+   least ``reacquire_min_score``; both gripper flips: the motion that brings its reference grasp
+   onto the detection) and found at the best fit when ``reacquire_fitness`` of its points lie
+   within ``reacquire_check`` of the cloud;
 5. refinement (``refine``) of the result with the target's memory.
 
 The output is the (refined) estimate, scored by its vote count (the ICP fitness for
@@ -170,16 +171,21 @@ class HybridRuntime(GnnCore):
     def _reacquire(self, pts: np.ndarray, det: GraspGroup, local: list, found: list, moved: list) -> tuple[list, list]:
         """Targets not ``found`` with detections near: ICP of their reference neighbourhoods onto pts
         (N, 3) from the motions that bring the reference grasp onto one of its ``reacquire``
-        best-scoring detections, either gripper flip; found at the best fit when ``reacquire_fitness``
-        of the aligned points lie within ``reacquire_check`` of the cloud. Returns the found targets
-        and their poses (4, 4), in target order."""
+        best-scoring detections (of those scoring at least ``reacquire_min_score``), either gripper
+        flip; found at the best fit when ``reacquire_fitness`` of the aligned points lie within
+        ``reacquire_check`` of the cloud. Returns the found targets and their poses (4, 4), in target order."""
         have = set(found)
         ks, inits = [], []
         for k, entry in enumerate(local):
             if k in have or entry is None:
                 continue
             _, cols, _, s = entry
-            G = det[cols[np.argsort(-s, kind="stable")[: self.cfg.reacquire]]].poses  # (n, 4, 4)
+            top = np.argsort(-s, kind="stable")[: self.cfg.reacquire]
+            if self.cfg.reacquire_min_score is not None:
+                top = top[s[top] >= self.cfg.reacquire_min_score]
+            if not len(top):
+                continue
+            G = det[cols[top]].poses  # (n, 4, 4)
             flipped = make_pose(flip_grasp_rotation(G[:, :3, :3]), G[:, :3, 3])
             starts = np.stack([G, flipped], 1).reshape(-1, 4, 4) @ np.linalg.inv(self.ref_poses[k])
             ks.extend([k] * len(starts))

@@ -114,6 +114,10 @@ class TrackerConfig:
     reacquire: int = 0  # 4 in configs/tracker/gnn_graspnet.yaml
     reacquire_fitness: float = 0.9
     reacquire_check: float = 0.005  # m
+    # starts only from detections the target's row scores at least this high (None: its best
+    # `reacquire`, whatever they score). The scale is the checkpoint's: 0.6 in
+    # configs/tracker/gnn_graspnet.yaml, chosen on val with its checkpoint.
+    reacquire_min_score: Optional[float] = None
     align_point_to_point: bool = True  # a point-to-point ICP pass first (point-to-plane alone diverges from starts 1-3 cm off)
     # torch's and open3d's threads (0 = their defaults). 1 by default: on a shared 2-core machine two
     # intra-op torch threads contend badly, and open3d's ICP is bit-reproducible only on one thread.

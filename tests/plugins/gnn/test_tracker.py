@@ -307,6 +307,10 @@ def test_hybrid_reacquires_a_target_from_its_best_matching_detections(tmp_path, 
     assert len(out) >= 3 and np.all(out.scores >= 0.9)  # ICP fitness
     err = np.linalg.norm(out.translations - targets.translations[out.track_ids - 10] - shift, axis=1)
     assert (err <= 3e-3).sum() >= 3
+    # a minimum score above every score leaves no detection to start from
+    gated = _tiny_tracker(tmp_path, tiny, reacquire=len(shifted.grasps), reacquire_min_score=1e9, **kw)
+    gated.reset(f0, dets[0], targets)
+    assert len(gated.update(moved, shifted)) == 0
 
 
 def test_hybrid_with_align_moves_but_never_drops_the_voted_targets(tmp_path, tiny, window):
