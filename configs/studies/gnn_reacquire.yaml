@@ -6,6 +6,7 @@ sweep: gnn_reacquire
 base: ../experiment/table1_gnn_graspnet.yaml
 overrides:
   - "tracker.refine=false"
+  - "tracker.reacquire_min_score=null"    # the preset's 0.6 came from this study (score06)
 variants:
   no_reacquire: [tracker.reacquire=0]
   # accepted on the ICP's own fitness (correspondences within align_dist = 1.5 cm)
@@ -17,7 +18,7 @@ variants:
   # accepted on the share of points within reacquire_check of the cloud
   check5_fit80_top1: [tracker.reacquire=1, tracker.reacquire_fitness=0.8]
   check5_fit80: [tracker.reacquire_fitness=0.8]
-  check5_fit90: []                                  # the defaults of configs/tracker/gnn_graspnet.yaml
+  check5_fit90: []                                  # configs/tracker/gnn_graspnet.yaml before its score gate
   check5_fit95: [tracker.reacquire_fitness=0.95]
   check5_fit90_top8: [tracker.reacquire=8]
   check3_fit90: [tracker.reacquire_check=0.003]

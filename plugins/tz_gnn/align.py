@@ -99,13 +99,8 @@ class ReferenceAligner:
         if len(targets) == 0:
             return Alignment(T, fit)
         sources = [self.sources[k] for k in targets]
-        centres = np.stack([(init[j] @ np.append(src.get_center(), 1.0))[:3] if len(src.points) else init[j][:3, 3]
-                            for j, src in enumerate(sources)])
-        pts = np.asarray(_cloud(self._off_plane(np.asarray(points, dtype=np.float64)), self.voxel).points)
-        # only the cloud near the starts (CROP_MARGIN more for what the start got wrong)
-        near, _ = cKDTree(centres).query(pts, k=1, distance_upper_bound=self.radius + 2 * self.dist + CROP_MARGIN)
-        tgt = _cloud(pts[np.isfinite(near)], 0.0)
-        if len(tgt.points) < 10:
+        tgt = self._target(points, sources, T)
+        if tgt is None:
             return Alignment(T, fit)
         tgt.estimate_normals(o3d.geometry.KDTreeSearchParamHybrid(radius=3 * max(self.voxel, 0.003), max_nn=30))
         crit = reg.ICPConvergenceCriteria(relative_fitness=1e-6, relative_rmse=1e-6, max_iteration=self.iterations)
@@ -124,6 +119,29 @@ class ReferenceAligner:
             if check_dist > 0:
                 fit[j] = reg.evaluate_registration(src, tgt, check_dist, res.transformation).fitness
         return Alignment(T, fit)
+
+    def check(self, points: np.ndarray, targets: np.ndarray, T: np.ndarray, dist: float) -> np.ndarray:
+        """The share (F,) of each target's neighbourhood (indices (F,)), placed by T (F, 4, 4), that lies
+        within dist m of points (N, 3); 0 where a neighbourhood or the cloud is too small. No ICP."""
+        fit = np.zeros(len(targets))
+        sources = [self.sources[k] for k in targets]
+        tgt = self._target(points, sources, T) if len(targets) else None
+        if tgt is None:
+            return fit
+        for j, src in enumerate(sources):
+            if len(src.points) >= 10:
+                fit[j] = reg.evaluate_registration(src, tgt, dist, T[j]).fitness
+        return fit
+
+    def _target(self, points: np.ndarray, sources: list, T: np.ndarray) -> o3d.geometry.PointCloud | None:
+        """points (N, 3) off the table, voxelised and cropped to near the sources placed by T (F, 4, 4)
+        (CROP_MARGIN more for what a start got wrong); None when fewer than 10 points are left."""
+        centres = np.stack([(T[j] @ np.append(src.get_center(), 1.0))[:3] if len(src.points) else T[j][:3, 3]
+                            for j, src in enumerate(sources)])
+        pts = np.asarray(_cloud(self._off_plane(np.asarray(points, dtype=np.float64)), self.voxel).points)
+        near, _ = cKDTree(centres).query(pts, k=1, distance_upper_bound=self.radius + 2 * self.dist + CROP_MARGIN)
+        tgt = _cloud(pts[np.isfinite(near)], 0.0)
+        return tgt if len(tgt.points) >= 10 else None
 
 
 __all__ = ["Alignment", "ReferenceAligner"]

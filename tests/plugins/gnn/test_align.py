@@ -89,3 +89,13 @@ def test_the_table_plane_does_not_depend_on_open3d_draws_made_before():
     o3d.geometry.PointCloud(o3d.utility.Vector3dVector(pts)).segment_plane(0.01, 3, 50)
     again = ReferenceAligner(pts, c, radius=0.06, voxel=0.003, dist=0.015).plane
     assert np.array_equal(first[0], again[0]) and first[1] == again[1]
+
+
+def test_check_scores_a_placement_without_moving_it():
+    c = np.array([0.0, 0.0, 0.485])
+    move = _motion(8.0, [0, 0, 1], [0.02, -0.01, 0.0])
+    al = ReferenceAligner(_scene(), c[None], radius=0.06, voxel=0.003, dist=0.015)
+    truth, off = _about(c, move), _about(c, _motion(8.0, [0, 0, 1], [0.032, -0.01, 0.0]))  # 1.2 cm off
+    share = al.check(_scene(move), np.array([0, 0]), np.stack([truth, off]), 0.005)
+    assert share[0] > 0.95 and share[1] < 0.8
+    assert al.check(np.zeros((0, 3)), np.array([0]), truth[None], 0.005).tolist() == [0.0]
