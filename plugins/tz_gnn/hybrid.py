@@ -165,8 +165,7 @@ class HybridRuntime(GnnCore):
                 self.last_scores[k] = max(self.last_scores[k], float(a.fitness[j]))
         for k in start:
             out.setdefault(k, start[k])
-        order = sorted(out)
-        return order, [out[k] for k in order]
+        return _in_target_order(out)
 
     def _reacquire(self, pts: np.ndarray, det: GraspGroup, local: list, found: list, moved: list) -> tuple[list, list]:
         """Targets not ``found`` with detections near: ICP of their reference neighbourhoods onto pts
@@ -192,16 +191,22 @@ class HybridRuntime(GnnCore):
             inits.extend(starts)
         if not ks:
             return found, moved
-        a = self.aligner.align(pts, np.asarray(ks, dtype=int), np.stack(inits), check_dist=self.cfg.reacquire_check)
+        ks_a = np.asarray(ks, dtype=int)
+        a = self.aligner.align(pts, ks_a, np.stack(inits), check_dist=self.cfg.reacquire_check)
         out = dict(zip(found, moved))
-        ks_a = np.asarray(ks)
         for k in np.unique(ks_a):
             j = np.nonzero(ks_a == k)[0]
             best = j[int(np.argmax(a.fitness[j]))]
             if a.fitness[best] >= self.cfg.reacquire_fitness:
                 out[int(k)] = a.T[best] @ self.ref_poses[k]
                 self.last_scores[k] = float(a.fitness[best])
-        order = sorted(out)
-        return order, [out[k] for k in order]
+        return _in_target_order(out)
+
+
+def _in_target_order(poses: dict[int, np.ndarray]) -> tuple[list, list]:
+    """{target: pose (4, 4)} -> (targets, poses), in target order."""
+    order = sorted(poses)
+    return order, [poses[k] for k in order]
+
 
 __all__ = ["HybridRuntime"]
