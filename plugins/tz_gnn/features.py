@@ -72,6 +72,11 @@ def pose_vector(R: torch.Tensor, t: torch.Tensor) -> torch.Tensor:
     return torch.cat([t * POS_SCALE, R.flatten(-2)], -1)
 
 
+def signed_log(x: torch.Tensor) -> torch.Tensor:
+    """sign(x) log(1 + |x|), elementwise: heavy-tailed detector features (any shape) brought to a few units."""
+    return torch.sign(x) * torch.log1p(x.abs())
+
+
 class GraspFeatureNet(nn.Module):
     """Encoder + per-grasp feature head.
 
@@ -88,6 +93,7 @@ class GraspFeatureNet(nn.Module):
         crop_hmin: float = -0.02,
         crop_hmax: float = 0.06,
         detector_feature_dim: int = 0,
+        detector_feature_log: bool = False,
     ) -> None:
         super().__init__()
         self.crop = dict(radius=crop_radius, hmin=crop_hmin, hmax=crop_hmax, samples=crop_samples)
@@ -100,6 +106,7 @@ class GraspFeatureNet(nn.Module):
         # Adapters for a detector's own features (Detections.seed_features / global_feature).
         self.det_seed = nn.Linear(detector_feature_dim, part_dim) if detector_feature_dim else None
         self.det_glob = nn.Linear(detector_feature_dim, part_dim) if detector_feature_dim else None
+        self.det_log = detector_feature_log
 
     def encode(self, xyz: torch.Tensor, rgb: torch.Tensor) -> SceneCode:
         """xyz, rgb (B, N, 3) -> SceneCode."""
@@ -145,6 +152,8 @@ class GraspFeatureNet(nn.Module):
         if det_seeds is not None:
             if self.det_seed is None:
                 raise ValueError("this model was built without detector_feature_dim; cannot use detector features")
+            if self.det_log:
+                det_seeds, det_glob = signed_log(det_seeds), signed_log(det_glob)
             seed, glob = self.det_seed(det_seeds), self.det_glob(det_glob)
         else:
             seed, glob = interpolate(t, scene.seed_xyz, scene.seeds), scene.glob

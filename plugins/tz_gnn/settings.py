@@ -51,6 +51,9 @@ class ModelConfig:
     temporal_heads: int = 4
     window: int = 4  # L: reference + L-2 memory frames + current
     detector_feature_dim: int = 0  # > 0 builds adapters for Detections.seed_features (tracker.features=detector)
+    # The adapters read sign(x) log(1 + |x|) of the detector's features: contact_graspnet's run from
+    # below 1 to above 1e5 between frames, which a linear adapter on the raw values cannot learn from.
+    detector_feature_log: bool = False
 
 
 @dataclass

@@ -35,6 +35,18 @@ def graspnet_detections(window):
     return [det.detect(f) for f in frames]
 
 
+@pytest.fixture(scope="session")
+def contact_graspnet_detections(window):
+    """contact_graspnet's detections (256 grasps, with its 128-d point features) of the window's frames."""
+    from omegaconf import OmegaConf
+
+    from tracking_zoo.config import build
+
+    frames, _ = as_frames(window)
+    det = build("detector", OmegaConf.create({"name": "contact_graspnet", "num_grasps": 256, "device": "cpu"}))
+    return [det.detect(f) for f in frames]
+
+
 def as_frames(window):
     """SynthFrames -> (Frames, Detections) as a tracker sees them (no ground truth)."""
     from tz_gnn.synth import FOCAL, IMAGE_H, IMAGE_W

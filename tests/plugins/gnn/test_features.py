@@ -57,3 +57,22 @@ def test_feature_shapes_for_given_grasps_and_global_switch(tiny):
     assert not torch.allclose(f, f0)
     mask = net(scene, xyz, rgb, R, t, use_global=torch.tensor([1.0, 0.0]))
     assert torch.allclose(mask[0], f[0]) and torch.allclose(mask[1], f0[1])
+
+
+def test_detector_feature_log_reads_the_signed_log_of_the_detectors_features(tiny):
+    torch.manual_seed(0)
+    raw = GraspFeatureNet(tiny.part_dim, tiny.model_dim, tiny.crop_samples, detector_feature_dim=4)
+    logged = GraspFeatureNet(tiny.part_dim, tiny.model_dim, tiny.crop_samples, detector_feature_dim=4,
+                             detector_feature_log=True)
+    logged.load_state_dict(raw.state_dict())  # the option adds no weights
+    xyz = torch.rand(1, 200, 3) * 0.3 + torch.tensor([0, 0, 0.5])
+    rgb = torch.rand(1, 200, 3)
+    R = torch.tensor(Rotation.random(3, random_state=2).as_matrix(), dtype=torch.float32)[None]
+    t = xyz[:, :3]
+    seeds = torch.tensor([[[3e5, -2.0, 0.0, 40.0], [1.0, 1e4, -7e5, 0.5], [0.0, 0.0, 0.0, 0.0]]])
+    glob = torch.tensor([[1e6, 3.0, -1.0, 0.0]])
+    want = raw(None, xyz, rgb, R, t, det_seeds=torch.sign(seeds) * torch.log1p(seeds.abs()),
+               det_glob=torch.sign(glob) * torch.log1p(glob.abs()))
+    got = logged(None, xyz, rgb, R, t, det_seeds=seeds, det_glob=glob)
+    assert torch.allclose(got, want)
+    assert not torch.allclose(raw(None, xyz, rgb, R, t, det_seeds=seeds, det_glob=glob), want)

@@ -345,26 +345,38 @@ def test_update_before_reset_is_an_input_error(tmp_path, tiny, window):
         _tiny_tracker(tmp_path, tiny).update(frames[1], dets[1])
 
 
-def test_shipped_graspnet_feature_checkpoint_tracks_on_graspnet_detections(window, graspnet_detections):
-    """configs/tracker/gnn_graspnet.yaml: the shipped checkpoint trained on graspnet's frozen features runs
-    on graspnet's own detections of a rendered scene, in both pipelines."""
+@pytest.mark.parametrize("preset, detections, dim, log", [
+    ("table1_gnn_graspnet", "graspnet_detections", 256, False),
+    ("table1_gnn_contact_graspnet", "contact_graspnet_detections", 128, True),
+])
+def test_shipped_detector_feature_checkpoint_tracks_on_its_detectors_detections(window, request, preset, detections,
+                                                                               dim, log):
+    """configs/experiment/<preset>.yaml: the shipped checkpoint trained on a detector's frozen features (their
+    signed log for contact_graspnet's) runs on that detector's own detections of a rendered scene, in both
+    pipelines, and refuses detections without those features or with another detector's."""
     from omegaconf import OmegaConf
 
     from tracking_zoo.config import build, compose
 
-    cfg = compose(project_root() / "configs/experiment/table1_gnn_graspnet.yaml")
+    cfg = compose(project_root() / f"configs/experiment/{preset}.yaml")
     frames, _ = as_frames(window)
-    dets = graspnet_detections
-    assert dets[0].seed_features.shape == (len(dets[0].grasps), 256)
+    dets = request.getfixturevalue(detections)
+    assert dets[0].seed_features.shape == (len(dets[0].grasps), dim)
     # pick: never lost (its val-chosen threshold outputs almost nothing), so every pick is the network's
     for pipeline, extra in (("hybrid", {}), ("pick", {"lost_threshold": -1e9})):
         trk = build("tracker", OmegaConf.merge(cfg.tracker, {"pipeline": pipeline, **extra}))
-        assert trk.manifest["config"]["model"]["detector_feature_dim"] == 256 and trk.manifest["steps"] > 0
+        model = trk.manifest["config"]["model"]
+        assert model["detector_feature_dim"] == dim and model.get("detector_feature_log", False) == log
+        assert trk.manifest["steps"] > 0
         outs = _run(trk, frames, dets)
         assert all(set(o.track_ids.tolist()) <= set(range(10, 15)) for o in outs)
         assert sum(len(o) for o in outs) >= 5  # the targets are output, not all lost at once
     with pytest.raises(InputError, match="seed_features"):
         trk.update(frames[1], type(dets[1])(dets[1].grasps))  # detections without the features it was trained on
+    other = 384 - dim  # 128 <-> 256: the other detector's width
+    with pytest.raises(ConfigError, match=f"{other}-d features"):
+        trk.update(frames[1], type(dets[1])(dets[1].grasps, seed_features=np.zeros((len(dets[1].grasps), other), np.float32),
+                                          global_feature=np.zeros(other, np.float32)))
 
 
 def test_pick_moves_each_pick_by_its_targets_anchor_offset(window, graspnet_detections):
