@@ -34,7 +34,7 @@ def main() -> None:
     cfg = compose("configs/experiment/quickstart.yaml", [f"splits=[{args.split}]", "tracker.name=gnn"] + args.overrides)
     dataset = build("dataset", cfg.dataset)
     data_dir = dataset.prepare(args.split)
-    cache = DetectionCache(cfg.detector, cfg.dataset, args.split, data_id=data_dir.name)
+    cache = DetectionCache.for_split(cfg.detector, cfg.dataset, args.split, data_dir)
     detector = None
     rt = build("tracker", cfg.tracker)._rt
     gaps = [int(g) for g in args.gaps.split(",")]

@@ -154,7 +154,7 @@ def detections_for(cfg, dataset, split: str, seqs) -> dict:
     from tracking_zoo.eval.detection_cache import DetectionCache
 
     data_dir = dataset.prepare(split)
-    cache = DetectionCache(cfg.detector, cfg.dataset, split, data_id=Path(data_dir).name if data_dir else "")
+    cache = DetectionCache.for_split(cfg.detector, cfg.dataset, split, data_dir)
     detector, out = None, {}
     for seq in seqs:
         hit = cache.load(seq.name, seq.num_frames)

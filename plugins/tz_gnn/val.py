@@ -30,13 +30,10 @@ def collect(cfg, sequences: int | None = None) -> tuple[np.ndarray, np.ndarray, 
     from tracking_zoo.config import build
     from tracking_zoo.eval.detection_cache import DetectionCache
 
-    from pathlib import Path
-
     dataset = build("dataset", cfg.dataset)
     data_dir = dataset.prepare("val")
     seqs = dataset.sequences("val")[:sequences]
-    # the key tz run gives the split: the prepared folder's name changes when the data is regenerated
-    cache = DetectionCache(cfg.detector, cfg.dataset, "val", data_id=Path(data_dir).name if data_dir else "")
+    cache = DetectionCache.for_split(cfg.detector, cfg.dataset, "val", data_dir)  # tz run's, so shared with it
     detector = None
     tracker = build("tracker", cfg.tracker)
     scores, correct, absent, recall = [], [], 0, []

@@ -127,6 +127,13 @@ class DetectionCache:
         self._manifest = {"format_version": FORMAT_VERSION, "detector": det, "dataset": split_block(dataset_block, split),
                           "data": data_id, "identity": identity}
 
+    @classmethod
+    def for_split(cls, detector_block: Mapping, dataset_block: Mapping, split: str,
+                  data_dir: Path | str | None) -> "DetectionCache":
+        """The cache of a prepared split as tz run keys it: ``data_dir`` is the folder ``Dataset.prepare``
+        returned (None for a dataset without one), whose name changes when the data is regenerated."""
+        return cls(detector_block, dataset_block, split, data_id=Path(data_dir).name if data_dir else "")
+
     def path(self, sequence: str) -> Path:
         """The cache file of one sequence."""
         return self.folder / f"{_safe(sequence)}.npz"

@@ -18,7 +18,6 @@ import time
 from collections.abc import Iterator
 from dataclasses import asdict
 from itertools import chain
-from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -202,8 +201,7 @@ def run_tracking(cfg: DictConfig, run_dir) -> dict:
                 raise ConfigError(f"dataset '{cfg.dataset.name}' has no split '{split}'; it has: {', '.join(available)}")
             data_dir = dataset.prepare(split)
             seqs = dataset.sequences(split)
-            data_id = Path(data_dir).name if data_dir is not None else ""
-            cache = DetectionCache(cfg.detector, cfg.dataset, split, data_id=data_id) if ecfg.detection_cache else None
+            cache = DetectionCache.for_split(cfg.detector, cfg.dataset, split, data_dir) if ecfg.detection_cache else None
             runs = []
             for i, seq in enumerate(seqs):
                 rec = recorder if recorder is not None and (ecfg.record_sequences < 0 or i < ecfg.record_sequences) else None

@@ -150,7 +150,7 @@ def fill_detections(config: dict, split: str, env: dict[str, str] | None = None,
         seed_everything(int(cfg.seed))
         dataset = build("dataset", cfg.dataset)
         data_dir = dataset.prepare(split)
-        cache = DetectionCache(cfg.detector, cfg.dataset, split, data_id=Path(data_dir).name if data_dir else "")
+        cache = DetectionCache.for_split(cfg.detector, cfg.dataset, split, data_dir)
         detector, computed = None, 0
         for seq in dataset.sequences(split):
             if cache.load(seq.name, seq.num_frames) is not None:

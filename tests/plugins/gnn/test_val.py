@@ -18,5 +18,5 @@ def test_collect_scores_every_present_target_frame_and_shares_tz_runs_detection_
     assert len(scores) == len(correct) > 0 and np.isfinite(scores).all() and absent >= 0
     dataset = build("dataset", cfg.dataset)
     seq = dataset.sequences("val")[0]
-    runner_cache = DetectionCache(cfg.detector, cfg.dataset, "val", data_id=Path(dataset.prepare("val")).name)
+    runner_cache = DetectionCache(cfg.detector, cfg.dataset, "val", data_id=Path(dataset.prepare("val")).name)  # as tz run keys it
     assert runner_cache.load(seq.name, seq.num_frames) is not None
