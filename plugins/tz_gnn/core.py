@@ -4,7 +4,7 @@ At ``reset`` the reference side is computed once: the targets' grasp features an
 those of the reference frame's detections (the context), their parts without the
 pose code (the hybrid pipeline re-adds it where it places them) and their poses.
 With the detector's features a target takes the seed feature of its anchor, the
-nearest reference detection, so the pick pipeline reads its pick as the anchor's
+nearest reference detection (position and rotation), so the pick pipeline reads its pick as the anchor's
 counterpart (``anchor_poses``; the targets themselves otherwise).
 Every ``update`` drops detections approaching from below, brings the frame into
 the reference camera's frame (``camera_compensation``), encodes it and hands the
@@ -24,7 +24,7 @@ import numpy as np
 from tracking_zoo.devices import resolve_device
 from tracking_zoo.errors import ConfigError, InputError
 from tracking_zoo.frames import Frame
-from tracking_zoo.geometry import make_pose, transform_points
+from tracking_zoo.geometry import make_pose, pairwise_grasp_cost, transform_points
 from tracking_zoo.grasps import GraspGroup
 from tracking_zoo.interfaces import Detections
 from tracking_zoo.paths import resolve_path
@@ -122,7 +122,7 @@ class GnnCore(ABC):
             if ds is not None:  # targets take the seed feature of the nearest detection, their anchor
                 if len(keep) == 0:
                     raise InputError("tracker.features=detector needs detections in the reference frame")
-                near = np.linalg.norm(targets.translations[:, None] - det.translations[keep][None], axis=-1).argmin(1)
+                near = anchor_indices(targets, det[keep])
                 t_seeds = ds[:, torch.as_tensor(near, device=self.device)]
                 if self.cfg.anchor_offset:
                     self.anchor_poses = det[keep].poses[near]
@@ -274,12 +274,73 @@ class GnnCore(ABC):
             self.pools[k].add(frame.index, fr[j], R_out[j], t_out[j])
         return R_out, t_out
 
+    def _follow_scores(self, det: GraspGroup, feats, estimate: list, lost_for: np.ndarray) -> list:
+        """Follow: each target's reference side (itself + the reference context within ``follow_context``)
+        matched with its pose code placed at the target's estimate (estimate (K,) of (4, 4), kept while
+        lost; lost_for (K,) frames since found, which widen ``follow_radius``) against the detections
+        near it. Per target (context poses (R, 4, 4) placed at its estimate, detection indices (Mk,),
+        the context's scores against them (R, Mk), the target's own scores (Mk,)), None where no
+        detection is near. The detections' features come from ``feats(indices)``, computed only for
+        those some target looks at."""
+        import torch
+
+        K, M = len(self.targets), len(det)
+        local: list = [None] * K
+        P = self.ref_poses
+        ctx = np.arange(K, len(P))
+        batch = []  # (target, reference rows, detection columns, placed reference poses)
+        for k in range(K):
+            T = estimate[k] @ np.linalg.inv(P[k])
+            rows = ctx
+            if self.cfg.follow_context > 0:
+                rows = ctx[np.linalg.norm(P[ctx, :3, 3] - P[k, :3, 3], axis=1) <= self.cfg.follow_context]
+            rows = np.concatenate([[k], rows])
+            dist = np.linalg.norm(det.translations - estimate[k][:3, 3], axis=1)
+            cols = np.arange(M)
+            if self.cfg.follow_radius > 0:
+                cols = np.nonzero(dist <= self.cfg.follow_radius * (1 + lost_for[k]))[0]
+            if 0 < self.cfg.follow_detections < len(cols):
+                cols = cols[np.argsort(dist[cols], kind="stable")[: self.cfg.follow_detections]]
+            if len(cols):
+                batch.append((k, rows, cols, T[None] @ P[rows]))
+        if not batch:
+            return local
+        D = self.ref.shape[-1]
+        fd = torch.zeros((1, M, D), device=self.device)
+        used = np.unique(np.concatenate([b[2] for b in batch]))
+        fd[:, torch.as_tensor(used, device=self.device)] = feats(used)
+        # one padded GNN call for all targets (masks keep the padding out of the attention)
+        nr, nc = max(len(b[1]) for b in batch), max(len(b[2]) for b in batch)
+        rows_i, cols_i = np.zeros((len(batch), nr), int), np.zeros((len(batch), nc), int)
+        va, vb = np.zeros((len(batch), nr), bool), np.zeros((len(batch), nc), bool)
+        placed = np.tile(np.eye(4), (len(batch), nr, 1, 1))
+        for b, (k, rows, cols, moved) in enumerate(batch):
+            rows_i[b, : len(rows)], va[b, : len(rows)], placed[b, : len(rows)] = rows, True, moved
+            cols_i[b, : len(cols)], vb[b, : len(cols)] = cols, True
+        dev = self.device
+        x = self.ref_parts[0, torch.as_tensor(rows_i, device=dev)]  # (B, nr, 4C)
+        q = self.net.features.finish(x, torch.as_tensor(placed[..., :3, :3], dtype=torch.float32, device=dev),
+                                     torch.as_tensor(placed[..., :3, 3], dtype=torch.float32, device=dev), self.cfg.pose_code)
+        Sb = self.net.match(q, fd[0, torch.as_tensor(cols_i, device=dev)], torch.as_tensor(va, device=dev),
+                            torch.as_tensor(vb, device=dev)).cpu().numpy()
+        for b, (k, rows, cols, moved) in enumerate(batch):
+            local[k] = (moved[1:], cols, Sb[b, 1 : len(rows), : len(cols)], Sb[b, 0, : len(cols)])
+        return local
+
     def _output(self, found: np.ndarray, R: np.ndarray, t: np.ndarray, base: GraspGroup | None = None) -> GraspGroup:
         """The output grasps of targets ``found`` (F,) at R (F, 3, 3), t (F, 3), scored by ``last_scores``;
         the other columns (width, depth...) from ``base`` (F,) or the targets."""
         src = self.targets[found] if base is None else base
         return src.with_poses(poses(R, t)).with_columns(scores=self.last_scores[found], object_ids=-1,
                                                         track_ids=self.ids[found])
+
+
+def anchor_indices(targets: GraspGroup, detections: GraspGroup) -> np.ndarray:
+    """Each target's anchor (K,): the index of the detection nearest to it in the grasp cost
+    (dt / 3 cm + dR / 30 deg, rotation included). A detector gives many grasps about one contact
+    point, and the one nearest in position alone is often turned by 60-110 deg from the target."""
+    return pairwise_grasp_cost(targets.translations, targets.rotation_matrices, detections.translations,
+                               detections.rotation_matrices).argmin(1)
 
 
 def orthonormal(R: np.ndarray) -> np.ndarray:
@@ -297,4 +358,4 @@ def poses(R: np.ndarray, t: np.ndarray) -> np.ndarray:
     return make_pose(np.stack([orthonormal(r) for r in R]), t)
 
 
-__all__ = ["GnnCore", "Pool", "orthonormal", "poses"]
+__all__ = ["GnnCore", "Pool", "anchor_indices", "orthonormal", "poses"]

@@ -54,7 +54,8 @@ class HybridRuntime(GnnCore):
     def step(self, frame, det, scene, crop, ds, dg, T_cam) -> GraspGroup:
         from .transfer import estimate_motion, mutual_matches
 
-        local = self._follow_scores(det, lambda idx: self._feats(scene, crop, det[idx], self._seeds_at(ds, idx), dg))
+        local = self._follow_scores(det, lambda idx: self._feats(scene, crop, det[idx], self._seeds_at(ds, idx), dg),
+                                    self.estimate, self.lost_for)
         K = len(self.targets)
         self.last_scores = np.zeros(K)
         found, moved = [], []
@@ -96,55 +97,6 @@ class HybridRuntime(GnnCore):
         for j, k in enumerate(found):
             self.estimate[k] = poses(R[j : j + 1], t[j : j + 1])[0]
             self.lost_for[k] = 0
-
-    def _follow_scores(self, det: GraspGroup, feats) -> list:
-        """Per target (context poses (R, 4, 4) placed at its estimate, detection indices (Mk,), the
-        context's scores against them (R, Mk), the target's own scores (Mk,)), None where no detection is near. The detections'
-        features come from ``feats(indices)``, computed only for those some target looks at."""
-        import torch
-
-        K, M = len(self.targets), len(det)
-        local: list = [None] * K
-        P = self.ref_poses
-        ctx = np.arange(K, len(P))
-        batch = []  # (target, reference rows, detection columns, placed reference poses)
-        for k in range(K):
-            T = self.estimate[k] @ np.linalg.inv(P[k])
-            rows = ctx
-            if self.cfg.follow_context > 0:
-                rows = ctx[np.linalg.norm(P[ctx, :3, 3] - P[k, :3, 3], axis=1) <= self.cfg.follow_context]
-            rows = np.concatenate([[k], rows])
-            dist = np.linalg.norm(det.translations - self.estimate[k][:3, 3], axis=1)
-            cols = np.arange(M)
-            if self.cfg.follow_radius > 0:
-                cols = np.nonzero(dist <= self.cfg.follow_radius * (1 + self.lost_for[k]))[0]
-            if 0 < self.cfg.follow_detections < len(cols):
-                cols = cols[np.argsort(dist[cols], kind="stable")[: self.cfg.follow_detections]]
-            if len(cols):
-                batch.append((k, rows, cols, T[None] @ P[rows]))
-        if not batch:
-            return local
-        D = self.ref.shape[-1]
-        fd = torch.zeros((1, M, D), device=self.device)
-        used = np.unique(np.concatenate([b[2] for b in batch]))
-        fd[:, torch.as_tensor(used, device=self.device)] = feats(used)
-        # one padded GNN call for all targets (masks keep the padding out of the attention)
-        nr, nc = max(len(b[1]) for b in batch), max(len(b[2]) for b in batch)
-        rows_i, cols_i = np.zeros((len(batch), nr), int), np.zeros((len(batch), nc), int)
-        va, vb = np.zeros((len(batch), nr), bool), np.zeros((len(batch), nc), bool)
-        placed = np.tile(np.eye(4), (len(batch), nr, 1, 1))
-        for b, (k, rows, cols, moved) in enumerate(batch):
-            rows_i[b, : len(rows)], va[b, : len(rows)], placed[b, : len(rows)] = rows, True, moved
-            cols_i[b, : len(cols)], vb[b, : len(cols)] = cols, True
-        dev = self.device
-        x = self.ref_parts[0, torch.as_tensor(rows_i, device=dev)]  # (B, nr, 4C)
-        q = self.net.features.finish(x, torch.as_tensor(placed[..., :3, :3], dtype=torch.float32, device=dev),
-                                     torch.as_tensor(placed[..., :3, 3], dtype=torch.float32, device=dev), self.cfg.pose_code)
-        Sb = self.net.match(q, fd[0, torch.as_tensor(cols_i, device=dev)], torch.as_tensor(va, device=dev),
-                            torch.as_tensor(vb, device=dev)).cpu().numpy()
-        for b, (k, rows, cols, moved) in enumerate(batch):
-            local[k] = (moved[1:], cols, Sb[b, 1 : len(rows), : len(cols)], Sb[b, 0, : len(cols)])
-        return local
 
     def _align(self, pts: np.ndarray, found: list, moved: list) -> tuple[list, list]:
         """The poses (4, 4) of targets ``found`` refined by ICP of their reference neighbourhoods onto

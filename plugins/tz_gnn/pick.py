@@ -2,7 +2,11 @@
 
 Every frame the GNN matches the reference side (targets + reference-frame context;
 with ``match_to=previous`` each target's previous pick and the previous frame's
-detections) against all kept detections, S = <f1, f2> / d. Per target the
+detections) against all kept detections, S = <f1, f2> / d. With
+``match_to=follow`` each target's reference side gets the pose code of its last
+output, as the hybrid places it (``core.GnnCore._follow_scores``: what the
+network is trained on), and only the detections near that output are scored;
+a lost target keeps its last output and the search radius widens. Per target the
 best-scoring detection is the pick (``pick=nearest``: of those within
 ``pick_margin`` of the best, the one nearest the last output). With the
 detector's features a target is represented by its anchor, the nearest
@@ -20,7 +24,7 @@ import numpy as np
 from tracking_zoo.frames import Frame
 from tracking_zoo.grasps import GraspGroup
 
-from .core import GnnCore
+from .core import GnnCore, poses
 
 
 class PickRuntime(GnnCore):
@@ -41,11 +45,13 @@ class PickRuntime(GnnCore):
         self.prev_context = None  # (1, C, D) the previous frame's detections
         # each target's pose in its anchor's frame: a pick stands for the anchor (core.GnnCore.reset)
         self.offset = np.linalg.inv(self.anchor_poses) @ self.targets.poses
+        self.estimate = list(self.targets.poses)  # match_to=follow: (4, 4) each target's last output, kept while lost
+        self.lost_for = np.zeros(K, dtype=int)  # frames since each target was last found
 
     def step(self, frame, det, scene, crop, ds, dg, T_cam) -> GraspGroup:
         K = len(self.targets)
         fd = self._feats(scene, crop, det, ds, dg)
-        S = self._scores(fd, det, T_cam)
+        S = self._follow(fd, det) if self.cfg.match_to == "follow" else self._scores(fd, det, T_cam)
         if self.cfg.max_jump > 0:  # optional gate around each target's last tracked position
             for k in range(K):
                 if self.last_pose[k] is not None:
@@ -56,6 +62,7 @@ class PickRuntime(GnnCore):
         self.last_scores = best
         found = np.nonzero((best >= self.threshold) & np.isfinite(best))[0]
         last_pose, self.last_pose = self.last_pose, [None] * K
+        self.lost_for += 1
         if len(found) == 0:
             return GraspGroup.empty()
         if self.cfg.pick == "nearest":
@@ -67,6 +74,8 @@ class PickRuntime(GnnCore):
             R, t = self._refine(frame, scene, crop, found, fd[0, idx[found]], R, t, self._seeds_at(ds, idx[found]), dg)
         for j, k in enumerate(found):
             self.last_pose[k] = (R[j], t[j])
+            self.estimate[k] = poses(R[j : j + 1], t[j : j + 1])[0]
+            self.lost_for[k] = 0
         if self.cfg.match_to == "previous":
             self.prev_feats = [None] * K
             for k in found:
@@ -77,6 +86,19 @@ class PickRuntime(GnnCore):
     def _scores(self, fd, det: GraspGroup, T_cam) -> np.ndarray:
         """Correspondence scores (K, M) of the targets against the detections' features fd (1, M, D)."""
         return self.net.match(self._query(), fd)[0, : len(self.targets)].cpu().numpy()
+
+    def _follow(self, fd, det: GraspGroup) -> np.ndarray:
+        """match_to=follow: scores (K, M) of each target's row placed at its last output against the
+        detections near it (-inf elsewhere); fd (1, M, D) the detections' features."""
+        import torch
+
+        S = np.full((len(self.targets), len(det)), -np.inf)
+        local = self._follow_scores(det, lambda idx: fd[:, torch.as_tensor(idx, device=self.device)], self.estimate,
+                                    self.lost_for)
+        for k, entry in enumerate(local):
+            if entry is not None:
+                S[k, entry[1]] = entry[3]
+        return S
 
     def _query(self):
         """The side the detections are matched against: (1, K + C, D).

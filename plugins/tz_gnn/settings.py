@@ -15,7 +15,7 @@ from typing import Any, Dict, Literal, Optional
 
 Pipeline = Literal["hybrid", "pick"]
 Features = Literal["encoder", "detector"]
-MatchTo = Literal["reference", "previous"]
+MatchTo = Literal["reference", "previous", "follow"]
 PickRule = Literal["argmax", "nearest"]
 DataSource = Literal["own", "own_antipodal", "moving_synth"]
 
@@ -81,17 +81,21 @@ class TrackerConfig:
     camera_compensation: bool = True  # work in the reference camera's frame (uses Frame.camera_pose)
     # -- pipeline=pick -------------------------------------------------------------------------
     lost_threshold: Optional[float] = None  # best score below this -> target lost; None = the checkpoint's (val-chosen)
-    match_to: MatchTo = "reference"  # "reference" (official pre-processing) | "previous" (paper 4.2: the previous frame's pick)
+    # "reference" (official pre-processing) | "previous" (paper 4.2: the previous frame's pick) |
+    # "follow": the reference side with the pose code of each target's last output, against the
+    # detections near it (follow_* below), as the hybrid places it and the network is trained
+    match_to: MatchTo = "reference"
     # "argmax": the best-scoring detection | "nearest": among the detections scoring within
     # pick_margin of the best, the one nearest the target's last output (not in the paper)
     pick: PickRule = "argmax"
     pick_margin: float = 0.1
-    # features=detector: a target takes the seed feature of its anchor, the nearest reference detection,
+    # features=detector: a target takes the seed feature of its anchor, the nearest reference detection
+    # (position and rotation: core.anchor_indices),
     # so its pick stands for the anchor: the output is the pick moved by the target's pose relative to
     # the anchor (no effect with the encoder's features)
     anchor_offset: bool = True
     max_jump: float = 0.0  # m; > 0 gates candidates around the last tracked position (not in the paper; 0 = off)
-    # -- pipeline=hybrid -----------------------------------------------------------------------
+    # -- pipeline=hybrid, and pick with match_to=follow ------------------------------------------
     # each target's reference side is matched with its pose code placed at the target's last estimate
     follow_radius: float = 0.15  # m; only detections this near the estimate (doubles, triples, ... while lost; 0 = all)
     follow_context: float = 0.06  # m; only reference context grasps this near the target (0 = all)

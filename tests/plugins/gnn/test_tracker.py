@@ -171,6 +171,30 @@ def test_match_to_previous_matches_against_the_last_picks(tmp_path, tiny, window
     assert not np.allclose(scores["reference"][1], scores["previous"][1])
 
 
+def test_match_to_follow_scores_only_detections_near_each_targets_last_output(tmp_path, tiny, window):
+    """match_to=follow: each pick lies within follow_radius of the target's last output (the targets are
+    reference detections, so an output is its pick); matched against all detections the picks scatter."""
+    frames, dets = as_frames(window)
+    far = {}
+    for match_to in ("follow", "reference"):
+        trk = _tiny_tracker(tmp_path, tiny, match_to=match_to, refine=False, lost_threshold=-1e9, follow_radius=0.03,
+                            follow_detections=0, **PICK)
+        trk.reset(frames[0], dets[0], _targets(dets[0]))
+        last = dict(zip(range(10, 15), _targets(dets[0]).translations))  # kept while a target is lost
+        lost = dict.fromkeys(last, 0)
+        far[match_to], outputs = 0, 0
+        for f, d in zip(frames[1:], dets[1:]):
+            out = trk.update(f, d)
+            for tid in lost:
+                lost[tid] += 1
+            for tid, t in zip(out.track_ids.tolist(), out.translations):
+                far[match_to] += int(np.linalg.norm(t - last[tid]) > 0.03 * lost[tid] + 1e-9)  # the radius widens while lost
+                last[tid], lost[tid] = t, 0
+            outputs += len(out)
+        assert outputs > 0
+    assert far["follow"] == 0 and far["reference"] > 0
+
+
 def test_a_moved_camera_is_brought_back_to_the_reference_camera(tmp_path, tiny, window):
     """The same observation from a camera moved by D gives the same picks, returned in the moved camera."""
     from scipy.spatial.transform import Rotation
