@@ -171,6 +171,11 @@ class TrainConfig:
     # their objects to each later frame and then off by a random error per object of about this size (m, deg)
     follow_noise_t: float = 0.02
     follow_noise_deg: float = 15.0
+    # True: train on the network's own rollouts. A window's later frames are consecutive (at any distance
+    # from its reference frame); the first is placed as above, each next one where the network's own
+    # detached pick in the frame before puts it: the target at its pick, its object's other grasps moved
+    # with it (tracker.match_to=follow's placement, and the hybrid's when its estimate is a wrong grasp)
+    rollout: bool = False
     refine_after: int = 300  # steps of correspondence only before the refinement loss joins
     # a shipped checkpoint to start from when work_dir holds no last.pt: its weights, steps, wall time
     # and phases (from its manifest) carry over, the optimiser starts afresh ("" = from scratch)

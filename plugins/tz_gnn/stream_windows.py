@@ -58,19 +58,21 @@ class StreamWindows:
     of each generated sequence (windows are drawn from it, so gaps reach frames - 1); detector: the
     detector block (default: antipodal with ``detector_grasps``); cache: keep the detections of
     unaugmented sequences in the feature cache; pool: > 0 draws every window from sequences
-    0 .. pool-1 (unaugmented only), each generated and detected once per process.
+    0 .. pool-1 (unaugmented only), each generated and detected once per process; consecutive: the
+    later frames of an unaugmented window are a run of consecutive frames (at a random distance from
+    the reference frame), as a tracker meets them (``train.rollout``).
     """
 
     def __init__(self, length: int = 4, grasps: int = 256, detector_grasps: int = 1024, seed: int = 0,
                  augment: float = 0.0, frames: int = 16, detector: dict | None = None, cache: bool = True,
-                 pool: int = 0) -> None:
+                 pool: int = 0, consecutive: bool = False) -> None:
         from tz_moving_synth import Config
         from tz_moving_synth.generate import GENERATOR_REVISION
         from tz_moving_synth.stream import StreamSettings, TrainingStream
 
         if pool > 0 and augment > 0:
             raise ValueError("a fixed pool of sequences (train.sequences > 0) needs train.augment=0")
-        self.grasps, self.augment, self.pool = grasps, augment, pool
+        self.grasps, self.augment, self.pool, self.consecutive = grasps, augment, pool, consecutive
         self._memo: dict[int, tuple[dict, list]] = {}  # pool index -> (whole-sequence window, detections)
         s = StreamSettings(objects="train", window=length, frames=max(frames, length), seed=seed, augment=augment > 0,
                            max_object_shift=0.2 * augment, max_object_rot_deg=30.0 * augment,
@@ -156,7 +158,10 @@ class StreamWindows:
             windows = []
             for _ in range(max(1, s.frames // 2)):  # a reference frame and L-1 later frames at random gaps
                 start = int(rng.integers(0, s.frames - L + 1))
-                later = np.sort(rng.choice(np.arange(start + 1, s.frames), L - 1, replace=False))
+                if self.consecutive:  # a run of consecutive frames, at a random distance from the reference
+                    later = int(rng.integers(start + 1, s.frames - L + 2)) + np.arange(L - 1)
+                else:
+                    later = np.sort(rng.choice(np.arange(start + 1, s.frames), L - 1, replace=False))
                 windows.append([whole[start]] + [whole[i] for i in later])
         return [windows[i] for i in rng.permutation(len(windows))]
 

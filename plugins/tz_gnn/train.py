@@ -57,11 +57,14 @@ def window_source(tcfg: TrainConfig, mcfg: ModelConfig, seed: int):
         from .stream_windows import StreamWindows
 
         return StreamWindows(mcfg.window, tcfg.grasps_per_frame, seed=seed, augment=tcfg.augment, frames=tcfg.stream_frames,
-                             detector=dict(tcfg.detector), cache=tcfg.feature_cache, pool=tcfg.sequences)
-    if mcfg.detector_feature_dim:
+                             detector=dict(tcfg.detector), cache=tcfg.feature_cache, pool=tcfg.sequences,
+                             consecutive=tcfg.rollout)
+    if mcfg.detector_feature_dim or tcfg.rollout:
         from tracking_zoo.errors import ConfigError
 
-        raise ConfigError("tracker.model.detector_feature_dim > 0 trains on a detector's features: use train.data=moving_synth")
+        what = "tracker.model.detector_feature_dim > 0 trains on a detector's features" if mcfg.detector_feature_dim else \
+            "train.rollout=true needs consecutive frames of a sequence"
+        raise ConfigError(f"{what}: use train.data=moving_synth")
     from .synth import WindowGenerator
 
     return WindowGenerator(mcfg.window, tcfg.grasps_per_frame, library=tcfg.data == "own_antipodal")
@@ -132,9 +135,11 @@ def make_batch(frames, mcfg: ModelConfig, tcfg: TrainConfig, rng: np.random.Gene
     A_R = np.concatenate([tR, f0.grasp_R])
     A_t = np.concatenate([tt, f0.grasp_t])
     A_obj = np.concatenate([tobj, f0.grasp_obj])
-    labels, admissible, gt_R, gt_t, place_R, place_t = [], [], [], [], [], []
+    labels, admissible, gt_R, gt_t, place_R, place_t, move_R, move_t = [], [], [], [], [], [], [], []
     for f in frames[1:]:
         mR, mt = _move(A_R, A_t, A_obj, f0.obj_poses, f.obj_poses)
+        move_R.append(mR)
+        move_t.append(mt)
         if tcfg.follow_noise_t > 0 or tcfg.follow_noise_deg > 0:
             pR, pt = _misplace(mR, mt, A_obj, tcfg.follow_noise_t, np.deg2rad(tcfg.follow_noise_deg), rng)
             place_R.append(pR)
@@ -147,6 +152,10 @@ def make_batch(frames, mcfg: ModelConfig, tcfg: TrainConfig, rng: np.random.Gene
         gt_t.append(mt[:K])
     T = lambda a: torch.as_tensor(np.asarray(a), dtype=torch.float32)  # noqa: E731
     follow = {"place_R": T(np.stack(place_R)), "place_t": T(np.stack(place_t))} if place_R else {}
+    if tcfg.rollout:  # the rows moved with their objects, and their objects: the rollout places them from picks
+        follow.update(move_R=T(np.stack(move_R)), move_t=T(np.stack(move_t)), rows_obj=torch.as_tensor(A_obj))
+        if not place_R:
+            follow.update(place_R=follow["move_R"], place_t=follow["move_t"])
     feats = {}
     if mcfg.detector_feature_dim:  # the detector's own seed and global features stand in for the encoder's
         if any(f.seed_features is None or f.global_feature is None for f in frames):
@@ -156,7 +165,9 @@ def make_batch(frames, mcfg: ModelConfig, tcfg: TrainConfig, rng: np.random.Gene
         feats = {"seeds": T(np.stack([f.seed_features for f in frames])), "glob": T(np.stack([f.global_feature for f in frames])),
                  "t_seeds": T(f0.seed_features[pick])[None]}
     return {
-        **follow,  # (L-1, K+M, 3, 3), (L-1, K+M, 3): where the hybrid pipeline would place the reference side
+        # (L-1, K+M, 3, 3), (L-1, K+M, 3): where the hybrid pipeline would place the reference side;
+        # with train.rollout also move_R / move_t (the same shapes) and rows_obj (K+M,)
+        **follow,
         **feats,  # (L, M, C), (L, C), (1, K, C): the detector's features (a target takes its frame-0 grasp's)
         "enc": T(np.stack(enc)),
         "crop": T(np.stack(crop)),
@@ -193,10 +204,12 @@ def forward_window(net, b: dict, use_global: bool = True, refine: bool = True, u
     if "place_R" in b:  # follow: reference parts with the pose code of where the tracker would place them
         x = torch.cat([net.features.parts(scene0, crop_xyz[:1], crop_rgb[:1], b["tR"], b["tt"], use_global, **det_t),
                        net.features.parts(scene0, crop_xyz[:1], crop_rgb[:1], b["R"][:1], b["t"][:1], use_global, **det0)], 1)
-        A = net.features.finish(x.expand(L - 1, -1, -1), b["place_R"], b["place_t"], use_pose)
+        if "move_R" in b:  # rollout: frame by frame, each placed by the picks of the frame before
+            S = _rollout_scores(net, b, x, fg, use_pose)
+        else:
+            S = net.match(net.features.finish(x.expand(L - 1, -1, -1), b["place_R"], b["place_t"], use_pose), fg[1:])
     else:
-        A = torch.cat([ft, fg[:1]], 1).expand(L - 1, -1, -1)
-    S = net.match(A, fg[1:])
+        S = net.match(torch.cat([ft, fg[:1]], 1).expand(L - 1, -1, -1), fg[1:])
     out = {"S": S}
     picks = S[:, :K].detach().argmax(-1)  # (L-1, K)
     out["picks"] = picks
@@ -208,6 +221,50 @@ def forward_window(net, b: dict, use_global: bool = True, refine: bool = True, u
         rR, rt = net.refiner(ft[0], seq, pR.transpose(0, 1), pt.transpose(0, 1))
         out["ref_R"], out["ref_t"] = rR.transpose(0, 1), rt.transpose(0, 1)
     return out
+
+
+def _rollout_scores(net, b: dict, x, fg, use_pose: bool):
+    """Scores (L-1, K+M, M) of a rollout window: the reference parts x (1, K+M, P) get, in the first
+    later frame, the pose code of ``place_*`` and in each next one that of where the network's own
+    detached picks in the frame before put them (:func:`placed_at_picks`); fg (L, M, D) the frames' features."""
+    import torch
+
+    K = b["K"]
+    rows = torch.arange(len(b["rows_obj"]), device=fg.device)
+    out = []
+    for i in range(b["L"] - 1):
+        if i == 0:
+            R, t = b["place_R"][0], b["place_t"][0]
+        else:
+            picks = out[-1][0, :K].detach().argmax(-1)
+            R, t = placed_at_picks(b["place_R"][i], b["place_t"][i], b["move_R"][i], b["move_t"][i], b["rows_obj"], rows,
+                                   b["R"][i][picks], b["t"][i][picks])
+        out.append(net.match(net.features.finish(x, R[None], t[None], use_pose), fg[1 + i : 2 + i]))
+    return torch.cat(out)
+
+
+def placed_at_picks(base_R, base_t, move_R, move_t, obj, rows, pick_R, pick_t):
+    """Where a tracker that picked (pick_R (K, 3, 3), pick_t (K, 3)) for the K targets places the
+    reference side (K+M rows): each target at its pick; the other rows of an object with a target
+    moved with the object's first target (its pick relative to where the object's true motion
+    (move_R, move_t (K+M, ...)) took it); rows of other objects at base_R / base_t. obj (K+M,) the
+    rows' objects, rows (K+M,) their indices. Returns (R (K+M, 3, 3), t (K+M, 3)), no gradient."""
+    import torch
+
+    K = len(pick_R)
+    with torch.no_grad():
+        R, t = base_R.clone(), base_t.clone()
+        R[:K], t[:K] = pick_R, pick_t
+        for o in torch.unique(obj[:K]):
+            if int(o) <= 0:
+                continue
+            k = int(torch.nonzero(obj[:K] == o)[0, 0])
+            ER = pick_R[k] @ move_R[k].T  # the object's placement error, as a world motion
+            Et = pick_t[k] - ER @ move_t[k]
+            s = (obj == o) & (rows >= K)
+            R[s] = ER @ move_R[s]
+            t[s] = move_t[s] @ ER.T + Et
+    return R, t
 
 
 def evaluate(net, batches: list[dict], tcfg: TrainConfig, use_pose: bool = True) -> dict:
@@ -335,6 +392,8 @@ def train(config) -> Path:
     phase = {"data": tcfg.data}
     if tcfg.follow_noise_t > 0 or tcfg.follow_noise_deg > 0:  # follow-style windows are a phase of their own
         phase.update(follow_noise_t=tcfg.follow_noise_t, follow_noise_deg=tcfg.follow_noise_deg)
+    if tcfg.rollout:
+        phase["rollout"] = True
     if not phases or {k: v for k, v in phases[-1].items() if k != "from_step"} != phase:
         phases.append({**phase, "from_step": step})
     stretch = {"from_step": step, "to_step": step, "wall_s": 0.0, "device": device, "started": time.strftime("%Y-%m-%dT%H:%M:%S")}

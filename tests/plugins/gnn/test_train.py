@@ -128,3 +128,37 @@ def test_the_paper_sizes_train_and_track_from_their_configs(tmp_path, window):
     for f, d in zip(frames[1:], dets[1:]):
         out = tracker.update(f, d)
         assert set(out.track_ids.tolist()) <= {0, 1, 2}
+
+
+def test_rollout_places_each_later_frame_where_the_picks_before_put_it(tiny):
+    """train.rollout: a target sits at its pick of the frame before and its object's other grasps move
+    with it; the first later frame is placed as follow training places it, the next ones differ."""
+    import numpy as np
+    import torch
+
+    from tz_gnn.model import GnnNet
+    from tz_gnn.settings import TrainConfig
+    from tz_gnn.synth import WindowGenerator
+    from tz_gnn.train import forward_window, make_batch, placed_at_picks
+
+    obj = torch.tensor([1, 2, 1, 1, 2, 3, 0])  # 2 targets (objects 1, 2), then 5 context rows
+    rows = torch.arange(7)
+    move_R, move_t = torch.eye(3).repeat(7, 1, 1), torch.arange(21, dtype=torch.float32).reshape(7, 3) * 0.01
+    base_R, base_t = move_R.clone(), move_t + 0.5
+    R, t = placed_at_picks(base_R, base_t, move_R, move_t, obj, rows, move_R[:2], move_t[:2])
+    assert torch.allclose(t[[0, 1, 2, 3, 4]], move_t[[0, 1, 2, 3, 4]]) and torch.allclose(t[5:], base_t[5:])
+    shift = torch.tensor([0.03, 0.0, 0.0])
+    R, t = placed_at_picks(base_R, base_t, move_R, move_t, obj, rows, move_R[:2], move_t[:2] + torch.stack([shift, 0 * shift]))
+    assert torch.allclose(t[[0, 2, 3]], move_t[[0, 2, 3]] + shift) and torch.allclose(t[[1, 4]], move_t[[1, 4]])
+    assert torch.allclose(R, move_R)
+
+    frames = WindowGenerator(4, 32).window(np.random.default_rng(7))
+    kw = dict(targets=4, grasps_per_frame=32, follow_noise_t=0.02, follow_noise_deg=15)
+    b = make_batch(frames, tiny, TrainConfig(rollout=True, **kw), np.random.default_rng(0))
+    follow = make_batch(frames, tiny, TrainConfig(**kw), np.random.default_rng(0))
+    assert b["move_R"].shape == (3, 4 + 32, 3, 3) and b["rows_obj"].shape == (4 + 32,)
+    torch.manual_seed(0)
+    net = GnnNet(tiny)
+    S, S_follow = forward_window(net, b, refine=False)["S"], forward_window(net, follow, refine=False)["S"]
+    assert S.shape == S_follow.shape == (3, 4 + 32, 32)
+    assert torch.allclose(S[0], S_follow[0], atol=1e-5) and not torch.allclose(S[1:], S_follow[1:])
