@@ -9,8 +9,8 @@ network is trained on), and only the detections near that output are scored;
 a lost target keeps its last output and the search radius widens. Per target the
 best-scoring detection is the pick (``pick=nearest``: of those within
 ``pick_margin`` of the best, the one nearest the last output). With the
-detector's features a target is represented by its anchor, the nearest
-reference detection (whose seed feature it takes), so the output is the pick
+detector's features a target is represented by its anchor, the reference
+detection nearest in position and rotation (whose seed feature it takes), so the output is the pick
 moved by the target's offset from its anchor (``anchor_offset``). Below
 ``lost_threshold`` the target is lost (absent, memory untouched) until a
 detection scores high enough again. With ``refine`` the pick is refined with the
