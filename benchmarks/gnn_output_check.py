@@ -40,8 +40,8 @@ def recorder(cfg):
     from tz_gnn.hybrid import HybridRuntime
 
     class Recorder(HybridRuntime):
-        def _follow_scores(self, det, feats, estimate, lost_for):
-            self.seen = (super()._follow_scores(det, feats, estimate, lost_for), det)
+        def _follow_scores(self, det, feats):
+            self.seen = (super()._follow_scores(det, feats), det)
             return self.seen[0]
 
         def step(self, frame, det, scene, crop, ds, dg, T_cam):

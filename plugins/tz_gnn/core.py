@@ -108,6 +108,8 @@ class GnnCore(ABC):
         self.ids = targets.track_ids.copy()
         self.pools = [Pool(self.cfg.memory_size) for _ in range(len(targets))]
         self.last_scores = np.zeros(len(targets))
+        self.estimate = list(targets.poses)  # (4, 4) each target's last output (kept while lost)
+        self.lost_for = np.zeros(len(targets), dtype=int)  # frames since each target was last found
         if len(targets) == 0:
             self.ref = None
             return
@@ -274,11 +276,17 @@ class GnnCore(ABC):
             self.pools[k].add(frame.index, fr[j], R_out[j], t_out[j])
         return R_out, t_out
 
-    def _follow_scores(self, det: GraspGroup, feats, estimate: list, lost_for: np.ndarray) -> list:
+    def _advance(self, found, R: np.ndarray | None, t: np.ndarray | None) -> None:
+        """End of a frame: targets ``found`` now sit at R (F, 3, 3), t (F, 3); the others were not found once more."""
+        self.lost_for += 1
+        for j, k in enumerate(found):
+            self.estimate[k] = poses(R[j : j + 1], t[j : j + 1])[0]
+            self.lost_for[k] = 0
+
+    def _follow_scores(self, det: GraspGroup, feats) -> list:
         """Follow: each target's reference side (itself + the reference context within ``follow_context``)
-        matched with its pose code placed at the target's estimate (estimate (K,) of (4, 4), kept while
-        lost; lost_for (K,) frames since found, which widen ``follow_radius``) against the detections
-        near it. Per target (context poses (R, 4, 4) placed at its estimate, detection indices (Mk,),
+        matched with its pose code placed at the target's ``estimate`` (``lost_for`` widens
+        ``follow_radius``) against the detections near it. Per target (context poses (R, 4, 4) placed at its estimate, detection indices (Mk,),
         the context's scores against them (R, Mk), the target's own scores (Mk,)), None where no
         detection is near. The detections' features come from ``feats(indices)``, computed only for
         those some target looks at."""
@@ -290,15 +298,15 @@ class GnnCore(ABC):
         ctx = np.arange(K, len(P))
         batch = []  # (target, reference rows, detection columns, placed reference poses)
         for k in range(K):
-            T = estimate[k] @ np.linalg.inv(P[k])
+            T = self.estimate[k] @ np.linalg.inv(P[k])
             rows = ctx
             if self.cfg.follow_context > 0:
                 rows = ctx[np.linalg.norm(P[ctx, :3, 3] - P[k, :3, 3], axis=1) <= self.cfg.follow_context]
             rows = np.concatenate([[k], rows])
-            dist = np.linalg.norm(det.translations - estimate[k][:3, 3], axis=1)
+            dist = np.linalg.norm(det.translations - self.estimate[k][:3, 3], axis=1)
             cols = np.arange(M)
             if self.cfg.follow_radius > 0:
-                cols = np.nonzero(dist <= self.cfg.follow_radius * (1 + lost_for[k]))[0]
+                cols = np.nonzero(dist <= self.cfg.follow_radius * (1 + self.lost_for[k]))[0]
             if 0 < self.cfg.follow_detections < len(cols):
                 cols = cols[np.argsort(dist[cols], kind="stable")[: self.cfg.follow_detections]]
             if len(cols):

@@ -33,16 +33,13 @@ from tracking_zoo.frames import Frame
 from tracking_zoo.geometry import flip_grasp_rotation, make_pose, transform_points
 from tracking_zoo.grasps import GraspGroup
 
-from .core import GnnCore, poses
+from .core import GnnCore
 
 
 class HybridRuntime(GnnCore):
     """Follow + correspondence-voted motion + ICP alignment, then refinement."""
 
     def start(self, frame: Frame) -> None:
-        K = len(self.targets)
-        self.estimate = list(self.targets.poses)  # (4, 4) each target's last estimate (kept while lost)
-        self.lost_for = np.zeros(K, dtype=int)  # frames since each target was last found
         self.aligner = None
         if self.cfg.align_dist > 0:
             from .align import ReferenceAligner
@@ -54,8 +51,7 @@ class HybridRuntime(GnnCore):
     def step(self, frame, det, scene, crop, ds, dg, T_cam) -> GraspGroup:
         from .transfer import estimate_motion, mutual_matches
 
-        local = self._follow_scores(det, lambda idx: self._feats(scene, crop, det[idx], self._seeds_at(ds, idx), dg),
-                                    self.estimate, self.lost_for)
+        local = self._follow_scores(det, lambda idx: self._feats(scene, crop, det[idx], self._seeds_at(ds, idx), dg))
         K = len(self.targets)
         self.last_scores = np.zeros(K)
         found, moved = [], []
@@ -90,13 +86,6 @@ class HybridRuntime(GnnCore):
         if not shown.any():
             return GraspGroup.empty()
         return self._output(found_a[shown], R[shown], t[shown])
-
-    def _advance(self, found, R: np.ndarray | None, t: np.ndarray | None) -> None:
-        """End of a frame: targets ``found`` now sit at R (F, 3, 3), t (F, 3); the others were not found once more."""
-        self.lost_for += 1
-        for j, k in enumerate(found):
-            self.estimate[k] = poses(R[j : j + 1], t[j : j + 1])[0]
-            self.lost_for[k] = 0
 
     def _align(self, pts: np.ndarray, found: list, moved: list) -> tuple[list, list]:
         """The poses (4, 4) of targets ``found`` refined by ICP of their reference neighbourhoods onto

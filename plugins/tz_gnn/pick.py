@@ -24,7 +24,7 @@ import numpy as np
 from tracking_zoo.frames import Frame
 from tracking_zoo.grasps import GraspGroup
 
-from .core import GnnCore, poses
+from .core import GnnCore
 
 
 class PickRuntime(GnnCore):
@@ -39,43 +39,34 @@ class PickRuntime(GnnCore):
 
     def start(self, frame: Frame) -> None:
         K = len(self.targets)
-        # each target's last output (R (3, 3), t (3,)), None while lost; the reference to begin with
-        self.last_pose = list(zip(self.targets.rotation_matrices, self.targets.translations))
         self.prev_feats = [None] * K  # (D,) features of each target's last pick (match_to=previous)
         self.prev_context = None  # (1, C, D) the previous frame's detections
         # each target's pose in its anchor's frame: a pick stands for the anchor (core.GnnCore.reset)
         self.offset = np.linalg.inv(self.anchor_poses) @ self.targets.poses
-        self.estimate = list(self.targets.poses)  # match_to=follow: (4, 4) each target's last output, kept while lost
-        self.lost_for = np.zeros(K, dtype=int)  # frames since each target was last found
 
     def step(self, frame, det, scene, crop, ds, dg, T_cam) -> GraspGroup:
         K = len(self.targets)
         fd = self._feats(scene, crop, det, ds, dg)
         S = self._follow(fd, det) if self.cfg.match_to == "follow" else self._scores(fd, det, T_cam)
-        if self.cfg.max_jump > 0:  # optional gate around each target's last tracked position
-            for k in range(K):
-                if self.last_pose[k] is not None:
-                    far = np.linalg.norm(det.translations - self.last_pose[k][1], axis=1) > self.cfg.max_jump
-                    S[k, far] = -np.inf
+        if self.cfg.max_jump > 0:  # optional gate around each target's position in the frame before
+            for k in np.nonzero(self.lost_for == 0)[0]:
+                far = np.linalg.norm(det.translations - self.estimate[k][:3, 3], axis=1) > self.cfg.max_jump
+                S[k, far] = -np.inf
         idx = S.argmax(-1)
         best = S[np.arange(K), idx]
         self.last_scores = best
         found = np.nonzero((best >= self.threshold) & np.isfinite(best))[0]
-        last_pose, self.last_pose = self.last_pose, [None] * K
-        self.lost_for += 1
         if len(found) == 0:
+            self._advance(found, None, None)
             return GraspGroup.empty()
         if self.cfg.pick == "nearest":
-            idx[found] = self._nearest_picks(S[found], found, det, idx[found], last_pose)
+            idx[found] = self._nearest_picks(S[found], found, det, idx[found])
         picked = det[idx[found]]
         moved = picked.poses @ self.offset[found]
         R, t = moved[:, :3, :3], moved[:, :3, 3]
         if self.cfg.refine:
             R, t = self._refine(frame, scene, crop, found, fd[0, idx[found]], R, t, self._seeds_at(ds, idx[found]), dg)
-        for j, k in enumerate(found):
-            self.last_pose[k] = (R[j], t[j])
-            self.estimate[k] = poses(R[j : j + 1], t[j : j + 1])[0]
-            self.lost_for[k] = 0
+        self._advance(found, R, t)
         if self.cfg.match_to == "previous":
             self.prev_feats = [None] * K
             for k in found:
@@ -93,8 +84,7 @@ class PickRuntime(GnnCore):
         import torch
 
         S = np.full((len(self.targets), len(det)), -np.inf)
-        local = self._follow_scores(det, lambda idx: fd[:, torch.as_tensor(idx, device=self.device)], self.estimate,
-                                    self.lost_for)
+        local = self._follow_scores(det, lambda idx: fd[:, torch.as_tensor(idx, device=self.device)])
         for k, entry in enumerate(local):
             if entry is not None:
                 S[k, entry[1]] = entry[3]
@@ -116,18 +106,17 @@ class PickRuntime(GnnCore):
         rows = [self.ref[0, k] if f is None else f for k, f in enumerate(self.prev_feats)]
         return torch.cat([torch.stack(rows)[None], self.prev_context], 1)[:, : K + self.prev_context.shape[1]]
 
-    def _nearest_picks(self, S: np.ndarray, found: np.ndarray, det: GraspGroup, best: np.ndarray,
-                       last_pose: list) -> np.ndarray:
+    def _nearest_picks(self, S: np.ndarray, found: np.ndarray, det: GraspGroup, best: np.ndarray) -> np.ndarray:
         """Per row of S (F, M): among the detections scoring within ``pick_margin`` of the row's best,
-        the one nearest (dt / 3 cm + dR / 30 deg) to the target's last output; the best where the
-        target has no last output (lost, or the first frame after the reference: its reference pose)."""
+        the one nearest (dt / 3 cm + dR / 30 deg) to the target's output in the frame before (its
+        reference pose in the first); the best where the target was lost in the frame before."""
         from tracking_zoo.geometry import pairwise_grasp_cost
 
         out = best.copy()
         for f, k in enumerate(found):
-            if last_pose[k] is None:
+            if self.lost_for[k] > 0:
                 continue
-            R, t = last_pose[k]
+            R, t = self.estimate[k][:3, :3], self.estimate[k][:3, 3]
             cand = np.nonzero(S[f] >= S[f, best[f]] - self.cfg.pick_margin)[0]
             cost = pairwise_grasp_cost(t[None], R[None], det.translations[cand], det.rotation_matrices[cand])[0]
             out[f] = cand[int(np.argmin(cost))]

@@ -230,25 +230,24 @@ def _rollout_scores(net, b: dict, x, fg, use_pose: bool):
     import torch
 
     K = b["K"]
-    rows = torch.arange(len(b["rows_obj"]), device=fg.device)
     out = []
     for i in range(b["L"] - 1):
         if i == 0:
             R, t = b["place_R"][0], b["place_t"][0]
         else:
             picks = out[-1][0, :K].detach().argmax(-1)
-            R, t = placed_at_picks(b["place_R"][i], b["place_t"][i], b["move_R"][i], b["move_t"][i], b["rows_obj"], rows,
+            R, t = placed_at_picks(b["place_R"][i], b["place_t"][i], b["move_R"][i], b["move_t"][i], b["rows_obj"],
                                    b["R"][i][picks], b["t"][i][picks])
         out.append(net.match(net.features.finish(x, R[None], t[None], use_pose), fg[1 + i : 2 + i]))
     return torch.cat(out)
 
 
-def placed_at_picks(base_R, base_t, move_R, move_t, obj, rows, pick_R, pick_t):
+def placed_at_picks(base_R, base_t, move_R, move_t, obj, pick_R, pick_t):
     """Where a tracker that picked (pick_R (K, 3, 3), pick_t (K, 3)) for the K targets places the
     reference side (K+M rows): each target at its pick; the other rows of an object with a target
     moved with the object's first target (its pick relative to where the object's true motion
     (move_R, move_t (K+M, ...)) took it); rows of other objects at base_R / base_t. obj (K+M,) the
-    rows' objects, rows (K+M,) their indices. Returns (R (K+M, 3, 3), t (K+M, 3)), no gradient."""
+    rows' objects. Returns (R (K+M, 3, 3), t (K+M, 3)), no gradient."""
     import torch
 
     K = len(pick_R)
@@ -261,7 +260,8 @@ def placed_at_picks(base_R, base_t, move_R, move_t, obj, rows, pick_R, pick_t):
             k = int(torch.nonzero(obj[:K] == o)[0, 0])
             ER = pick_R[k] @ move_R[k].T  # the object's placement error, as a world motion
             Et = pick_t[k] - ER @ move_t[k]
-            s = (obj == o) & (rows >= K)
+            s = obj == o
+            s[:K] = False
             R[s] = ER @ move_R[s]
             t[s] = move_t[s] @ ER.T + Et
     return R, t

@@ -142,13 +142,12 @@ def test_rollout_places_each_later_frame_where_the_picks_before_put_it(tiny):
     from tz_gnn.train import forward_window, make_batch, placed_at_picks
 
     obj = torch.tensor([1, 2, 1, 1, 2, 3, 0])  # 2 targets (objects 1, 2), then 5 context rows
-    rows = torch.arange(7)
     move_R, move_t = torch.eye(3).repeat(7, 1, 1), torch.arange(21, dtype=torch.float32).reshape(7, 3) * 0.01
     base_R, base_t = move_R.clone(), move_t + 0.5
-    R, t = placed_at_picks(base_R, base_t, move_R, move_t, obj, rows, move_R[:2], move_t[:2])
+    R, t = placed_at_picks(base_R, base_t, move_R, move_t, obj, move_R[:2], move_t[:2])
     assert torch.allclose(t[[0, 1, 2, 3, 4]], move_t[[0, 1, 2, 3, 4]]) and torch.allclose(t[5:], base_t[5:])
     shift = torch.tensor([0.03, 0.0, 0.0])
-    R, t = placed_at_picks(base_R, base_t, move_R, move_t, obj, rows, move_R[:2], move_t[:2] + torch.stack([shift, 0 * shift]))
+    R, t = placed_at_picks(base_R, base_t, move_R, move_t, obj, move_R[:2], move_t[:2] + torch.stack([shift, 0 * shift]))
     assert torch.allclose(t[[0, 2, 3]], move_t[[0, 2, 3]] + shift) and torch.allclose(t[[1, 4]], move_t[[1, 4]])
     assert torch.allclose(R, move_R)
 
