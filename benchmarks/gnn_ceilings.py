@@ -1,7 +1,8 @@
 """What perfect parts would be worth to the gnn tracker: ceilings measured with the ground truth.
 
     python benchmarks/gnn_ceilings.py [--config configs/experiment/table1.yaml] [--splits val seen ...]
-                                      [--sequences N] [--out ceilings.json] [key=value ...]
+                                      [--sequences N] [--rows default votes_ceiling ...]
+                                      [--out ceilings.json] [key=value ...]
 
 Per split (the experiment's detector and tracker config; detections shared with ``tz run``
 through the detection cache), every row is the MGTA, errors and coverage of:
@@ -15,7 +16,14 @@ through the detection cache), every row is the MGTA, errors and coverage of:
   detection is inside the gate, i.e. a perfect lost state too);
 - ``refine_on_ceiling``: the paper's pipeline whose pick is the truth-nearest detection, refined
   with the memory as the tracker does (what the refiner does with perfect picks; compare with
-  ``pick_ceiling``).
+  ``pick_ceiling``);
+- ``align_only``: the hybrid without votes or re-acquisition (ICP from the last estimate), and
+  ``votes_ceiling``: the hybrid whose voted motion is, for every present target, its object's true
+  motion since the frame before (what perfect correspondences could add to the ICP that follows;
+  compare with ``default`` and ``align_only``);
+- ``pick``: the paper's pipeline as it runs, never lost, refinement off, and
+  ``refine_perfect``: the same whose refinement puts every output within the refinement loss's gate
+  (``train.refine_gate``) of the truth onto it (what a refiner trained as ours could add at most).
 
 Ground truth is read here, by the analysis, never by the tracker in a normal run: the
 reacquire run writes the truth into the tracker's state from outside, and the oracle pick
@@ -43,6 +51,10 @@ LABELS = {
     "pick_ceiling": "pick_ceiling: the truth-nearest detection, every present target-frame",
     "pick_ceiling_gated": "pick_ceiling_gated: the same, only where it is inside the gate",
     "refine_on_ceiling": "refine_on_ceiling: the truth-nearest detection, then the refiner",
+    "align_only": "align_only: the hybrid, ICP from the last estimate only",
+    "votes_ceiling": "votes_ceiling: the hybrid, each voted motion the object's true one",
+    "pick": "pick: the paper's pipeline, never lost, no refinement",
+    "refine_perfect": "refine_perfect: the same, each output within the refiner's gate put on the truth",
 }
 ROWS = tuple(LABELS)
 
@@ -84,6 +96,63 @@ def oracle_runtime(cfg):
     return OraclePick(dataclasses.replace(cfg, pipeline="pick", lost_threshold=-1e9, drop_from_below=False, refine=True))
 
 
+def oracle_votes_runtime(cfg):
+    """The hybrid pipeline whose voted motion of each target is ``motions[k]`` (4, 4) (set to
+    :func:`true_motions` before each update; absent targets get no vote)."""
+    from tz_gnn.hybrid import HybridRuntime
+
+    class OracleVotes(HybridRuntime):
+        motions: dict = {}
+
+        def _voted_motions(self, det, local):
+            votes = max(self.cfg.transfer_min_inliers, self.cfg.transfer_output_inliers)
+            return {k: (T, votes) for k, T in self.motions.items()}
+
+    return OracleVotes(cfg)
+
+
+def true_motions(rt, truth, j: int, cameras: list) -> dict:
+    """{target: its object's motion (4, 4) from the frame of its last estimate in runtime ``rt`` (the
+    frame it was last found in; the reference frame before that) to frame j, in the reference camera's
+    frame} for the targets present in frame j: what perfect votes would move the estimate by.
+    cameras: the camera poses (4, 4) of frames 0..j."""
+    K = len(rt.targets)
+    present = np.asarray(truth.frames[j].presence, bool)[:K]
+    objs = truth.frames[0].targets.object_ids[:K]
+
+    def in_reference(i: int, oid: int) -> np.ndarray:
+        C = np.linalg.inv(rt.cam0) @ cameras[i] if rt.cfg.camera_compensation else np.eye(4)
+        return C @ truth.frames[i].pose_of(int(oid))
+
+    base = np.maximum(j - 1 - rt.lost_for[:K], 0)  # lost_for counts the frames since each was last found
+    return {k: in_reference(j, objs[k]) @ np.linalg.inv(in_reference(int(base[k]), objs[k]))
+            for k in np.nonzero(present)[0]}
+
+
+def perfect_refiner_runtime(cfg, gate: float):
+    """The pick pipeline (never lost) whose refinement puts each output within ``gate`` m of the
+    truth onto its nearest truth pose (``truth`` must be set to :func:`truth_sets` of the frame before each update)."""
+    from tz_gnn.pick import PickRuntime
+
+    class PerfectRefiner(PickRuntime):
+        truth: list = []
+
+        def _refine(self, frame, scene, crop, found, cur_feats, R, t, pick_seeds, dg):
+            T = np.linalg.inv(self.cam0) @ frame.camera_pose if self.cfg.camera_compensation else np.eye(4)
+            R, t = R.copy(), t.copy()
+            for j, k in enumerate(found):
+                sets = self.truth[k]
+                if sets is None:
+                    continue
+                ref = T @ sets  # the truth in the reference camera's frame
+                _, _, e = nearest(ref, GraspGroup.from_parts(R[j : j + 1], t[j : j + 1]))
+                if np.linalg.norm(ref[e, :3, 3] - t[j]) <= gate:
+                    R[j], t[j] = ref[e, :3, :3], ref[e, :3, 3]
+            return R, t
+
+    return PerfectRefiner(dataclasses.replace(cfg, pipeline="pick", lost_threshold=-1e9, refine=True))
+
+
 def put_back(rt, frame, sets: np.ndarray, element: int, k: int) -> None:
     """Set target k's estimate in the hybrid runtime ``rt`` onto truth pose ``sets[element]`` (frame's camera)."""
     T = np.linalg.inv(rt.cam0) @ frame.camera_pose if rt.cfg.camera_compensation else np.eye(4)
@@ -96,40 +165,56 @@ def outside(sets, out: GraspGroup, i: int) -> bool:
     return not np.isfinite(cost[0, 0])
 
 
-def run_sequence(seq, dets: list, trk_cfg, steps: int) -> tuple[dict, dict]:
-    """One sequence: {row: SequenceResult} and the re-acquisition counts."""
+def runtimes(trk_cfg, rows: tuple) -> dict:
+    """{row: a fresh runtime} for the rows that run a tracker (the pick ceilings need none)."""
     from tz_gnn.hybrid import HybridRuntime
+    from tz_gnn.pick import PickRuntime
+    from tz_gnn.settings import TrainConfig
 
+    make = {
+        "default": lambda: HybridRuntime(trk_cfg),
+        "reacquire": lambda: HybridRuntime(trk_cfg),
+        "refine_on_ceiling": lambda: oracle_runtime(trk_cfg),
+        "align_only": lambda: HybridRuntime(dataclasses.replace(trk_cfg, transfer_min_inliers=10**6, reacquire=0)),
+        "votes_ceiling": lambda: oracle_votes_runtime(trk_cfg),
+        "pick": lambda: PickRuntime(dataclasses.replace(trk_cfg, pipeline="pick", lost_threshold=-1e9, refine=False)),
+        "refine_perfect": lambda: perfect_refiner_runtime(trk_cfg, TrainConfig().refine_gate),
+    }
+    return {r: make[r]() for r in rows if r in make}
+
+
+def run_sequence(seq, dets: list, trk_cfg, steps: int, rows: tuple = ROWS) -> tuple[dict, dict]:
+    """One sequence: {row: SequenceResult} of the rows asked for and the re-acquisition counts."""
     truth = seq.truth()
     refs = seq.references
     K = len(refs)
-    ev = {r: SequenceEvaluator(truth, seq.name, steps) for r in ROWS}
-    default, reacq = HybridRuntime(trk_cfg), HybridRuntime(trk_cfg)
-    oracle = oracle_runtime(trk_cfg)
+    ev = {r: SequenceEvaluator(truth, seq.name, steps) for r in rows}
+    rts = runtimes(trk_cfg, rows)
     since = {}  # target -> frame it was last put back at
     runs, corrections = [], 0  # frames from a put-back to the next failure; put-backs
+    cameras = []
     for j, frame in enumerate(seq.frames()):
         d = dets[j]
+        cameras.append(np.asarray(frame.camera_pose, dtype=np.float64))
         if j == 0:
-            for rt in (default, reacq, oracle):
+            for rt in rts.values():
                 rt.reset(frame, d, refs)
             for e in ev.values():
                 e.add(0, frame.points, refs, d.grasps)
             continue
         sets = truth_sets(truth, j, K, steps)
-        ev["default"].add(j, frame.points, default.update(frame, d), d.grasps)
-        out = reacq.update(frame, d)
-        ev["reacquire"].add(j, frame.points, out, d.grasps)
-        for i, k in enumerate(out.track_ids):
-            k = int(k)
-            if sets[k] is None or not outside(sets[k], out, i):
-                continue
-            if k in since:
-                runs.append(j - since[k])
-            _, _, element = nearest(sets[k], out[np.array([i])])
-            put_back(reacq, frame, sets[k], element, k)
-            since[k] = j
-            corrections += 1
+        for r in ("refine_on_ceiling", "refine_perfect"):
+            if r in rts:
+                rts[r].truth = sets
+        if "votes_ceiling" in rts:
+            rts["votes_ceiling"].motions = true_motions(rts["votes_ceiling"], truth, j, cameras)
+        for r in ("default", "refine_on_ceiling", "align_only", "votes_ceiling", "pick", "refine_perfect"):
+            if r in rts:
+                ev[r].add(j, frame.points, rts[r].update(frame, d), d.grasps)
+        if "reacquire" in rts:
+            corrections += _reacquire_step(rts["reacquire"], frame, d, sets, j, ev["reacquire"], since, runs)
+        if "pick_ceiling" not in ev and "pick_ceiling_gated" not in ev:
+            continue
         picks, gated = [], []
         for k, s in enumerate(sets):
             if s is None:
@@ -140,12 +225,31 @@ def run_sequence(seq, dets: list, trk_cfg, steps: int) -> tuple[dict, dict]:
                 if inside:
                     gated.append((k, i))
         for row, chosen in (("pick_ceiling", picks), ("pick_ceiling_gated", gated)):
+            if row not in ev:
+                continue
             g = d.grasps[np.array([i for _, i in chosen], dtype=int)]
             g = g.with_columns(track_ids=np.array([k for k, _ in chosen], dtype=int)) if len(chosen) else GraspGroup.empty()
             ev[row].add(j, frame.points, g, d.grasps)
-        oracle.truth = sets
-        ev["refine_on_ceiling"].add(j, frame.points, oracle.update(frame, d), d.grasps)
     return {r: e.result() for r, e in ev.items()}, {"corrections": corrections, "runs": runs}
+
+
+def _reacquire_step(reacq, frame, d, sets: list, j: int, ev, since: dict, runs: list) -> int:
+    """One frame of the ``reacquire`` row: update, evaluate, put each present target whose output is
+    outside the gate back on the truth (recording the frames since its last put-back). Returns the put-backs."""
+    corrections = 0
+    out = reacq.update(frame, d)
+    ev.add(j, frame.points, out, d.grasps)
+    for i, k in enumerate(out.track_ids):
+        k = int(k)
+        if sets[k] is None or not outside(sets[k], out, i):
+            continue
+        if k in since:
+            runs.append(j - since[k])
+        _, _, element = nearest(sets[k], out[np.array([i])])
+        put_back(reacq, frame, sets[k], element, k)
+        since[k] = j
+        corrections += 1
+    return corrections
 
 
 def detections_for(cfg, dataset, split: str, seqs) -> dict:
@@ -176,6 +280,7 @@ def main() -> None:
     ap.add_argument("--config", default="configs/experiment/table1.yaml")
     ap.add_argument("--splits", nargs="*", default=None, help="default: the experiment's splits")
     ap.add_argument("--sequences", type=int, default=None, help="the first N sequences of each split (default: all)")
+    ap.add_argument("--rows", nargs="*", choices=ROWS, default=list(ROWS), help="the measurements to run (default: all)")
     ap.add_argument("--out", default=None, help="write the figures as JSON here")
     ap.add_argument("overrides", nargs="*")
     args = ap.parse_args()
@@ -196,20 +301,22 @@ def main() -> None:
         dataset.prepare(split)
         seqs = dataset.sequences(split)[: args.sequences]
         dets = detections_for(cfg, dataset, split, seqs)
-        results = {r: [] for r in ROWS}
+        rows_asked = tuple(r for r in ROWS if r in args.rows)
+        results = {r: [] for r in rows_asked}
         runs, corr, failed = [], 0, 0
         for seq in seqs:
-            res, re = run_sequence(seq, dets[seq.name], trk_cfg, steps)
-            for r in ROWS:
+            res, re = run_sequence(seq, dets[seq.name], trk_cfg, steps, rows_asked)
+            for r in rows_asked:
                 results[r].append(res[r])
             runs += re["runs"]
             corr += re["corrections"]
-            print(f"{split}/{seq.name}: " + ", ".join(f"{r} {res[r].mgta:.3f}" for r in ROWS), flush=True)
+            print(f"{split}/{seq.name}: " + ", ".join(f"{r} {res[r].mgta:.3f}" for r in rows_asked), flush=True)
         rows = {}
-        for r in ROWS:
+        for r in rows_asked:
             s = summarize_split(results[r], 200, 0)
             rows[r] = {k: s[k] for k in ("mgta", "rot_err_deg", "trans_err_cm", "coverage", "detector_recall")}
-        rows["reacquisition"] = {"corrections": corr, "failed_again": len(runs),
+        if "reacquire" in rows_asked:
+            rows["reacquisition"] = {"corrections": corr, "failed_again": len(runs),
                                  "median_frames_to_next_failure": float(np.median(runs)) if runs else None,
                                  "mean_frames_to_next_failure": float(np.mean(runs)) if runs else None}
         rows["sequences"] = len(seqs)
@@ -222,23 +329,27 @@ def main() -> None:
 
 
 def table(report: dict) -> str:
-    """The report as a Markdown table: a row per measurement (MGTA with the mean rotation error),
-    the detector recall and the re-acquisition counts, a column per split."""
+    """The report as a Markdown table: a row per measurement run (MGTA with the mean rotation error),
+    the detector recall and, with ``reacquire``, its counts; a column per split."""
     splits = list(report["splits"])
+    first = report["splits"][splits[0]]
+    run = [r for r in ROWS if r in first]
     lines = ["| | " + " | ".join(f"{s} ({report['splits'][s]['sequences']} seq.)" for s in splits) + " |",
              "|---|" + "---|" * len(splits)]
-    for r in ROWS:
+    for r in run:
         cells = [f"{report['splits'][s][r]['mgta']:.3f} ({report['splits'][s][r]['rot_err_deg']:.1f} deg)" for s in splits]
         lines.append(f"| {LABELS[r]} | " + " | ".join(cells) + " |")
-    lines.append("| detector recall | " + " | ".join(f"{report['splits'][s]['default']['detector_recall']:.2f}"
+    lines.append("| detector recall | " + " | ".join(f"{report['splits'][s][run[0]]['detector_recall']:.2f}"
                                                    for s in splits) + " |")
-    cells = []
-    for s in splits:
-        q = report["splits"][s]["reacquisition"]
-        med, mean = q["median_frames_to_next_failure"], q["mean_frames_to_next_failure"]
-        cells.append(f"{q['corrections']} / {q['failed_again']} / "
-                     + ("-" if med is None else f"{med:.0f} ({mean:.1f})"))
-    lines.append("| reacquire: put back / failed again / median (mean) frames until it did | " + " | ".join(cells) + " |")
+    if "reacquisition" in first:
+        cells = []
+        for s in splits:
+            q = report["splits"][s]["reacquisition"]
+            med, mean = q["median_frames_to_next_failure"], q["mean_frames_to_next_failure"]
+            cells.append(f"{q['corrections']} / {q['failed_again']} / "
+                         + ("-" if med is None else f"{med:.0f} ({mean:.1f})"))
+        lines.append("| reacquire: put back / failed again / median (mean) frames until it did | "
+                     + " | ".join(cells) + " |")
     return "\n".join(lines)
 
 

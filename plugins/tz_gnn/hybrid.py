@@ -49,23 +49,15 @@ class HybridRuntime(GnnCore):
                                             c.align_dist, point_to_point=c.align_point_to_point)
 
     def step(self, frame, det, scene, crop, ds, dg, T_cam) -> GraspGroup:
-        from .transfer import estimate_motion, mutual_matches
-
         local = self._follow_scores(det, lambda idx: self._feats(scene, crop, det[idx], self._seeds_at(ds, idx), dg))
-        K = len(self.targets)
-        self.last_scores = np.zeros(K)
+        self.last_scores = np.zeros(len(self.targets))
         found, moved = [], []
-        for k in range(K):
-            if local[k] is None:
-                continue
-            placed, cols, Sk, _ = local[k]
-            rows, mcols = mutual_matches(Sk) if self.cfg.transfer_mutual else (np.arange(len(Sk)), Sk.argmax(1))
-            m = estimate_motion(placed[rows, :3, 3], det[cols[mcols]].translations, self.cfg.transfer_inlier)
-            if m is None or m.inliers < self.cfg.transfer_min_inliers:
+        for k, (T, inliers) in self._voted_motions(det, local).items():
+            if inliers < self.cfg.transfer_min_inliers:
                 continue
             found.append(k)
-            moved.append(m.T @ self.estimate[k])
-            self.last_scores[k] = m.inliers
+            moved.append(T @ self.estimate[k])
+            self.last_scores[k] = inliers
         if self.aligner is not None:
             pts = transform_points(np.eye(4) if T_cam is None else T_cam, frame.points)  # (N, 3) float64
             found, moved = self._align(pts, found, moved)
@@ -86,6 +78,23 @@ class HybridRuntime(GnnCore):
         if not shown.any():
             return GraspGroup.empty()
         return self._output(found_a[shown], R[shown], t[shown])
+
+    def _voted_motions(self, det: GraspGroup, local: list) -> dict[int, tuple[np.ndarray, int]]:
+        """{target: (motion (4, 4) since its last estimate, agreeing votes)} from the (mutual) best
+        matches of its context grasps (``local``: ``_follow_scores``' entries), for the targets whose
+        matches give a motion at all."""
+        from .transfer import estimate_motion, mutual_matches
+
+        out = {}
+        for k, entry in enumerate(local):
+            if entry is None:
+                continue
+            placed, cols, Sk, _ = entry
+            rows, mcols = mutual_matches(Sk) if self.cfg.transfer_mutual else (np.arange(len(Sk)), Sk.argmax(1))
+            m = estimate_motion(placed[rows, :3, 3], det[cols[mcols]].translations, self.cfg.transfer_inlier)
+            if m is not None:
+                out[k] = (m.T, m.inliers)
+        return out
 
     def _align(self, pts: np.ndarray, found: list, moved: list) -> tuple[list, list]:
         """The poses (4, 4) of targets ``found`` refined by ICP of their reference neighbourhoods onto
