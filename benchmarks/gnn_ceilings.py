@@ -96,6 +96,12 @@ def oracle_runtime(cfg):
     return OraclePick(dataclasses.replace(cfg, pipeline="pick", lost_threshold=-1e9, drop_from_below=False, refine=True))
 
 
+def reference_from_camera(rt, camera_pose: np.ndarray) -> np.ndarray:
+    """The move (4, 4) from a frame's camera (its pose (4, 4)) into runtime ``rt``'s reference camera's
+    frame, where the runtime keeps its estimates (the identity without camera compensation)."""
+    return np.linalg.inv(rt.cam0) @ camera_pose if rt.cfg.camera_compensation else np.eye(4)
+
+
 def oracle_votes_runtime(cfg):
     """The hybrid pipeline whose voted motion of each target is ``motions[k]`` (4, 4) (set to
     :func:`true_motions` before each update; absent targets get no vote)."""
@@ -121,8 +127,7 @@ def true_motions(rt, truth, j: int, cameras: list) -> dict:
     objs = truth.frames[0].targets.object_ids[:K]
 
     def in_reference(i: int, oid: int) -> np.ndarray:
-        C = np.linalg.inv(rt.cam0) @ cameras[i] if rt.cfg.camera_compensation else np.eye(4)
-        return C @ truth.frames[i].pose_of(int(oid))
+        return reference_from_camera(rt, cameras[i]) @ truth.frames[i].pose_of(int(oid))
 
     base = np.maximum(j - 1 - rt.lost_for[:K], 0)  # lost_for counts the frames since each was last found
     return {k: in_reference(j, objs[k]) @ np.linalg.inv(in_reference(int(base[k]), objs[k]))
@@ -138,7 +143,7 @@ def perfect_refiner_runtime(cfg, gate: float):
         truth: list = []
 
         def _refine(self, frame, scene, crop, found, cur_feats, R, t, pick_seeds, dg):
-            T = np.linalg.inv(self.cam0) @ frame.camera_pose if self.cfg.camera_compensation else np.eye(4)
+            T = reference_from_camera(self, frame.camera_pose)
             R, t = R.copy(), t.copy()
             for j, k in enumerate(found):
                 sets = self.truth[k]
@@ -155,12 +160,12 @@ def perfect_refiner_runtime(cfg, gate: float):
 
 def put_back(rt, frame, sets: np.ndarray, element: int, k: int) -> None:
     """Set target k's estimate in the hybrid runtime ``rt`` onto truth pose ``sets[element]`` (frame's camera)."""
-    T = np.linalg.inv(rt.cam0) @ frame.camera_pose if rt.cfg.camera_compensation else np.eye(4)
-    rt.estimate[k] = T @ sets[element]
+    rt.estimate[k] = reference_from_camera(rt, frame.camera_pose) @ sets[element]
     rt.lost_for[k] = 0
 
 
 def outside(sets, out: GraspGroup, i: int) -> bool:
+    """Whether output i of ``out`` lies outside the gate of every truth pose in sets (S, 4, 4)."""
     cost, _, _ = set_distances([sets], out.translations[i : i + 1], out.rotation_matrices[i : i + 1])
     return not np.isfinite(cost[0, 0])
 
