@@ -58,6 +58,7 @@ def test_perfect_votes_track_the_truth_and_the_network_alone_does_not(box):
     """With the ICP off, the votes ceiling (truth motions) outputs every target on its truth; the
     same pipeline's own votes from random weights do not."""
     seq, dets = box
+    torch.manual_seed(0)  # the random weights, whatever ran before
     res, _ = ceilings.run_sequence(seq, dets, _cfg(align_dist=0.0), 72, rows=("votes_ceiling", "default"))
     assert res["votes_ceiling"].mgta == pytest.approx(1.0)
     assert res["default"].mgta < 0.9
