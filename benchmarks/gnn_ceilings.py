@@ -19,7 +19,7 @@ through the detection cache), every row is the MGTA, errors and coverage of:
   ``pick_ceiling``);
 - ``align_only``: the hybrid without votes or re-acquisition (ICP from the last estimate), and
   ``votes_ceiling``: the hybrid whose voted motion is, for every present target, its object's true
-  motion since the frame before (what perfect correspondences could add to the ICP that follows;
+  motion since the frame the target was last found in (what perfect correspondences could add to the ICP that follows;
   compare with ``default`` and ``align_only``);
 - ``pick``: the paper's pipeline as it runs, never lost, refinement off, and
   ``refine_perfect``: the same whose refinement puts every output within the refinement loss's gate
@@ -135,7 +135,7 @@ def true_motions(rt, truth, j: int, cameras: list) -> dict:
 
 
 def perfect_refiner_runtime(cfg, gate: float):
-    """The pick pipeline (never lost) whose refinement puts each output within ``gate`` m of the
+    """The pick pipeline as ``cfg`` has it, whose refinement puts each output within ``gate`` m of the
     truth onto its nearest truth pose (``truth`` must be set to :func:`truth_sets` of the frame before each update)."""
     from tz_gnn.pick import PickRuntime
 
@@ -155,7 +155,7 @@ def perfect_refiner_runtime(cfg, gate: float):
                     R[j], t[j] = ref[e, :3, :3], ref[e, :3, 3]
             return R, t
 
-    return PerfectRefiner(dataclasses.replace(cfg, pipeline="pick", lost_threshold=-1e9, refine=True))
+    return PerfectRefiner(dataclasses.replace(cfg, pipeline="pick", refine=True))
 
 
 def put_back(rt, frame, sets: np.ndarray, element: int, k: int) -> None:
@@ -176,14 +176,15 @@ def runtimes(trk_cfg, rows: tuple) -> dict:
     from tz_gnn.pick import PickRuntime
     from tz_gnn.settings import TrainConfig
 
+    never_lost = dataclasses.replace(trk_cfg, pipeline="pick", lost_threshold=-1e9)
     make = {
         "default": lambda: HybridRuntime(trk_cfg),
         "reacquire": lambda: HybridRuntime(trk_cfg),
         "refine_on_ceiling": lambda: oracle_runtime(trk_cfg),
         "align_only": lambda: HybridRuntime(dataclasses.replace(trk_cfg, transfer_min_inliers=10**6, reacquire=0)),
         "votes_ceiling": lambda: oracle_votes_runtime(trk_cfg),
-        "pick": lambda: PickRuntime(dataclasses.replace(trk_cfg, pipeline="pick", lost_threshold=-1e9, refine=False)),
-        "refine_perfect": lambda: perfect_refiner_runtime(trk_cfg, TrainConfig().refine_gate),
+        "pick": lambda: PickRuntime(dataclasses.replace(never_lost, refine=False)),
+        "refine_perfect": lambda: perfect_refiner_runtime(never_lost, TrainConfig().refine_gate),
     }
     return {r: make[r]() for r in rows if r in make}
 
@@ -213,9 +214,9 @@ def run_sequence(seq, dets: list, trk_cfg, steps: int, rows: tuple = ROWS) -> tu
                 rts[r].truth = sets
         if "votes_ceiling" in rts:
             rts["votes_ceiling"].motions = true_motions(rts["votes_ceiling"], truth, j, cameras)
-        for r in ("default", "refine_on_ceiling", "align_only", "votes_ceiling", "pick", "refine_perfect"):
-            if r in rts:
-                ev[r].add(j, frame.points, rts[r].update(frame, d), d.grasps)
+        for r, rt in rts.items():
+            if r != "reacquire":
+                ev[r].add(j, frame.points, rt.update(frame, d), d.grasps)
         if "reacquire" in rts:
             corrections += _reacquire_step(rts["reacquire"], frame, d, sets, j, ev["reacquire"], since, runs)
         if "pick_ceiling" not in ev and "pick_ceiling_gated" not in ev:

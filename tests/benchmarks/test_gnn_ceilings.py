@@ -2,22 +2,14 @@
 
 from __future__ import annotations
 
-import importlib.util
-import sys
-
 import numpy as np
 import pytest
 import torch
 
+import gnn_ceilings as ceilings  # benchmarks/ (conftest.py)
 from tracking_zoo import Detections
-from tracking_zoo.paths import project_root
 from tracking_zoo.testing.scene import box_grasps, box_sequence
-from tz_gnn.settings import ModelConfig, TrackerConfig
-
-_spec = importlib.util.spec_from_file_location("gnn_ceilings", project_root() / "benchmarks" / "gnn_ceilings.py")
-ceilings = importlib.util.module_from_spec(_spec)
-sys.modules["gnn_ceilings"] = ceilings
-_spec.loader.exec_module(ceilings)
+from tz_gnn.settings import TrackerConfig
 
 STEP = 0.01  # m per frame
 
@@ -34,17 +26,17 @@ def box():
     return seq, dets
 
 
-def _cfg(**kw) -> TrackerConfig:
-    tiny = ModelConfig(part_dim=16, model_dim=32, rounds=1, heads=4, crop_samples=8, encoder_points=256,
-                       crop_points=512, temporal_dim=32, temporal_layers=1, temporal_heads=4, window=4)
-    return TrackerConfig(checkpoint="", model=tiny, refine=False, drop_from_below=False, num_threads=1, **kw)
+@pytest.fixture
+def cfg(tiny):
+    """TrackerConfig(**overrides) with random tiny weights, refine off, every detection kept."""
+    return lambda **kw: TrackerConfig(checkpoint="", model=tiny, refine=False, drop_from_below=False, num_threads=1, **kw)
 
 
-def test_true_motions_span_the_frames_since_each_target_was_last_found(box):
+def test_true_motions_span_the_frames_since_each_target_was_last_found(box, cfg):
     seq, dets = box
     truth = seq.truth()
     frames = list(seq.frames())
-    rt = ceilings.oracle_votes_runtime(_cfg(align_dist=0.0))
+    rt = ceilings.oracle_votes_runtime(cfg(align_dist=0.0))
     rt.reset(frames[0], dets[0], seq.references)
     cams = [f.camera_pose for f in frames]
     rt.lost_for[:] = [0, 2, 0]
@@ -54,28 +46,28 @@ def test_true_motions_span_the_frames_since_each_target_was_last_found(box):
     np.testing.assert_allclose(m[1][:3, 3], [3 * STEP, 0, 0], atol=1e-12)  # last found in frame 1
 
 
-def test_perfect_votes_track_the_truth_and_the_network_alone_does_not(box):
+def test_perfect_votes_track_the_truth_and_the_network_alone_does_not(box, cfg):
     """With the ICP off, the votes ceiling (truth motions) outputs every target on its truth; the
     same pipeline's own votes from random weights do not."""
     seq, dets = box
     torch.manual_seed(0)  # the random weights, whatever ran before
-    res, _ = ceilings.run_sequence(seq, dets, _cfg(align_dist=0.0), 72, rows=("votes_ceiling", "default"))
+    res, _ = ceilings.run_sequence(seq, dets, cfg(align_dist=0.0), 72, rows=("votes_ceiling", "default"))
     assert res["votes_ceiling"].mgta == pytest.approx(1.0)
     assert res["default"].mgta < 0.9
 
 
-def test_the_perfect_refiner_puts_picks_within_its_gate_on_the_truth(box):
+def test_the_perfect_refiner_puts_picks_within_its_gate_on_the_truth(box, cfg):
     """Every detection lies within 5 cm of every target, so the perfect refiner makes each output right;
     with a 1 mm gate it leaves the picks as the pick row has them."""
     seq, dets = box
     truth = seq.truth()
     frames = list(seq.frames())
-    res, _ = ceilings.run_sequence(seq, dets, _cfg(), 72, rows=("pick", "refine_perfect"))
+    res, _ = ceilings.run_sequence(seq, dets, cfg(), 72, rows=("pick", "refine_perfect"))
     assert res["refine_perfect"].mgta == pytest.approx(1.0)
     torch.manual_seed(0)  # the same random weights for both
-    tight = ceilings.perfect_refiner_runtime(_cfg(), gate=0.001)
+    tight = ceilings.perfect_refiner_runtime(cfg(lost_threshold=-1e9), gate=0.001)
     torch.manual_seed(0)
-    plain = ceilings.runtimes(_cfg(), ("pick",))["pick"]
+    plain = ceilings.runtimes(cfg(), ("pick",))["pick"]
     for rt in (tight, plain):
         rt.reset(frames[0], dets[0], seq.references)
     for j in range(1, seq.num_frames):

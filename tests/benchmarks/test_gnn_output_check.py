@@ -2,26 +2,19 @@
 
 from __future__ import annotations
 
-import sys
-
+import gnn_output_check as check  # benchmarks/ (conftest.py)
 import numpy as np
 
 from tracking_zoo import Detections
-from tracking_zoo.paths import project_root
 from tracking_zoo.testing.scene import box_grasps, box_sequence
-from tz_gnn.settings import ModelConfig, TrackerConfig
-
-sys.path.insert(0, str(project_root() / "benchmarks"))
-import gnn_output_check as check  # noqa: E402
+from tz_gnn.settings import TrackerConfig
 
 
-def test_signals_fall_when_an_output_moves_off_the_object():
+def test_signals_fall_when_an_output_moves_off_the_object(tiny):
     seq = box_sequence("box", "test", num_frames=3, step_m=0.005)
     frames = list(seq.frames())
     dets = [Detections(box_grasps(np.array([0.005 * j, 0, 0]), count=5).with_columns(scores=0.5, track_ids=-1))
             for j in range(3)]
-    tiny = ModelConfig(part_dim=16, model_dim=32, rounds=1, heads=4, crop_samples=8, encoder_points=256,
-                       crop_points=512, temporal_dim=32, temporal_layers=1, temporal_heads=4, window=4)
     rt = check.recorder(TrackerConfig(checkpoint="", model=tiny, drop_from_below=False, num_threads=1))
     rt.reset(frames[0], dets[0], seq.references)
     for f, d in zip(frames[1:], dets[1:]):
