@@ -87,6 +87,10 @@ class ReferenceAligner:
         n, d, tol = self.plane
         return pts[np.abs(pts @ n + d) > tol]
 
+    def surroundings(self, points: np.ndarray) -> np.ndarray:
+        """points (N, 3) as the neighbourhoods are kept: the table plane removed, voxelised: (P, 3)."""
+        return np.asarray(_cloud(self._off_plane(np.asarray(points, dtype=np.float64)), self.voxel).points)
+
     def align(self, points: np.ndarray, targets: np.ndarray, init: np.ndarray, check_dist: float = 0.0) -> Alignment:
         """Register targets' neighbourhoods (indices (F,)) onto points (N, 3), starting at init (F, 4, 4).
 
@@ -138,7 +142,7 @@ class ReferenceAligner:
         (CROP_MARGIN more for what a start got wrong); None when fewer than 10 points are left."""
         centres = np.stack([(T[j] @ np.append(src.get_center(), 1.0))[:3] if len(src.points) else T[j][:3, 3]
                             for j, src in enumerate(sources)])
-        pts = np.asarray(_cloud(self._off_plane(np.asarray(points, dtype=np.float64)), self.voxel).points)
+        pts = self.surroundings(points)
         near, _ = cKDTree(centres).query(pts, k=1, distance_upper_bound=self.radius + 2 * self.dist + CROP_MARGIN)
         tgt = _cloud(pts[np.isfinite(near)], 0.0)
         return tgt if len(tgt.points) >= 10 else None

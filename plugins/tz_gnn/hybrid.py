@@ -68,7 +68,9 @@ class HybridRuntime(GnnCore):
             return GraspGroup.empty()
         found_a = np.asarray(found)
         R, t = np.stack(moved)[:, :3, :3], np.stack(moved)[:, :3, 3]
-        if self.cfg.refine:
+        if self.geo is not None:
+            R, t = self._refine_geometry(frame, found_a, R, t, T_cam)
+        elif self.cfg.refine:
             near = np.linalg.norm(t[:, None] - det.translations[None], axis=-1).argmin(1)
             seeds = self._seeds_at(ds, near)
             cur = self._feats(scene, crop, GraspGroup.from_parts(R, t), seeds, dg)[0]

@@ -64,7 +64,9 @@ class PickRuntime(GnnCore):
         picked = det[idx[found]]
         moved = picked.poses @ self.offset[found]
         R, t = moved[:, :3, :3], moved[:, :3, 3]
-        if self.cfg.refine:
+        if self.geo is not None:
+            R, t = self._refine_geometry(frame, found, R, t, T_cam)
+        elif self.cfg.refine:
             R, t = self._refine(frame, scene, crop, found, fd[0, idx[found]], R, t, self._seeds_at(ds, idx[found]), dg)
         self._advance(found, R, t)
         if self.cfg.match_to == "previous":

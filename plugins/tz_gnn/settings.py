@@ -18,6 +18,7 @@ Features = Literal["encoder", "detector"]
 MatchTo = Literal["reference", "previous", "follow"]
 PickRule = Literal["argmax", "nearest"]
 DataSource = Literal["own", "own_antipodal", "moving_synth"]
+RefineWith = Literal["memory", "geometry"]
 
 
 def check_choices(obj: object, section: str) -> None:
@@ -69,7 +70,12 @@ class TrackerConfig:
     pipeline: Pipeline = "hybrid"
     checkpoint: str = "checkpoints/gnn/gnn.pt"  # repo-relative (or absolute); "" = random weights
     device: str = "cpu"  # "cpu", "cuda", "cuda:N" or "auto" (tracking_zoo.devices.resolve_device)
-    refine: bool = True  # False: no memory-augmented refinement
+    refine: bool = True  # False: no refinement
+    # "memory": the paper's memory-augmented refiner (tz_gnn/refine.py, weights in `checkpoint`) |
+    # "geometry": the learned local registration of tz_gnn/geo_refine.py (weights in geo_checkpoint)
+    refine_with: RefineWith = "memory"
+    geo_checkpoint: str = "checkpoints/gnn_geo_refiner/refiner.pt"
+    geo_iterations: int = 1  # refine_with=geometry: corrections per frame, each on a fresh crop (more: worse on val)
     global_features: bool = True
     pose_code: bool = True  # False: grasp features without the 12-d pose code (a checkpoint trained with pose_dropout)
     # where the seed and global feature parts come from: the tracker's own encoder, or the detector's
