@@ -6,11 +6,11 @@ later frames their true poses follow from the objects' poses (ground truth, used
 the labels). A sample is the target's reference crop (as the tracker keeps it: ``align.py``'s
 neighbourhood) and the later frame's points around the true pose, in its frame. At every step
 each sample's output is the truth moved by a random error (up to ``max_error_cm`` and
-``max_error_deg``, either gripper flip), the current crop is cut around that output, and the
+``max_error_deg``; the tracker tries both gripper flips of an output), the current crop is cut around that output, and the
 refiner learns the correction back (SmoothL1 on the translation, the nearer of the two flips
 for the rotation), with the soft correspondences and inlier weights supervised by the truth.
 Samples are made once per sequence (``--make i/n``: every n-th sequence, one process per core)
-into ``$TRACKING_ZOO_DATA/gnn_features/geo_refine/``; training reads them (``--train``) and
+into ``$TRACKING_ZOO_DATA/gnn_features/geo_refine/``; training (without ``--make``) reads them and
 writes the checkpoint with its manifest (every stretch, its steps, wall time and val figures).
 """
 
@@ -40,8 +40,8 @@ class GeoTrainConfig:
     out: str = "checkpoints/gnn_geo_refiner/refiner.pt"
     sequences: int = 64  # training-stream sequences 0 .. n-1
     val_sequences: int = 6  # sequences VAL_FROM .. VAL_FROM+n-1, never trained on
-    steps: int = 12000  # this stretch's steps (the learning rate falls over them, cosine)
-    max_minutes: float = 60.0  # stop (and save) after this wall time
+    steps: int = 10000  # this stretch's steps (the learning rate falls over them, cosine)
+    max_minutes: float = 40.0  # stop (and save) after this wall time
     batch: int = 32
     lr: float = 1e-3
     width: int = 64  # the per-point descriptors
@@ -53,6 +53,7 @@ class GeoTrainConfig:
     val_every: int = 1000
     seed: int = 0
     threads: int = 2
+    beside: str = ""  # what else ran on the machine (recorded with the stretch)
 
 
 VAL_FROM = 100000
@@ -332,7 +333,7 @@ def train(cfg: GeoTrainConfig) -> Path:
     val = validate(net.eval(), vref, vcur, cfg)
     print("val", json.dumps(val), flush=True)
     stretches.append({"from_step": steps0, "to_step": step, "wall_s": round(time.time() - t0, 1), "device": "cpu",
-                      "threads": cfg.threads, "started": time.strftime("%Y-%m-%dT%H:%M:%S", time.localtime(t0)), "val": val})
+                      "threads": cfg.threads, "beside": cfg.beside, "started": time.strftime("%Y-%m-%dT%H:%M:%S", time.localtime(t0)), "val": val})
     manifest = {"config": dataclasses.asdict(cfg), "arch": arch, "steps": step, "stretches": stretches,
                 "wall_time_s": round(sum(s["wall_s"] for s in stretches), 1), "val": val, "git_commit": git_commit(),
                 "data": {"version": DATA_VERSION, "source": "tz_moving_synth.stream (train objects), surface_grasps",
@@ -356,7 +357,10 @@ def main() -> None:
     except Exception as exc:  # omegaconf's own errors name the key
         raise ConfigError(f"geo_refine_train: {exc}") from None
     if args.make:
-        i, n = (int(v) for v in args.make.split("/"))
+        try:
+            i, n = (int(v) for v in args.make.split("/"))
+        except ValueError:
+            ap.error(f"--make {args.make}: expected i/n, e.g. 0/2")
         make(cfg, i, n)
     else:
         print(train(cfg))

@@ -124,3 +124,13 @@ def test_refine_with_geometry_runs_in_both_pipelines_and_moves_their_outputs(win
 def test_a_missing_geometric_refiner_names_its_key_and_file(tmp_path):
     with pytest.raises(CheckpointError, match="geo_checkpoint.*none.pt"):
         GnnTracker(TrackerConfig(pipeline="pick", refine_with="geometry", geo_checkpoint=str(tmp_path / "none.pt")))
+
+
+def test_training_without_samples_names_the_missing_file_and_the_command(tmp_path, monkeypatch):
+    from tracking_zoo.errors import InputError
+    from tz_gnn.geo_refine_train import train
+
+    monkeypatch.setenv("TRACKING_ZOO_DATA", str(tmp_path))
+    with pytest.raises(InputError, match=r"seq_000000\.npz.*--make"):
+        train(GeoTrainConfig(out=str(tmp_path / "ckpt" / "r.pt"), sequences=1, val_sequences=1))
+    assert not (tmp_path / "ckpt").exists()
