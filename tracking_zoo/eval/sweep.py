@@ -37,7 +37,7 @@ from ..errors import ConfigError, did_you_mean
 from ..progress import status
 from ..runs import RunDir, atomic_write_text
 from .fingerprint import document, fingerprint_id, first_difference
-from .sweep_tasks import ERROR, EVENTS, SUMMARY, fill_detections, is_complete, log_event, run_unit
+from .sweep_tasks import ERROR, SUMMARY, fill_detections, is_complete, log_event, logged, run_unit
 
 BACKENDS = ("local", "ray")
 PARTS = "parts"
@@ -293,13 +293,11 @@ def run_sweep(sweep_path: str | Path, overrides: list[str] | None = None, resume
     atomic_write_text(folder / "sweep.json", json.dumps(doc, indent=2, default=str) + "\n")
 
     todo = [r for r in runs if not is_complete(r.folder, r.id)]
-    events = folder / EVENTS
-    logged = {tuple(w[3:5]) for w in (line.split() for line in (events.read_text().splitlines() if events.is_file() else []))
-              if len(w) >= 5 and w[2] == "done"}
+    done_logged = logged(folder, "done")
     for r in runs:
         if r not in todo:
             status(f"sweep {name}: {r.name} is complete, skipped")
-            if (r.name, r.id) not in logged:  # a kill -9 landed between its summary and its "done" line
+            if (r.name, r.id) not in done_logged:  # a kill -9 landed between its summary and its "done" line
                 log_event(folder, "done", r.name, r.id)
     if todo:
         if settings.backend == "ray":

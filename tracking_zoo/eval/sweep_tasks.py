@@ -51,6 +51,14 @@ def log_event(sweep_folder: Path, event: str, name: str, fid: str) -> None:
         os.close(fd)
 
 
+def logged(sweep_folder: Path, event: str) -> set[tuple[str, str]]:
+    """The (run name, fingerprint id) pairs with an ``event`` line in the sweep's ``events.log``
+    (the format ``log_event`` writes); empty when there is no log yet."""
+    path = Path(sweep_folder) / EVENTS
+    lines = path.read_text().splitlines() if path.is_file() else []
+    return {(w[3], w[4]) for w in (line.split() for line in lines) if len(w) >= 5 and w[2] == event}
+
+
 def failure_reason(exc: BaseException) -> str:
     """One line naming an exception: ``Type: first line of its message``."""
     msg = str(exc).strip().splitlines()
