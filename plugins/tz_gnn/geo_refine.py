@@ -20,6 +20,8 @@ import numpy as np
 import torch
 from torch import nn
 
+from .encoder import gather
+
 
 CUR_RADIUS = 0.09  # m; the current crop: the reference crop's 6 cm plus the largest error it corrects
 POINTS = 128  # points per crop
@@ -39,9 +41,10 @@ class _PointFeatures(nn.Module):
 
     def forward(self, pts: torch.Tensor) -> torch.Tensor:
         x = pts / CUR_RADIUS
+        # topk over the full distances, not encoder.knn's KD-tree: the crops repeat points, and the
+        # shipped weights were trained with topk's choice among tied neighbours
         idx = torch.cdist(x, x).topk(K_NEIGHBOURS, largest=False).indices  # (B, N, k)
-        B, N, _ = x.shape
-        nb = x.reshape(B * N, 3)[idx + N * torch.arange(B, device=x.device)[:, None, None]]  # (B, N, k, 3)
+        nb = gather(x, idx)  # (B, N, k, 3)
         centre = x[:, :, None].expand_as(nb)
         e = self.edge(torch.cat([centre, nb - centre], -1)).max(2).values  # (B, N, 64)
         return self.point(torch.cat([e, e.max(1, keepdim=True).values.expand_as(e)], -1))
