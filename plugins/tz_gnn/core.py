@@ -99,6 +99,7 @@ class GnnCore(ABC):
             self.geo_net = load_geo_refiner(resolve_path(cfg.geo_checkpoint), "tracker.geo_checkpoint").to(self.device)
         self.ref = None
         self.geo = None  # refine_with=geometry: the GeometricRefinement of the sequence (set at reset)
+        self._aligner = None  # reference_aligner: the targets' reference neighbourhoods of the sequence
         self._started = False
         self.L = cfg.model.window
         self.last_scores = np.zeros(0)  # (K,) each target's score in the last update (0 / -inf when not found)
@@ -143,6 +144,7 @@ class GnnCore(ABC):
             self.ref_poses = poses  # (K + C, 4, 4) in the reference camera's frame
             self.ref = self.net.features.finish(self.ref_parts, R, t, self.cfg.pose_code)  # (1, K + C, D)
             self.ref_targets = self.ref[0, : len(targets)]
+            self._aligner = None
             self.geo = None if self.geo_net is None else self._geometric_refinement(frame)
             self.start(frame)
 
@@ -179,18 +181,26 @@ class GnnCore(ABC):
         (4, 4) the move of this frame's points into the reference camera's frame (None: they are)."""
 
     # -- helpers -----------------------------------------------------------------------------
+    def reference_aligner(self, frame: Frame):
+        """The targets' reference neighbourhoods (``align.ReferenceAligner`` of the reference ``frame``,
+        built at the first call after ``reset`` and shared by the hybrid's ICP and the geometric refiner)."""
+        if self._aligner is None:
+            from .align import ReferenceAligner
+
+            c = self.cfg
+            self._aligner = ReferenceAligner(frame.points, self.targets.translations, c.align_radius, c.align_voxel,
+                                             max(c.align_dist, 1e-3), point_to_point=c.align_point_to_point)
+        return self._aligner
+
     def _geometric_refinement(self, frame: Frame):
         """refine_with=geometry: the trained refiner with every target's reference crop (its
         neighbourhood as ``align.py`` keeps it, in its reference grasp's frame)."""
-        from .align import ReferenceAligner
         from .geo_refine import POINTS, GeometricRefinement, crop_in_frame
 
         c = self.cfg
-        self.surroundings = ReferenceAligner(frame.points, self.targets.translations, c.align_radius, c.align_voxel,
-                                             max(c.align_dist, 1e-3))
         rng = np.random.default_rng(0)
         crops = [crop_in_frame(np.asarray(src.points), pose, c.align_radius + 1e-6, POINTS, rng)
-                 for src, pose in zip(self.surroundings.sources, self.targets.poses)]
+                 for src, pose in zip(self.reference_aligner(frame).sources, self.targets.poses)]
         return GeometricRefinement(self.geo_net, crops, c.geo_iterations, self.device)
 
     def _refine_geometry(self, frame: Frame, found: np.ndarray, R: np.ndarray, t: np.ndarray,
@@ -198,7 +208,7 @@ class GnnCore(ABC):
         """refine_with=geometry: the poses R (F, 3, 3), t (F, 3) of targets ``found`` corrected against
         this frame's cloud (moved by T_cam into the reference camera's frame). Returns R, t."""
         pts = frame.points if T_cam is None else transform_points(T_cam, frame.points)
-        out = self.geo(self.surroundings.surroundings(pts), np.asarray(found), make_pose(R, t), seed=1000 + frame.index)
+        out = self.geo(self._aligner.surroundings(pts), np.asarray(found), make_pose(R, t), seed=1000 + frame.index)
         return out[:, :3, :3], out[:, :3, 3]
 
     def _kept(self, frame: Frame, det: GraspGroup) -> np.ndarray:

@@ -40,13 +40,7 @@ class HybridRuntime(GnnCore):
     """Follow + correspondence-voted motion + ICP alignment, then refinement."""
 
     def start(self, frame: Frame) -> None:
-        self.aligner = None
-        if self.cfg.align_dist > 0:
-            from .align import ReferenceAligner
-
-            c = self.cfg
-            self.aligner = ReferenceAligner(frame.points, self.targets.translations, c.align_radius, c.align_voxel,
-                                            c.align_dist, point_to_point=c.align_point_to_point)
+        self.aligner = self.reference_aligner(frame) if self.cfg.align_dist > 0 else None
 
     def step(self, frame, det, scene, crop, ds, dg, T_cam) -> GraspGroup:
         local = self._follow_scores(det, lambda idx: self._feats(scene, crop, det[idx], self._seeds_at(ds, idx), dg))
