@@ -125,7 +125,7 @@ class GnnCore(ABC):
             scene = self._encode(enc)
             det = detections.grasps
             keep = self._kept(frame, det)[: self.cfg.context_grasps]
-            ds, dg = self._det_inputs(detections, keep, det[keep], frame.index)
+            ds, dg = self._det_inputs(detections, keep)
             t_seeds = None
             self.anchor_poses = targets.poses  # (K, 4, 4) what each target's features stand for
             if ds is not None:  # targets take the seed feature of the nearest detection, their anchor
@@ -167,7 +167,7 @@ class GnnCore(ABC):
         with torch.inference_mode():
             enc, crop = self._clouds(frame, T)
             scene = self._encode(enc)
-            ds, dg = self._det_inputs(detections, keep, det, frame.index)
+            ds, dg = self._det_inputs(detections, keep)
             out = self.step(frame, det, scene, crop, ds, dg, T)
         return out if T is None else out.transform(np.linalg.inv(T))
 
@@ -251,19 +251,14 @@ class GnnCore(ABC):
 
         return torch.as_tensor(np.asarray(a, dtype=np.float32), device=self.device)[None]
 
-    def _feats(self, scene, crop, grasps: GraspGroup, det_seeds=None, det_scene=None):
+    def _feats(self, scene, crop, grasps: GraspGroup, det_seeds=None, det_glob=None):
         """Features (1, M, D) of any grasps in this frame."""
         R, t = self._tensor(grasps.rotation_matrices), self._tensor(grasps.translations)
-        return self.net.features(scene, crop[..., :3], crop[..., 3:], R, t, self.cfg.global_features, det_seeds, det_scene,
+        return self.net.features(scene, crop[..., :3], crop[..., 3:], R, t, self.cfg.global_features, det_seeds, det_glob,
                                  self.cfg.pose_code)
 
-    def _det_inputs(self, detections: Detections, keep: np.ndarray, kept: GraspGroup, index: int):
-        """With features=detector, the detector's seed features (1, M, Cd) of the kept detections and
-        the frame's DetectorScene: its global feature and the centres of up to CONTEXT_SAMPLES of the
-        kept detections ``kept`` (in the frame the tracker works in; drawn with a seed of the frame
-        ``index``). (None, None) otherwise."""
-        from .features import CONTEXT_SAMPLES, DetectorScene
-
+    def _det_inputs(self, detections: Detections, keep: np.ndarray):
+        """The detector's feature tensors of the kept detections ((1, M, Cd), (1, Cd)) with features=detector."""
         if self.cfg.features != "detector":
             return None, None
         if detections.seed_features is None or detections.global_feature is None:
@@ -274,11 +269,7 @@ class GnnCore(ABC):
                 f"tracker.features=detector: the detector gives {detections.seed_features.shape[1]}-d features but "
                 f"tracker.model.detector_feature_dim is {self.cfg.model.detector_feature_dim}"
             )
-        pick = np.arange(len(kept))
-        if len(kept) > CONTEXT_SAMPLES:
-            pick = np.sort(np.random.default_rng(2000 + index).choice(len(kept), CONTEXT_SAMPLES, replace=False))
-        scene = DetectorScene(self._tensor(detections.global_feature), self._tensor(kept.translations[pick]))
-        return self._tensor(detections.seed_features[keep]), scene
+        return self._tensor(detections.seed_features[keep]), self._tensor(detections.global_feature)
 
     def _seeds_at(self, ds, idx: np.ndarray):
         """The detector seed features (1, F, Cd) of detections idx (F,), or None without them."""

@@ -18,12 +18,6 @@ from torch import nn
 from .encoder import PointEncoder, gather, interpolate, knn, mlp
 
 POS_SCALE = 5.0  # t in m is ~0.1-1; scaling brings the pose MLP's input to O(1)
-CONTEXT_SHELLS = (0.03, 0.06, 0.12, 0.24)  # m: outer radii of the scene context's shells
-CONTEXT_BINS = 8 * len(CONTEXT_SHELLS)  # an octant of the grasp's frame in each shell
-CONTEXT_SAMPLES = 256  # detections a frame's scene context is read from (train.grasps_per_frame's default)
-# The gripper's two flips are one grasp; its context is read in the flip whose closing axis has a positive
-# component along this fixed direction, so both flips of a grasp get the same context.
-_FLIP_DIRECTION = (0.2672612419124244, 0.5345224838248488, 0.8017837257372732)  # (1, 2, 3) / |(1, 2, 3)|
 
 
 @dataclass
@@ -73,35 +67,6 @@ def cylinder_crop(
     return loc, col, valid
 
 
-@dataclass
-class DetectorScene:
-    """A frame's detector outputs that the global part reads: glob (B, Cd) the detector's global
-    feature; points (B, J, 3) the centres of J of its detections (the scene context's samples)."""
-
-    glob: torch.Tensor
-    points: torch.Tensor
-
-
-def scene_context(R: torch.Tensor, t: torch.Tensor, points: torch.Tensor) -> torch.Tensor:
-    """Where points lie around each grasp: R (B, M, 3, 3), t (B, M, 3) the grasps, points (B, J, 3).
-
-    Returns (B, M, CONTEXT_BINS): per shell of ``CONTEXT_SHELLS`` and octant of the grasp's frame
-    (x approach, y closing), the square root of the share of the J points that lie in it. Two
-    identical objects side by side give a grasp on each a different context (the other copy lies on
-    the other side), which no per-frame feature can. Both gripper flips of a grasp give the same one.
-    """
-    B, M = t.shape[:2]
-    q = torch.einsum("bmji,bmkj->bmki", R, points[:, None] - t[:, :, None])  # (B, M, J, 3), grasp frame
-    flip = (R[..., :, 1] @ t.new_tensor(_FLIP_DIRECTION)) < 0  # (B, M): read it in the other flip
-    sign = torch.where(flip, -1.0, 1.0)[..., None]
-    q = torch.stack([q[..., 0], q[..., 1] * sign, q[..., 2] * sign], -1)
-    shell = torch.bucketize(q.norm(dim=-1).contiguous(), t.new_tensor(CONTEXT_SHELLS))  # (B, M, J) 0 .. S
-    octant = (q[..., 0] > 0).long() * 4 + (q[..., 1] > 0).long() * 2 + (q[..., 2] > 0).long()
-    idx = torch.where(shell < len(CONTEXT_SHELLS), shell * 8 + octant, CONTEXT_BINS)  # beyond: a spare bin
-    hist = t.new_zeros(B, M, CONTEXT_BINS + 1).scatter_add_(2, idx, torch.ones_like(q[..., 0]))
-    return (hist[..., :CONTEXT_BINS] / max(points.shape[1], 1)).sqrt()
-
-
 def pose_vector(R: torch.Tensor, t: torch.Tensor) -> torch.Tensor:
     """The 12-d pose code input [t * POS_SCALE, R row-major]: R (..., 3, 3), t (..., 3) -> (..., 12)."""
     return torch.cat([t * POS_SCALE, R.flatten(-2)], -1)
@@ -129,7 +94,6 @@ class GraspFeatureNet(nn.Module):
         crop_hmax: float = 0.06,
         detector_feature_dim: int = 0,
         detector_feature_log: bool = False,
-        detector_context: bool = False,
     ) -> None:
         super().__init__()
         self.crop = dict(radius=crop_radius, hmin=crop_hmin, hmax=crop_hmax, samples=crop_samples)
@@ -141,9 +105,7 @@ class GraspFeatureNet(nn.Module):
         self.reduce = mlp([4 * part_dim, max(2 * part_dim, model_dim), model_dim], last_act=False)
         # Adapters for a detector's own features (Detections.seed_features / global_feature).
         self.det_seed = nn.Linear(detector_feature_dim, part_dim) if detector_feature_dim else None
-        self.det_glob = nn.Linear(detector_feature_dim, part_dim) if detector_feature_dim and not detector_context else None
-        # detector_context: the global part is each grasp's scene_context instead of the detector's global feature
-        self.det_context = mlp([CONTEXT_BINS, part_dim, part_dim]) if detector_feature_dim and detector_context else None
+        self.det_glob = nn.Linear(detector_feature_dim, part_dim) if detector_feature_dim else None
         self.det_log = detector_feature_log
 
     def encode(self, xyz: torch.Tensor, rgb: torch.Tensor) -> SceneCode:
@@ -160,17 +122,17 @@ class GraspFeatureNet(nn.Module):
         t: torch.Tensor,
         use_global: bool | torch.Tensor = True,
         det_seeds: torch.Tensor | None = None,
-        det_scene: DetectorScene | None = None,
+        det_glob: torch.Tensor | None = None,
         use_pose: bool = True,
     ) -> torch.Tensor:
         """Grasp features (B, M, model_dim).
 
         scene: this frame's SceneCode (None when det_seeds/det_glob are given);
         use_global: False, or a (B,) float mask, zeroes the global part (ablation).
-        det_seeds (B, M, Cd) / det_scene: a detector's features instead of the encoder's.
+        det_seeds (B, M, Cd) / det_glob (B, Cd): a detector's features instead of the encoder's.
         use_pose: False leaves out the 12-d pose code (features without the grasp's absolute pose).
         """
-        x = self.parts(scene, crop_xyz, crop_rgb, R, t, use_global, det_seeds, det_scene)
+        x = self.parts(scene, crop_xyz, crop_rgb, R, t, use_global, det_seeds, det_glob)
         return self.finish(x, R, t, use_pose)
 
     def parts(
@@ -182,7 +144,7 @@ class GraspFeatureNet(nn.Module):
         t: torch.Tensor,
         use_global: bool | torch.Tensor = True,
         det_seeds: torch.Tensor | None = None,
-        det_scene: DetectorScene | None = None,
+        det_glob: torch.Tensor | None = None,
     ) -> torch.Tensor:
         """The four concatenated parts (B, M, 4 * part_dim) [global, seed, geometric, appearance];
         arguments as in ``forward``. They do not change when the grasp and its cloud move together."""
@@ -190,17 +152,13 @@ class GraspFeatureNet(nn.Module):
         if det_seeds is not None:
             if self.det_seed is None:
                 raise ValueError("this model was built without detector_feature_dim; cannot use detector features")
-            seed = self.det_seed(signed_log(det_seeds) if self.det_log else det_seeds)
-            if self.det_context is not None:
-                glob = self.det_context(scene_context(R, t, det_scene.points))  # (B, M, part_dim)
-            else:
-                glob = self.det_glob(signed_log(det_scene.glob) if self.det_log else det_scene.glob)
+            if self.det_log:
+                det_seeds, det_glob = signed_log(det_seeds), signed_log(det_glob)
+            seed, glob = self.det_seed(det_seeds), self.det_glob(det_glob)
         else:
             seed, glob = interpolate(t, scene.seed_xyz, scene.seeds), scene.glob
-        if glob.dim() == 2:  # one global feature per frame
-            glob = glob[:, None, :].expand(-1, M, -1)
         if isinstance(use_global, torch.Tensor):
-            glob = glob * use_global[:, None, None]
+            glob = glob * use_global[:, None]
         elif not use_global:
             glob = torch.zeros_like(glob)
         loc, col, valid = cylinder_crop(crop_xyz, crop_rgb, R, t, **self.crop)
@@ -208,7 +166,7 @@ class GraspFeatureNet(nn.Module):
         g = self.geom(loc / self.crop["radius"])
         g = (g * v).max(dim=2).values  # ReLU outputs are >= 0, so zeroed empty slots never win
         c = (self.colour(col - 0.5) * v).sum(2) / v.sum(2).clamp(min=1.0)
-        return torch.cat([glob, seed, g, c], -1)
+        return torch.cat([glob[:, None, :].expand(-1, M, -1), seed, g, c], -1)
 
     def finish(self, x: torch.Tensor, R: torch.Tensor, t: torch.Tensor, use_pose: bool = True) -> torch.Tensor:
         """Parts x (B, M, 4 * part_dim) + the pose code of R (B, M, 3, 3), t (B, M, 3) -> features (B, M, model_dim)."""

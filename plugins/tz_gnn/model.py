@@ -21,7 +21,7 @@ class GnnNet(nn.Module):
         self.cfg = cfg
         self.features = GraspFeatureNet(
             cfg.part_dim, cfg.model_dim, cfg.crop_samples, cfg.crop_radius, cfg.crop_hmin, cfg.crop_hmax,
-            cfg.detector_feature_dim, cfg.detector_feature_log, cfg.detector_context,
+            cfg.detector_feature_dim, cfg.detector_feature_log,
         )
         self.gnn = AttentionalGNN(cfg.model_dim, cfg.rounds, cfg.heads)
         self.refiner = Refiner(cfg.model_dim, cfg.temporal_dim, cfg.temporal_layers, cfg.temporal_heads)

@@ -15,9 +15,9 @@ import time
 
 
 def prefill(config, part: int = 0, parts: int = 1) -> int:
-    """Detect this part's share of sequences 0 .. train.sequences-1 and of train.identical_sequences'
-    set (for part 0 also the validation windows' sequences) into the feature cache; ``config``: a
-    composed training config. Returns how many sequences were detected (cached ones are skipped)."""
+    """Detect this part's share of sequences 0 .. train.sequences-1 (and, for part 0, the validation
+    windows' sequences) into the feature cache; ``config``: a composed training config. Returns how many
+    sequences were detected (cached ones are skipped)."""
     import numpy as np
 
     from tracking_zoo.config import validate_train_block
@@ -43,13 +43,11 @@ def prefill(config, part: int = 0, parts: int = 1) -> int:
         for _ in range(tcfg.val_windows):
             vgen.window(vrng)
     gen = window_source(tcfg, mcfg, tcfg.seed)
-    for src in getattr(gen, "sources", [gen]):  # train.identical_sequences: a second set
-        for index in range(part, src.pool, parts):
-            t = time.time()
-            n = src.fill([index])
-            done += n
-            kind = src.stream.settings.scene_type
-            print(f"{kind} sequence {index}: {'detected' if n else 'cached'} ({time.time() - t:.1f} s)", flush=True)
+    for index in range(part, tcfg.sequences, parts):
+        t = time.time()
+        n = gen.fill([index])
+        done += n
+        print(f"sequence {index}: {'detected' if n else 'cached'} ({time.time() - t:.1f} s)", flush=True)
     return done
 
 

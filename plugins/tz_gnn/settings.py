@@ -55,10 +55,6 @@ class ModelConfig:
     # The adapters read sign(x) log(1 + |x|) of the detector's features: contact_graspnet's run from
     # below 1 to above 1e5 between frames, which a linear adapter on the raw values cannot learn from.
     detector_feature_log: bool = False
-    # With detector features: the global part is each grasp's scene context (features.scene_context: where
-    # the frame's detections lie around it, in its own frame) instead of the detector's max-pooled global
-    # feature, which is the same for every grasp of a frame and so cannot tell identical objects apart
-    detector_context: bool = False
 
 
 @dataclass
@@ -167,10 +163,6 @@ class TrainConfig:
     # detected once (fill the cache first: python -m tz_gnn.prefill), so a step costs the network alone;
     # 0 = a new sequence every time (cheap detectors)
     sequences: int = 0
-    # moving_synth with sequences > 0: a second fixed set of this many sequences of identical objects
-    # close together (as the identical split builds them); each window comes from one of the two sets,
-    # with odds proportional to their sizes
-    identical_sequences: int = 0
     steps: int = 20000
     max_hours: float = 3.0  # stop (and save) after this wall time
     lr: float = 5e-4

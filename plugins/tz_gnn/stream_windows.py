@@ -60,13 +60,12 @@ class StreamWindows:
     unaugmented sequences in the feature cache; pool: > 0 draws every window from sequences
     0 .. pool-1 (unaugmented only), each generated and detected once per process; consecutive: the
     later frames of an unaugmented window are a run of consecutive frames (at a random distance from
-    the reference frame), as a tracker meets them (``train.rollout``); scene_type: the stream's
-    scenes (``identical``: copies of one object, as the benchmark's identical split builds them).
+    the reference frame), as a tracker meets them (``train.rollout``).
     """
 
     def __init__(self, length: int = 4, grasps: int = 256, detector_grasps: int = 1024, seed: int = 0,
                  augment: float = 0.0, frames: int = 16, detector: dict | None = None, cache: bool = True,
-                 pool: int = 0, consecutive: bool = False, scene_type: str = "mixed") -> None:
+                 pool: int = 0, consecutive: bool = False) -> None:
         from tz_moving_synth import Config
         from tz_moving_synth.generate import GENERATOR_REVISION
         from tz_moving_synth.stream import StreamSettings, TrainingStream
@@ -77,16 +76,13 @@ class StreamWindows:
         self._memo: dict[int, tuple[dict, list]] = {}  # pool index -> (whole-sequence window, detections)
         s = StreamSettings(objects="train", window=length, frames=max(frames, length), seed=seed, augment=augment > 0,
                            max_object_shift=0.2 * augment, max_object_rot_deg=30.0 * augment,
-                           max_scene_rot_deg=30.0 * augment, scene_type=scene_type)
+                           max_scene_rot_deg=30.0 * augment)
         self.stream = TrainingStream(Config(), s)
         self._queue: list[list[SynthFrame]] = []
         self._models: list | None = None  # the object set, loaded once
         self._detector = None
         self.detector_block = dict(detector or {"name": "antipodal", "num_grasps": detector_grasps})
-        stream_doc = dataclasses.asdict(dataclasses.replace(s, window=s.frames))
-        if scene_type == "mixed":  # the key of caches filled before scene types existed
-            del stream_doc["scene_type"]
-        doc = {"stream": stream_doc, "generator": GENERATOR_REVISION,
+        doc = {"stream": dataclasses.asdict(dataclasses.replace(s, window=s.frames)), "generator": GENERATOR_REVISION,
                "config": dataclasses.asdict(self.stream.cfg) if dataclasses.is_dataclass(self.stream.cfg) else str(self.stream.cfg)}
         self.cache = feature_cache(self.detector_block, doc) if cache and augment <= 0 else None
 
@@ -204,17 +200,3 @@ class StreamWindows:
 
             self._detector = build("detector", OmegaConf.create(self.detector_block))
         return self._detector.detect(frame)
-
-
-class MixedWindows:
-    """Windows from several fixed sets of sequences (``StreamWindows`` with a pool each): each window
-    comes from one set, drawn with odds proportional to the sets' sizes. ``sources``: the sets."""
-
-    def __init__(self, sources: list[StreamWindows]) -> None:
-        self.sources = sources
-        sizes = np.array([s.pool for s in sources], dtype=np.float64)
-        self._odds = sizes / sizes.sum()
-
-    def window(self, rng: np.random.Generator) -> list[SynthFrame]:
-        """The next window of a set drawn from ``rng``."""
-        return self.sources[int(rng.choice(len(self.sources), p=self._odds))].window(rng)

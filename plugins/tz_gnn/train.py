@@ -54,20 +54,11 @@ def tracker_config(config):
 def window_source(tcfg: TrainConfig, mcfg: ModelConfig, seed: int):
     """An object with ``window(rng) -> list[SynthFrame]`` for ``train.data``."""
     if tcfg.data == "moving_synth":
-        from .stream_windows import MixedWindows, StreamWindows
+        from .stream_windows import StreamWindows
 
-        def stream(pool: int, scene_type: str) -> StreamWindows:
-            return StreamWindows(mcfg.window, tcfg.grasps_per_frame, seed=seed, augment=tcfg.augment,
-                                 frames=tcfg.stream_frames, detector=dict(tcfg.detector), cache=tcfg.feature_cache,
-                                 pool=pool, consecutive=tcfg.rollout, scene_type=scene_type)
-
-        if tcfg.identical_sequences <= 0:
-            return stream(tcfg.sequences, "mixed")
-        if tcfg.sequences <= 0:
-            from tracking_zoo.errors import ConfigError
-
-            raise ConfigError("train.identical_sequences > 0 needs train.sequences > 0 (two fixed sets of sequences)")
-        return MixedWindows([stream(tcfg.sequences, "mixed"), stream(tcfg.identical_sequences, "identical")])
+        return StreamWindows(mcfg.window, tcfg.grasps_per_frame, seed=seed, augment=tcfg.augment, frames=tcfg.stream_frames,
+                             detector=dict(tcfg.detector), cache=tcfg.feature_cache, pool=tcfg.sequences,
+                             consecutive=tcfg.rollout)
     if mcfg.detector_feature_dim or tcfg.rollout:
         from tracking_zoo.errors import ConfigError
 
@@ -201,13 +192,9 @@ def forward_window(net, b: dict, use_global: bool = True, refine: bool = True, u
     crop_xyz, crop_rgb = b["crop"][..., :3], b["crop"][..., 3:]
     if "seeds" in b:  # the detector's features: no encoder pass (its backbone stays frozen, its output cached)
         scene = scene0 = None
-        from .features import DetectorScene
-
-        # a frame's scene context is read from its own grasps (the grasps_per_frame drawn)
-        frame0 = DetectorScene(b["glob"][:1], b["t"][:1])
-        det = {"det_seeds": b["seeds"], "det_scene": DetectorScene(b["glob"], b["t"])}
-        det0 = {"det_seeds": b["seeds"][:1], "det_scene": frame0}
-        det_t = {"det_seeds": b["t_seeds"], "det_scene": frame0}
+        det = {"det_seeds": b["seeds"], "det_glob": b["glob"]}
+        det0 = {"det_seeds": b["seeds"][:1], "det_glob": b["glob"][:1]}
+        det_t = {"det_seeds": b["t_seeds"], "det_glob": b["glob"][:1]}
     else:
         scene = net.features.encode(b["enc"][..., :3], b["enc"][..., 3:])
         scene0 = type(scene)(scene.seed_xyz[:1], scene.seeds[:1], scene.glob[:1])

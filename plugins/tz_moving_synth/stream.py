@@ -39,7 +39,6 @@ class StreamSettings:
     max_object_rot_deg: float = 30.0
     max_scene_rot_deg: float = 30.0
     seed: int = 0
-    scene_type: str = "mixed"  # "identical": 2-4 copies of one object, built as the identical split builds them
 
 
 def _augment_transforms(rng: np.random.Generator, s: StreamSettings, L: int, centres: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -119,17 +118,7 @@ class TrainingStream(IterableDataset):
             raise ValueError("StreamSettings: need window >= 2, stride >= 1 and (window - 1) * stride + 1 <= frames")
         self.cfg = copy.deepcopy(cfg) if cfg is not None else Config()
         self.cfg.seed = int(s.seed)
-        if s.scene_type == "mixed":
-            split = SplitConfig(objects=s.objects, sequences=1, frames=s.frames)
-        else:  # the object counts of the benchmark split of that scene type
-            from . import default_splits
-
-            like = default_splits().get(s.scene_type)
-            if like is None:
-                raise ValueError(f"StreamSettings.scene_type: no split builds '{s.scene_type}' scenes")
-            split = SplitConfig(objects=s.objects, sequences=1, frames=s.frames, scene_type=s.scene_type,
-                                min_objects=like.min_objects, max_objects=like.max_objects)
-        self.cfg.splits = {"stream": split}
+        self.cfg.splits = {"stream": SplitConfig(objects=s.objects, sequences=1, frames=s.frames)}
 
     def sequences(self, start: int = 0, step: int = 1):
         """Generated sequences (arrays dicts) with indices start, start + step, ..."""

@@ -2,8 +2,7 @@ import numpy as np
 import torch
 from scipy.spatial.transform import Rotation
 
-from tracking_zoo.geometry import flip_grasp_rotation
-from tz_gnn.features import CONTEXT_SHELLS, DetectorScene, GraspFeatureNet, cylinder_crop, pose_vector, scene_context
+from tz_gnn.features import GraspFeatureNet, cylinder_crop, pose_vector
 
 
 def _grasp():
@@ -72,51 +71,8 @@ def test_detector_feature_log_reads_the_signed_log_of_the_detectors_features(tin
     t = xyz[:, :3]
     seeds = torch.tensor([[[3e5, -2.0, 0.0, 40.0], [1.0, 1e4, -7e5, 0.5], [0.0, 0.0, 0.0, 0.0]]])
     glob = torch.tensor([[1e6, 3.0, -1.0, 0.0]])
-    scene = DetectorScene(glob, t)
     want = raw(None, xyz, rgb, R, t, det_seeds=torch.sign(seeds) * torch.log1p(seeds.abs()),
-               det_scene=DetectorScene(torch.sign(glob) * torch.log1p(glob.abs()), t))
-    got = logged(None, xyz, rgb, R, t, det_seeds=seeds, det_scene=scene)
+               det_glob=torch.sign(glob) * torch.log1p(glob.abs()))
+    got = logged(None, xyz, rgb, R, t, det_seeds=seeds, det_glob=glob)
     assert torch.allclose(got, want)
-    assert not torch.allclose(raw(None, xyz, rgb, R, t, det_seeds=seeds, det_scene=scene), want)
-
-
-def _copies(gap: float = 0.08):
-    """Two copies of one blob of points side by side along camera x and the same grasp on each:
-    grasps R (1, 2, 3, 3), t (1, 2, 3) and the scene's points (1, 2P, 3)."""
-    rng = np.random.default_rng(0)
-    blob = rng.normal(0.0, 0.015, size=(60, 3))
-    centres = np.array([[-gap / 2, 0.0, 0.6], [gap / 2, 0.0, 0.6]])
-    pts = np.concatenate([blob + c for c in centres])
-    R = Rotation.from_euler("xyz", [0.4, 0.2, -0.3]).as_matrix()
-    T = lambda a: torch.as_tensor(np.asarray(a), dtype=torch.float32)  # noqa: E731
-    return T(np.stack([R, R]))[None], T(centres + [0.0, 0.01, 0.0])[None], T(pts)[None]
-
-
-def test_scene_context_tells_identical_copies_apart_and_ignores_the_gripper_flip():
-    R, t, pts = _copies()
-    c = scene_context(R, t, pts)
-    assert c.shape == (1, 2, 8 * len(CONTEXT_SHELLS))
-    assert (c[0, 0] - c[0, 1]).abs().max() > 0.2  # each sees the other copy on its other side
-    flipped = torch.as_tensor(flip_grasp_rotation(R[0].double().numpy()), dtype=torch.float32)[None]
-    assert torch.allclose(scene_context(flipped, t, pts), c)
-    shift = torch.tensor([0.3, -0.1, 0.2])  # the same scene elsewhere
-    assert torch.allclose(scene_context(R, t + shift, pts + shift), c)
-    # the squared bins are the shares of the points within the outer shell
-    inside = ((pts[0, None] - t[0, :, None]).norm(dim=-1) < CONTEXT_SHELLS[-1]).float().mean(1)
-    assert torch.allclose((c[0] ** 2).sum(-1), inside, atol=1e-5)
-
-
-def test_detector_context_makes_the_global_part_differ_between_copies_and_the_switch_zeroes_it(tiny):
-    torch.manual_seed(0)
-    net = GraspFeatureNet(tiny.part_dim, tiny.model_dim, tiny.crop_samples, detector_feature_dim=4,
-                          detector_context=True)
-    assert net.det_glob is None and net.det_context is not None
-    R, t, pts = _copies()
-    seeds = torch.ones(1, 2, 4)  # the same detector feature on both copies
-    scene = DetectorScene(torch.zeros(1, 4), pts)
-    rgb = torch.full_like(pts, 0.5)
-    parts = net.parts(None, pts, rgb, R, t, True, seeds, scene)
-    glob = parts[0, :, : tiny.part_dim]
-    assert not torch.allclose(glob[0], glob[1])
-    off = net.parts(None, pts, rgb, R, t, False, seeds, scene)
-    assert torch.count_nonzero(off[0, :, : tiny.part_dim]) == 0
+    assert not torch.allclose(raw(None, xyz, rgb, R, t, det_seeds=seeds, det_glob=glob), want)

@@ -161,31 +161,3 @@ def test_rollout_places_each_later_frame_where_the_picks_before_put_it(tiny):
     S, S_follow = forward_window(net, b, refine=False)["S"], forward_window(net, follow, refine=False)["S"]
     assert S.shape == S_follow.shape == (3, 4 + 32, 32)
     assert torch.allclose(S[0], S_follow[0], atol=1e-5) and not torch.allclose(S[1:], S_follow[1:])
-
-
-def test_identical_sequences_add_a_second_set_drawn_by_its_size(tiny):
-    """train.identical_sequences: windows come from the mixed set and a set of identical-object scenes,
-    each in proportion to its size; without a fixed mixed set it is refused."""
-    import numpy as np
-    import pytest
-
-    from tracking_zoo.errors import ConfigError
-    from tz_gnn.settings import TrainConfig
-    from tz_gnn.stream_windows import MixedWindows, StreamWindows
-    from tz_gnn.train import window_source
-
-    gen = window_source(TrainConfig(sequences=3, identical_sequences=1), tiny, seed=0)
-    assert isinstance(gen, MixedWindows)
-    assert [(s.pool, s.stream.settings.scene_type) for s in gen.sources] == [(3, "mixed"), (1, "identical")]
-    assert gen.sources[0].cache.folder != gen.sources[1].cache.folder  # their own feature caches
-    assert isinstance(window_source(TrainConfig(sequences=3), tiny, seed=0), StreamWindows)
-    with pytest.raises(ConfigError, match="train.sequences"):
-        window_source(TrainConfig(sequences=0, identical_sequences=2), tiny, seed=0)
-
-    drawn = []
-    for s, name in zip(gen.sources, ("mixed", "identical")):
-        s.window = lambda rng, name=name: drawn.append(name)  # what each set would yield
-    rng = np.random.default_rng(0)
-    for _ in range(400):
-        gen.window(rng)
-    assert 0.68 < drawn.count("mixed") / 400 < 0.82

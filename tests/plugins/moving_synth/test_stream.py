@@ -60,24 +60,3 @@ def test_stream_batches_through_a_dataloader(helpers, tmp_path, monkeypatch):
     assert not np.allclose(batch["points"][0].numpy(), batch["points"][1].numpy())  # two sequences
     with pytest.raises(ValueError, match="window"):
         TrainingStream(cfg, StreamSettings(window=4, frames=3))
-
-
-def test_identical_stream_scenes_hold_copies_of_one_object(helpers, tmp_path, monkeypatch):
-    from tz_moving_synth import default_splits
-    from tz_moving_synth.generate import generate_sequence
-    from tz_moving_synth.stream import StreamSettings, TrainingStream
-
-    monkeypatch.setenv("TRACKING_ZOO_DATA", str(tmp_path / "data"))
-    meshes = helpers.write_meshes(tmp_path / "meshes")
-    cfg = helpers.tiny_config(meshes, frames=3)
-    cfg.num_points = 500
-    stream = TrainingStream(cfg, StreamSettings(objects=str(meshes), window=2, frames=3, augment=False,
-                                                scene_type="identical"))
-    split, like = stream.cfg.splits["stream"], default_splits()["identical"]
-    assert (split.scene_type, split.min_objects, split.max_objects) == ("identical", like.min_objects, like.max_objects)
-    models = list(helpers.models_of(meshes).values())
-    _, entry = generate_sequence(stream.cfg, "stream", 0, models, with_references=False)
-    names = entry["object_names"]
-    assert like.min_objects <= len(names) <= like.max_objects and len(set(names)) == 1
-    with pytest.raises(ValueError, match="scene_type"):
-        TrainingStream(cfg, StreamSettings(window=2, frames=3, scene_type="stacked"))
