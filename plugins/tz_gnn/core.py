@@ -203,12 +203,17 @@ class GnnCore(ABC):
                  for src, pose in zip(self.reference_aligner(frame).sources, self.targets.poses)]
         return GeometricRefinement(self.geo_net, crops, c.geo_iterations, self.device)
 
-    def _refine_geometry(self, frame: Frame, found: np.ndarray, R: np.ndarray, t: np.ndarray,
-                         T_cam: np.ndarray | None) -> tuple[np.ndarray, np.ndarray]:
+    @staticmethod
+    def _points_in_reference_camera(frame: Frame, T_cam: np.ndarray | None) -> np.ndarray:
+        """This frame's points (N, 3) float64, moved by T_cam (4, 4) into the reference camera's frame
+        (None: they are in it)."""
+        return transform_points(np.eye(4) if T_cam is None else T_cam, frame.points)
+
+    def _refine_geometry(self, pts: np.ndarray, index: int, found: np.ndarray, R: np.ndarray,
+                         t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """refine_with=geometry: the poses R (F, 3, 3), t (F, 3) of targets ``found`` corrected against
-        this frame's cloud (moved by T_cam into the reference camera's frame). Returns R, t."""
-        pts = frame.points if T_cam is None else transform_points(T_cam, frame.points)
-        out = self.geo(self._aligner.surroundings(pts), np.asarray(found), make_pose(R, t), seed=1000 + frame.index)
+        frame ``index``'s cloud pts (N, 3) in the reference camera's frame. Returns R, t."""
+        out = self.geo(self._aligner.surroundings(pts), np.asarray(found), make_pose(R, t), seed=1000 + index)
         return out[:, :3, :3], out[:, :3, 3]
 
     def _kept(self, frame: Frame, det: GraspGroup) -> np.ndarray:

@@ -30,7 +30,7 @@ from __future__ import annotations
 import numpy as np
 
 from tracking_zoo.frames import Frame
-from tracking_zoo.geometry import flip_grasp_rotation, make_pose, transform_points
+from tracking_zoo.geometry import flip_grasp_rotation, make_pose
 from tracking_zoo.grasps import GraspGroup
 
 from .core import GnnCore
@@ -52,8 +52,9 @@ class HybridRuntime(GnnCore):
             found.append(k)
             moved.append(T @ self.estimate[k])
             self.last_scores[k] = inliers
+        needs_cloud = self.aligner is not None or self.geo is not None
+        pts = self._points_in_reference_camera(frame, T_cam) if needs_cloud else None  # (N, 3) float64
         if self.aligner is not None:
-            pts = transform_points(np.eye(4) if T_cam is None else T_cam, frame.points)  # (N, 3) float64
             found, moved = self._align(pts, found, moved)
             if self.cfg.reacquire > 0:
                 found, moved = self._reacquire(pts, det, local, found, moved)
@@ -63,7 +64,7 @@ class HybridRuntime(GnnCore):
         found_a = np.asarray(found)
         R, t = np.stack(moved)[:, :3, :3], np.stack(moved)[:, :3, 3]
         if self.geo is not None:
-            R, t = self._refine_geometry(frame, found_a, R, t, T_cam)
+            R, t = self._refine_geometry(pts, frame.index, found_a, R, t)
         elif self.cfg.refine:
             near = np.linalg.norm(t[:, None] - det.translations[None], axis=-1).argmin(1)
             seeds = self._seeds_at(ds, near)

@@ -65,7 +65,7 @@ class PickRuntime(GnnCore):
         moved = picked.poses @ self.offset[found]
         R, t = moved[:, :3, :3], moved[:, :3, 3]
         if self.geo is not None:
-            R, t = self._refine_geometry(frame, found, R, t, T_cam)
+            R, t = self._refine_geometry(self._points_in_reference_camera(frame, T_cam), frame.index, found, R, t)
         elif self.cfg.refine:
             R, t = self._refine(frame, scene, crop, found, fd[0, idx[found]], R, t, self._seeds_at(ds, idx[found]), dg)
         self._advance(found, R, t)
