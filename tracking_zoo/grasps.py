@@ -91,7 +91,9 @@ class GraspGroup:
 
     @classmethod
     def concat(cls, groups: list[GraspGroup]) -> GraspGroup:
-        """Stack groups row-wise (track ids kept)."""
+        """Stack groups (a list of GraspGroup) row-wise (track ids kept)."""
+        if isinstance(groups, GraspGroup):  # a.concat(b) would stack b's rows alone
+            raise TypeError("GraspGroup.concat takes a list of groups: GraspGroup.concat([a, b])")
         if not groups:
             return cls.empty()
         return cls(np.concatenate([g.array for g in groups]), np.concatenate([g.track_ids for g in groups]))

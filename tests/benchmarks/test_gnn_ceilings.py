@@ -8,6 +8,7 @@ import torch
 
 import gnn_ceilings as ceilings  # benchmarks/ (conftest.py)
 from tracking_zoo import Detections
+from tracking_zoo.grasps import GraspGroup
 from tracking_zoo.testing.scene import box_grasps, box_sequence
 from tz_gnn.settings import TrackerConfig
 
@@ -21,7 +22,7 @@ def box():
     dets = []
     for j in range(seq.num_frames):
         shift = np.array([STEP * j, 0.0, 0.0])
-        g = box_grasps(shift, count=5).concat(box_grasps(shift + [0.0, 0.02, 0.0], count=5))
+        g = GraspGroup.concat([box_grasps(shift, count=5), box_grasps(shift + [0.0, 0.02, 0.0], count=5)])
         dets.append(Detections(g.with_columns(scores=0.5, track_ids=-1)))
     return seq, dets
 

@@ -43,6 +43,16 @@ def test_indexing_int_slice_mask():
         g[6]
 
 
+def test_concat_stacks_a_list_and_refuses_a_group():
+    a, b = random_group(3, seed=1), random_group(2, seed=2).with_columns(track_ids=[7, 8])
+    c = GraspGroup.concat([a, b])
+    np.testing.assert_array_equal(c.array, np.concatenate([a.array, b.array]))
+    assert list(c.track_ids) == [-1, -1, -1, 7, 8]
+    assert len(GraspGroup.concat([])) == 0
+    with pytest.raises(TypeError, match=r"list of groups"):
+        a.concat(b)  # would have stacked b's rows alone
+
+
 def test_immutable_and_transform_returns_new_group():
     g = random_group(4)
     with pytest.raises(ValueError):
