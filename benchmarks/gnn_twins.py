@@ -29,7 +29,7 @@ from pathlib import Path
 
 import numpy as np
 
-from tracking_zoo.eval.metrics import object_under, set_distances
+from tracking_zoo.eval.metrics import any_admissible, object_under
 from tracking_zoo.geometry import invert_pose
 
 KINDS = ("own", "twin", "elsewhere", "none")
@@ -50,14 +50,6 @@ def twin_sets(truth, j: int, k: int, steps: int) -> dict[int, np.ndarray]:
         sym = truth.objects[oid].symmetry.group(steps)
         out[oid] = now.pose_of(oid) @ sym @ g1
     return out
-
-
-def inside(sets: np.ndarray, grasps) -> np.ndarray:
-    """(M,) bool: each of grasps (M,) inside the gate of some pose of sets (S, 4, 4)."""
-    if len(grasps) == 0:
-        return np.zeros(0, bool)
-    cost, _, _ = set_distances([sets], grasps.translations, grasps.rotation_matrices)
-    return np.isfinite(cost[0])
 
 
 def count_sequence(seq, dets: list, tracker, steps: int) -> dict:
@@ -87,8 +79,10 @@ def count_sequence(seq, dets: list, tracker, steps: int) -> dict:
                 counts["none"] += 1
             else:
                 twin = twin_sets(truth, j, k, steps).get(int(under[i]))
-                counts["twin" if twin is not None and inside(twin, out[np.array([i])])[0] else "elsewhere"] += 1
-            if inside(truth.target_poses(j, k, steps), d.grasps).any():
+                is_twin = twin is not None and any_admissible(twin, out.translations[i : i + 1],
+                                                              out.rotation_matrices[i : i + 1])
+                counts["twin" if is_twin else "elsewhere"] += 1
+            if any_admissible(truth.target_poses(j, k, steps), d.grasps.translations, d.grasps.rotation_matrices):
                 counts["right_detection_there"] += 1
             det_under = object_under(frame.points, tf.point_object_ids, d.grasps) if det_under is None else det_under
             if (det_under == own).any():

@@ -9,6 +9,7 @@ import pytest
 
 import gnn_twins as twins  # benchmarks/ (conftest.py)
 from tracking_zoo import Detections
+from tracking_zoo.eval.metrics import any_admissible
 from tracking_zoo.frames import Frame, FrameTruth, SequenceTruth
 from tracking_zoo.geometry import make_pose
 from tracking_zoo.grasps import GraspGroup
@@ -101,7 +102,8 @@ def test_twin_sets_carry_the_grasp_onto_the_copy_only():
     sets = twins.twin_sets(truth, 1, 0, 72)
     assert list(sets) == [2]
     np.testing.assert_allclose(sets[2][0, :3, 3], box_grasps(count=1).translations[0] + COPY, atol=1e-12)
-    assert twins.inside(sets[2], box_grasps(COPY, count=1)).all()
-    assert not twins.inside(sets[2], box_grasps(count=1)).any()
+    on_copy, on_first = box_grasps(COPY, count=1), box_grasps(count=1)
+    assert any_admissible(sets[2], on_copy.translations, on_copy.rotation_matrices)
+    assert not any_admissible(sets[2], on_first.translations, on_first.rotation_matrices)
     with pytest.raises(KeyError):
         truth.frames[1].pose_of(3)
