@@ -24,6 +24,7 @@ import numpy as np
 from omegaconf import DictConfig, OmegaConf
 
 from ..errors import ConfigError, PluginError
+from ..frames import SequenceTruth
 from ..grasps import GraspGroup
 from ..interfaces import Detections
 from ..progress import track
@@ -64,6 +65,16 @@ def clean(obj: Any) -> Any:
     return obj
 
 
+def detector_call(detector, truth: SequenceTruth, j: int):
+    """What the runner calls on frame j: ``detector.detect``, or for a detector that reads ground
+    truth (class attribute ``reads_truth = True``: the ``oracle``'s public detections) its
+    ``detect_from_truth(frame, truth.frames[j], truth.objects)``. This is the one path by which
+    truth reaches a detector; trackers get only the returned Detections."""
+    if not getattr(detector, "reads_truth", False):
+        return detector.detect
+    return lambda frame: detector.detect_from_truth(frame, truth.frames[j], truth.objects)
+
+
 class _SequenceRun:
     """Runs one sequence frame by frame (a generator yielding once per frame)."""
 
@@ -95,11 +106,11 @@ class _SequenceRun:
             if hit is not None:
                 dets, ms = hit[0][j], hit[1][j]
             else:
-                detector = self.get_detector()
+                detect = detector_call(self.get_detector(), truth, j)
                 if self.warmup.get("detector", True):
-                    detector.detect(frame)  # untimed: first-call costs (imports, caches) are not per frame
+                    detect(frame)  # untimed: first-call costs (imports, caches) are not per frame
                     self.warmup["detector"] = False
-                dets, ms = timed(detector.detect, frame)
+                dets, ms = timed(detect, frame)
                 computed.append(dets)
             self.det_ms.append(ms)
             if j == 0 and self.warmup.get("tracker", True):
