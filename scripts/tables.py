@@ -16,8 +16,8 @@ commands ran are kept.
 
     python scripts/tables.py [--only TEXT] [--list] [FILE ...]
 
-FILE defaults to README.md, plugins/*/README.md and docs/**/*.md; ``--only`` runs just the markers
-whose command contains TEXT; ``--list`` prints the commands without running them.
+FILE defaults to README.md, plugins/*/README.md, docs/**/*.md and research/**/*.md; ``--only`` runs
+just the markers whose command contains TEXT; ``--list`` prints the commands without running them.
 """
 
 from __future__ import annotations
@@ -85,8 +85,9 @@ def splice(text: str, tables: dict[str, str]) -> str:
 
 
 def default_files(root: Path = ROOT) -> list[Path]:
-    """README.md, plugins/*/README.md and docs/**/*.md under ``root``."""
-    found = [root / "README.md", *sorted(root.glob("plugins/*/README.md")), *sorted(root.glob("docs/**/*.md"))]
+    """README.md, plugins/*/README.md, docs/**/*.md and research/**/*.md under ``root``."""
+    found = [root / "README.md", *sorted(root.glob("plugins/*/README.md")), *sorted(root.glob("docs/**/*.md")),
+             *sorted(root.glob("research/**/*.md"))]
     return [p for p in found if p.is_file()]
 
 

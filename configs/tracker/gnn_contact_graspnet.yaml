@@ -8,4 +8,4 @@ tracker:
   features: detector
   model: {detector_feature_dim: 128, detector_feature_log: true}
   reacquire: 4
-  reacquire_min_score: 0.6   # on this checkpoint's score scale, chosen on val (docs/studies/gnn-contact-graspnet-features.md)
+  reacquire_min_score: 0.6   # on this checkpoint's score scale, chosen on val (research/studies/gnn-contact-graspnet-features.md)

@@ -11,5 +11,5 @@ detector:
   tilts_deg: [0.0, -30.0, 30.0]  # approach tilts about the closing axis (0 = from the camera's side)
   table_min_share: 0.2    # the dominant plane is the table when it holds this share of points
   side_normals: true      # also pair round sections by their side-on normals (partial views;
-                          # docs/studies/antipodal-side-normals.md)
+                          # research/studies/antipodal-side-normals.md)
   seed: 0

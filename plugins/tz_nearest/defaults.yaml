@@ -1,6 +1,6 @@
 # The `nearest` baseline: per target, the detection nearest to its previous output.
 # max_cost (cost = dt / 3 cm + dR / 30 deg of the nearest detection) declares a target lost;
-# chosen on `val` only (tz sweep configs/studies/nearest_val.yaml; docs/studies/baseline-thresholds.md).
+# chosen on `val` only (tz sweep research/configs/nearest_val.yaml; research/studies/baseline-thresholds.md).
 tracker:
   name: nearest
   max_cost: 1.0

@@ -1,6 +1,6 @@
 # The `pose6d` baseline (model-free 6D pose tracking, BundleTrack-like). icp_dist and
-# lost_fitness were chosen on `val` only (configs/studies/pose6d_val*.yaml;
-# docs/studies/baseline-thresholds.md).
+# lost_fitness were chosen on `val` only (research/configs/pose6d_val*.yaml;
+# research/studies/baseline-thresholds.md).
 tracker:
   name: pose6d
   voxel: 0.005

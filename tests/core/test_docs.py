@@ -1,4 +1,5 @@
-"""The docs keep up with the tree: the README lists every sweep and study, and Markdown links resolve."""
+"""The docs keep up with the tree: the README lists every sweep, research/README.md every study, research
+config and script, and Markdown links resolve."""
 
 from __future__ import annotations
 
@@ -12,14 +13,24 @@ ROOT = project_root()
 LINK = re.compile(r"\]\(([^)#\s]+)(?:#[^)]*)?\)")
 
 
-def test_the_readme_lists_every_sweep_and_study():
+def test_the_readme_lists_every_sweep():
     readme = (ROOT / "README.md").read_text()
-    files = sorted((ROOT / "configs" / "sweep").glob("*.yaml")) + sorted((ROOT / "configs" / "studies").glob("*.yaml"))
-    missing = [f"{p.parent.name}/{p.name}" for p in files if p.stem not in readme]
+    missing = [p.name for p in sorted((ROOT / "configs" / "sweep").glob("*.yaml")) if p.stem not in readme]
     assert not missing, f"README.md's Configs section does not name: {missing}"
 
 
-@pytest.mark.parametrize("doc", [ROOT / "README.md", *sorted(ROOT.glob("docs/**/*.md")), *sorted(ROOT.glob("plugins/*/README.md"))],
+def test_the_research_index_lists_every_study_config_and_script():
+    index = (ROOT / "research" / "README.md").read_text()
+    research = ROOT / "research"
+    files = [*sorted((research / "studies").glob("*.md")), *sorted((research / "configs").glob("*.yaml")),
+             *sorted((research / "scripts").glob("*.py"))]
+    assert files
+    missing = [f"{p.parent.name}/{p.name}" for p in files if f"{p.parent.name}/{p.name}" not in index]
+    assert not missing, f"research/README.md does not name: {missing}"
+
+
+@pytest.mark.parametrize("doc", [ROOT / "README.md", *sorted(ROOT.glob("docs/**/*.md")),
+                                 *sorted(ROOT.glob("research/**/*.md")), *sorted(ROOT.glob("plugins/*/README.md"))],
                          ids=lambda p: str(p.relative_to(ROOT)))
 def test_relative_links_resolve(doc):
     broken = [target for target in LINK.findall(doc.read_text())

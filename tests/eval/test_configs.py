@@ -1,6 +1,6 @@
 """Every shipped config file composes, and the sweeps users run keep their variant names.
 
-The files are found by globbing ``configs/`` and the plugins' packaged defaults, so a new file is
+The files are found by globbing ``configs/``, ``research/configs/`` and the plugins' packaged defaults, so a new file is
 covered without editing this test. A sweep file composes each of its variants; any other file
 composes on its own (plugin blocks validated against their plugins' ``Config``).
 """
@@ -16,7 +16,8 @@ from tracking_zoo.config import compose, load_sweep
 from tracking_zoo.paths import project_root
 
 ROOT = project_root()
-CONFIG_FILES = sorted(ROOT.glob("configs/**/*.yaml")) + sorted(ROOT.glob("plugins/*/defaults.yaml"))
+CONFIG_FILES = (sorted(ROOT.glob("configs/**/*.yaml")) + sorted(ROOT.glob("research/configs/*.yaml"))
+                + sorted(ROOT.glob("plugins/*/defaults.yaml")))
 
 #: Variant names users and scripts rely on (docs/definitions.md, "Config files").
 SWEEPS = {
@@ -66,7 +67,7 @@ def test_user_sweeps_keep_their_variant_names(name):
 
 
 def test_studies_say_what_they_answer():
-    studies = sorted((ROOT / "configs" / "studies").glob("*.yaml"))
+    studies = sorted((ROOT / "research" / "configs").glob("*.yaml"))
     assert studies
     for path in studies:
         first = path.read_text().splitlines()[0]
@@ -75,7 +76,7 @@ def test_studies_say_what_they_answer():
 
 @pytest.mark.parametrize("name", ["nearest_val", "pose6d_val"])
 def test_threshold_studies_use_val_only(name):
-    _, _, variants, common = load_sweep(ROOT / "configs" / "studies" / f"{name}.yaml")
+    _, _, variants, common = load_sweep(ROOT / "research" / "configs" / f"{name}.yaml")
     assert "splits=[val]" in common and len(variants) >= 3
 
 

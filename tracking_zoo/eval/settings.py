@@ -17,7 +17,7 @@ class EvalConfig:
     revolution_steps: samples of a revolution symmetry when building the ground-truth set.
     per_output: also write ``per_output.csv``, a row per target and counted frame where the
         target is present or has an output (:class:`tracking_zoo.eval.metrics.TargetFrame`),
-        for error analyses that need ground truth (``benchmarks/output_errors.py``).
+        for error analyses that need ground truth (``research/scripts/output_errors.py``).
     protocol: which protocol the headline keys of ``summary.json`` report (``mgta``,
         ``mgta_ci95``, the errors and counts): ``strict`` (this project's) or ``published``
         (:mod:`tracking_zoo.eval.published`); both are always computed.
