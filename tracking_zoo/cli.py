@@ -28,28 +28,38 @@ def _common(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--quiet", "-q", action="store_true", default=argparse.SUPPRESS, help="no progress bars")
 
 
+def subparsers(parser: argparse.ArgumentParser) -> list[argparse.ArgumentParser]:
+    """The sub-parsers of ``parser`` (its commands, or a command's actions), one level down."""
+    return [p for a in parser._actions if isinstance(a, argparse._SubParsersAction) for p in dict.fromkeys(a.choices.values())]
+
+
+def _common_everywhere(parser: argparse.ArgumentParser) -> None:
+    """The global options on ``parser`` and on every parser below it, so that every command (and
+    every action of a command, ``tz plugin new``) takes them before and after its arguments."""
+    if "--quiet" not in parser._option_string_actions:
+        _common(parser)
+    for sub in subparsers(parser):
+        _common_everywhere(sub)
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of ``tz``."""
     p = argparse.ArgumentParser(prog="tz", description="tracking-zoo: compare target-referenced grasp trackers.")
     p.add_argument("--version", action="version", version=f"tracking-zoo {__version__}")
-    _common(p)
     sub = p.add_subparsers(dest="command", metavar="COMMAND")
     sub.required = True
 
     sp = sub.add_parser("plugins", help="list every plugin by kind, and those that failed to load")
     sp.add_argument("--json", action="store_true", help="print the listing as JSON")
-    _common(sp)
 
     sp = sub.add_parser("run", help="run one experiment; prints the run folder")
     sp.add_argument("config", help="experiment file, e.g. configs/experiment/quickstart.yaml")
     sp.add_argument("overrides", nargs="*", metavar="key=value", help="config overrides, applied last")
-    _common(sp)
 
     sp = sub.add_parser("sweep", help="run every variant of a sweep, then one table; prints the sweep folder")
     sp.add_argument("sweep", help="sweep file, e.g. configs/sweep/quickstart.yaml")
     sp.add_argument("overrides", nargs="*", metavar="key=value", help="overrides applied to every variant, and sweep.backend / sweep.address / sweep.seeds / sweep.fail_fast / sweep.num_cpus (docs/sweeps.md)")
     sp.add_argument("--resume", metavar="FOLDER", type=Path, help="finish an interrupted sweep in FOLDER")
-    _common(sp)
 
     sp = sub.add_parser("data", help="benchmark data")
     dsub = sp.add_subparsers(dest="data_command", metavar="ACTION")
@@ -57,18 +67,15 @@ def build_parser() -> argparse.ArgumentParser:
     gp = dsub.add_parser("generate", help="generate (or find cached) the config's splits; prints the data folder")
     gp.add_argument("config", help="experiment or dataset file with a 'dataset' block and 'splits'")
     gp.add_argument("overrides", nargs="*", metavar="key=value")
-    _common(gp)
-    _common(sp)
 
     sp = sub.add_parser("train", help="train a detector or tracker; prints the checkpoint path")
     sp.add_argument("kind", choices=["detector", "tracker"])
     sp.add_argument("config", help="training file, e.g. configs/train/gnn.yaml")
     sp.add_argument("overrides", nargs="*", metavar="key=value")
-    _common(sp)
 
-    for name, module in _command_modules().items():
-        sp = module.add_parser(sub)
-        _common(sp)
+    for module in _command_modules().values():
+        module.add_parser(sub)
+    _common_everywhere(p)
     return p
 
 
@@ -153,14 +160,15 @@ def cmd_data(args: argparse.Namespace) -> int:
 
 def cmd_train(args: argparse.Namespace) -> int:
     from . import registry
-    from .config import compose
+    from .config import compose, validate_train_block
 
     cfg = compose(args.config, args.overrides)
     if args.kind not in cfg:
         raise ConfigError(f"{args.config}: no '{args.kind}' block naming what to train")
     cls = registry.get(args.kind, str(cfg[args.kind].name))
-    if not callable(getattr(cls, "train", None)):
-        raise ConfigError(f"{args.kind} '{cls.name}' cannot be trained (it has no train method)")
+    if cls.TrainConfig is None:
+        raise ConfigError(f"{args.kind} '{cls.name}' cannot be trained (it declares no TrainConfig)")
+    validate_train_block(cfg, cls.TrainConfig)  # a bad train key fails here, before anything heavy
     print(cls.train(cfg))
     return 0
 

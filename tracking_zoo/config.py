@@ -163,6 +163,41 @@ def _is_name_override(item: str) -> bool:
     return len(parts) == 2 and parts[0] in PLUGIN_KINDS and parts[1] == "name"
 
 
+def _first_line(exc: BaseException) -> str:
+    lines = [line.strip() for line in str(exc).splitlines() if line.strip()]
+    return " ".join(lines[:3]) if lines else type(exc).__name__
+
+
+def _spaced_flow(value: str) -> str:
+    """A YAML flow value with a space after each ``:`` outside quotes (``{seen:[100,100]}`` ->
+    ``{seen: [100,100]}``), the form YAML needs to read a mapping."""
+    out, quote = [], ""
+    for i, ch in enumerate(value):
+        if quote:
+            quote = "" if ch == quote else quote
+        elif ch in "'\"":
+            quote = ch
+        out.append(ch)
+        if not quote and ch == ":" and i + 1 < len(value) and value[i + 1] not in " \t":
+            out.append(" ")
+    return "".join(out)
+
+
+def _parse_override(key: str, value: str, item: str) -> DictConfig:
+    """The one-key config of ``key=value``; the value is read as YAML, a ``{k:v}`` mapping without
+    spaces too. A ConfigError naming the key when it cannot be read."""
+    try:
+        return OmegaConf.from_dotlist([f"{key}={value}"])
+    except Exception as exc:  # yaml's ScannerError, OmegaConf's errors, ...
+        error = exc
+    if value.lstrip().startswith("{"):
+        try:
+            return OmegaConf.from_dotlist([f"{key}={_spaced_flow(value)}"])
+        except Exception:
+            pass
+    raise ConfigError(f"override '{item}': cannot read the value of '{key}': {_first_line(error)}") from None
+
+
 def apply_overrides(cfg: DictConfig, overrides: list[str], origins: dict[str, str]) -> DictConfig:
     """Apply ``key=value`` overrides; a changed plugin ``name`` restarts that block from its defaults.
 
@@ -184,11 +219,11 @@ def apply_overrides(cfg: DictConfig, overrides: list[str], origins: dict[str, st
                 cfg[parts[0]] = _plugin_defaults(parts[0], value, origins)
             origins[key] = COMMAND_LINE
             continue
+        parsed = _parse_override(key, value, item)
         try:
-            parsed = OmegaConf.from_dotlist([f"{key}={value}"])
-        except OmegaConfBaseException as exc:
-            raise ConfigError(f"override '{item}': {exc}") from None
-        cfg = OmegaConf.merge(cfg, parsed)
+            cfg = OmegaConf.merge(cfg, parsed)
+        except Exception as exc:  # OmegaConf's and the libraries' under it alike
+            raise ConfigError(f"override '{item}': cannot set '{key}': {_first_line(exc)}") from None
         origins[key] = COMMAND_LINE
     return cfg
 
@@ -224,6 +259,8 @@ def validate_block(kind: str, block: DictConfig | Mapping, schema_cls: type, ori
             valid = ", ".join(candidates)
             raise ConfigError(f"unknown key '{full}' (from {where}): {label} has no option '{parts[-1]}'.{hint} Valid keys: {valid}.") from None
         raise ConfigError(f"invalid value for '{full}' (from {where}): {msg}") from None
+    except Exception as exc:  # raised by a library under OmegaConf: no key of its own
+        raise ConfigError(f"invalid value in '{kind}' (from {_origin(origins, kind)}): {_first_line(exc)}") from None
 
 
 def _eval_schema() -> type | None:
@@ -244,8 +281,35 @@ def validate_plugin_block(kind: str, block: Any, origins: Mapping[str, str]) -> 
         cls = registry.get(kind, name)
     except TrackingZooError as exc:
         raise ConfigError(f"{kind}.name = '{name}' (from {_origin(origins, kind + '.name')}): {exc}") from None
-    merged = validate_block(kind, block, cls.Config, origins, f"{kind} '{name}'")
-    return OmegaConf.merge({"name": name}, OmegaConf.to_container(merged))
+    core, body = _core_keys(kind, cls, block, origins)
+    merged = validate_block(kind, body, cls.Config, origins, f"{kind} '{name}'")
+    return OmegaConf.merge({"name": name}, OmegaConf.to_container(merged), core)
+
+
+#: Keys of a plugin block that the core handles for every plugin of that kind, with their defaults
+#: (:mod:`tracking_zoo.detector_output`); a plugin's ``Config`` need not declare them.
+CORE_KEYS: dict[str, dict[str, float]] = {"detector": {"min_score": 0.0}}
+
+
+def _core_keys(kind: str, cls: type, block: DictConfig | Mapping, origins: Mapping[str, str]) -> tuple[dict, DictConfig]:
+    """(the core's keys of ``block`` with their defaults filled in, the block without those its
+    plugin's ``Config`` does not declare itself); a ConfigError naming a bad value."""
+    body = OmegaConf.create(OmegaConf.to_container(block, resolve=False) if isinstance(block, DictConfig) else dict(block))
+    own = {f.name for f in dataclasses.fields(cls.Config)} if dataclasses.is_dataclass(cls.Config) else set()
+    core: dict[str, float] = {}
+    for key, default in CORE_KEYS.get(kind, {}).items():
+        raw = body.get(key, default)
+        if key not in own:
+            body.pop(key, None)
+        try:
+            value = float(raw)
+        except (TypeError, ValueError):
+            value = float("nan")
+        if not value >= 0:
+            raise ConfigError(f"invalid value for '{kind}.{key}' (from {_origin(origins, kind + '.' + key)}): "
+                              f"{raw!r}; a number >= 0 (0 keeps all)")
+        core[key] = value
+    return core, body
 
 
 def validate(cfg: DictConfig, origins: Mapping[str, str]) -> DictConfig:
@@ -285,8 +349,10 @@ def compose(path: str | Path, overrides: list[str] | None = None) -> DictConfig:
     cfg = apply_overrides(cfg, list(overrides or []), origins)
     try:
         OmegaConf.resolve(cfg)
-    except OmegaConfBaseException as exc:
-        raise ConfigError(f"{path}: cannot resolve interpolation: {str(exc).splitlines()[0]}") from None
+    except Exception as exc:  # OmegaConf's errors and the resolvers' own
+        key = (getattr(exc, "full_key", None) or "").strip(".")
+        at = f" '{key}'" if key else ""
+        raise ConfigError(f"{path}: cannot resolve the interpolation{at}: {_first_line(exc)}") from None
     if "experiment" not in cfg:
         cfg.experiment = Path(str(path).rpartition(":")[2]).stem
     return validate(cfg, origins)
@@ -295,7 +361,7 @@ def compose(path: str | Path, overrides: list[str] | None = None) -> DictConfig:
 def plugin_config(kind: str, block: DictConfig) -> tuple[type, Any]:
     """The plugin class for ``block`` and its ``Config`` instance."""
     cls = registry.get(kind, str(block.name))
-    merged = validate_block(kind, block, cls.Config, {}, f"{kind} '{block.name}'")
+    merged = validate_block(kind, _core_keys(kind, cls, block, {})[1], cls.Config, {}, f"{kind} '{block.name}'")
     return cls, OmegaConf.to_object(merged)
 
 
@@ -320,9 +386,16 @@ def plugin_summary(kind: str, block: DictConfig) -> dict:
 
 
 def build(kind: str, block: DictConfig) -> Any:
-    """Construct the plugin named by ``block.name`` with the block as its ``Config``."""
+    """Construct the plugin named by ``block.name`` with the block as its ``Config``; a detector
+    gets the core's treatment of its output (:mod:`tracking_zoo.detector_output`)."""
     cls, cfg = plugin_config(kind, block)
-    return cls(cfg)
+    plugin = cls(cfg)
+    if kind == "detector":
+        from .detector_output import MIN_SCORE, attach
+
+        core = _core_keys(kind, cls, block, {})[0]
+        attach(plugin, core[MIN_SCORE])
+    return plugin
 
 
 def validate_train_block(cfg: DictConfig, schema_cls: type) -> Any:

@@ -5,10 +5,18 @@ Each row is ``[score, width, height, depth, R (9, row-major), t (3), object_id]`
 ``track_ids`` column (int64, -1 = no track) kept beside the array, never inside
 it, so ``save_npy`` stays byte-compatible with ``GraspGroup.save_npy``.
 Frames and axis conventions: :mod:`tracking_zoo.conventions`.
+
+Rotations must be orthonormal to :data:`tracking_zoo.geometry.ORTHO_TOL`. Inside
+:func:`repairing_rotations` (the core runs every detector's ``detect`` there,
+:mod:`tracking_zoo.detector_output`) a group whose rotations are off by round-off, up to
+:data:`REPAIR_TOL`, is projected onto the nearest rotations (:func:`nearest_rotations`) instead.
 """
 
 from __future__ import annotations
 
+import contextvars
+from collections.abc import Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -16,12 +24,51 @@ import numpy as np
 
 from .conventions import GRASP_ARRAY_LEN
 from .errors import DataError, InputError
-from .geometry import check_pose, check_rotations, nms_indices
+from .geometry import ORTHO_TOL, check_pose, check_rotations, nms_indices
 
 SCORE, WIDTH, HEIGHT, DEPTH = 0, 1, 2, 3
 ROT = slice(4, 13)
 TRANS = slice(13, 16)
 OBJECT_ID = 16
+
+#: Largest max |R^T R - I| that :func:`repairing_rotations` projects away (float32 network
+#: outputs reach ~3e-4); a rotation further off is refused as it is outside it.
+REPAIR_TOL = 1e-2
+_REPAIRING = contextvars.ContextVar("tracking_zoo_repairing_rotations", default=False)
+
+
+def orthonormality_error(R: np.ndarray) -> np.ndarray:
+    """(N,) max |R^T R - I| of each rotation of R (N, 3, 3)."""
+    R = np.asarray(R, dtype=np.float64)
+    return np.abs(np.einsum("nji,njk->nik", R, R) - np.eye(3)).max(axis=(1, 2))
+
+
+def nearest_rotations(R: np.ndarray) -> np.ndarray:
+    """The nearest rotations (N, 3, 3) (SVD, determinant +1) of near-rotations R (N, 3, 3)."""
+    U, _, Vt = np.linalg.svd(np.asarray(R, dtype=np.float64))
+    U[:, :, 2] *= np.sign(np.linalg.det(U @ Vt))[:, None]
+    return U @ Vt
+
+
+@contextmanager
+def repairing_rotations() -> Iterator[None]:
+    """Within it, GraspGroup projects rotations off by up to :data:`REPAIR_TOL` onto the nearest
+    rotations (only those off by more than :data:`tracking_zoo.geometry.ORTHO_TOL`) instead of
+    refusing them. The core runs every detector's ``detect`` inside it."""
+    token = _REPAIRING.set(True)
+    try:
+        yield
+    finally:
+        _REPAIRING.reset(token)
+
+
+def _repair(arr: np.ndarray) -> None:
+    """Project, in place, the rotations of ``arr`` (N, 17) that are off by round-off (module docstring)."""
+    R = arr[:, ROT].reshape(-1, 3, 3)
+    err = orthonormality_error(R)
+    off = (err > ORTHO_TOL) & (err <= REPAIR_TOL)
+    if off.any():
+        arr[off, ROT] = nearest_rotations(R[off]).reshape(-1, 9)
 
 
 @dataclass(frozen=True, eq=False)
@@ -46,6 +93,8 @@ class GraspGroup:
             )
         if not np.all(np.isfinite(arr)):
             raise InputError("grasp array contains NaN or inf")
+        if len(arr) and _REPAIRING.get():
+            _repair(arr)
         check_rotations(arr[:, ROT].reshape(-1, 3, 3), "grasp rotations")
         ids = self.track_ids
         ids = np.full(len(arr), -1, np.int64) if ids is None else np.array(ids, dtype=np.int64, copy=True)

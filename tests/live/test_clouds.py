@@ -80,7 +80,7 @@ def _write(path, arr):
     (lambda p: _write(p / "nan.npy", np.where(np.arange(300)[:, None] == 5, np.nan, _points(300))), "1 of 300 points are NaN or inf"),
     (lambda p: _write(p / "inf.npy", np.where(np.arange(300)[:, None] == 7, np.inf, _points(300))), "NaN or inf"),
     (lambda p: _write(p / "four.npy", np.zeros((10, 4))), "shape (N, 3)"),
-    (lambda p: _write(p / "stack.npy", np.zeros((2, 10, 3))), "got (2, 10, 3)"),
+    (lambda p: _write(p / "stack.npy", np.zeros((2, 10, 3))), "organised (2, 10, 3) cloud has depth"),
     (lambda p: _write(p / "mm.npy", _points() * 1000), "millimetres"),
     (lambda p: _write(p / "text.npy", np.array([["a", "b", "c"]])), "must be numbers"),
 ])

@@ -5,20 +5,30 @@ Formats (points in metres, in the camera's OpenCV frame: x right, y down, z forw
 ``.ply`` / ``.pcd``
     read with open3d; colours when the file has them.
 ``.npy``
-    one array (N, 3) of xyz or (N, 6) of xyz + rgb.
+    one array (N, 3) of xyz or (N, 6) of xyz + rgb; or an organised cloud (H, W, 3) / (H, W, 6),
+    pixel (u, v) holding the point seen there (an organised ``.pcd``, HEIGHT > 1, is read as one too).
 ``.npz``
     ``xyz`` (or ``points``) (N, 3), optional ``rgb`` (or ``colors``) (N, 3), optional
     ``camera_pose`` (4, 4) world-from-camera (world z up, the table top at z = 0),
     ``intrinsics`` (3, 3), ``image_size`` (2,) (width, height) and ``timestamp`` (s).
     A file holding a single array is read like a ``.npy``.
 
-Colours are floats in [0, 1] or integers in [0, 255]. What a file does not hold is filled in
-by :func:`to_frame`: grey colours (:data:`tracking_zoo.frames.NO_COLOUR`), a camera pose from a table-plane fit
-(:func:`tracking_zoo.live.camera.table_camera_pose`) and placeholder intrinsics.
+Colours are floats in [0, 1] or integers in [0, 255]. An organised cloud's pixels without depth
+(NaN / inf, z <= 0) are holes, dropped; its intrinsics are fitted to its grid
+(:func:`estimate_intrinsics`) unless the file holds them, and its image size is its grid's. What a
+file does not hold is filled in by :func:`to_frame`: grey colours (:data:`tracking_zoo.frames.NO_COLOUR`),
+a camera pose from a table-plane fit (:func:`tracking_zoo.live.camera.table_camera_pose`) and
+placeholder intrinsics. open3d's own messages never reach the terminal (:func:`native_output`);
+a file it cannot read is a DataError quoting them.
 """
 
 from __future__ import annotations
 
+import os
+import sys
+import tempfile
+from collections.abc import Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -43,7 +53,9 @@ class Cloud:
 
     points (N, 3) float32 m; colors (N, 3) float32 in [0, 1] or None; camera_pose (4, 4)
     world-from-camera, intrinsics (3, 3), image_size (width, height) and timestamp (s), each
-    None when the file does not hold it; path: where it was read from.
+    None when the file does not hold it; path: where it was read from; intrinsics_source: where
+    the intrinsics come from (``file``, ``estimated`` from an organised cloud, ``option``, or
+    ``none``).
     """
 
     points: np.ndarray
@@ -53,6 +65,7 @@ class Cloud:
     image_size: tuple[int, int] | None = None
     timestamp: float | None = None
     path: Path | None = None
+    intrinsics_source: str = "none"
 
 
 def _colors(rgb: np.ndarray, n: int, where: str) -> np.ndarray:
@@ -101,22 +114,99 @@ def _check_extent(pts: np.ndarray, where: str, max_extent: float) -> None:
                         f"metres (is it in millimetres? divide by 1000), or raise max_extent")
 
 
+@contextmanager
+def native_output() -> Iterator[list[str]]:
+    """Capture what C/C++ code writes to file descriptors 1 and 2 (open3d's and its readers'
+    warnings) instead of letting it reach the terminal; the list gets the captured lines."""
+    lines: list[str] = []
+    sys.stdout.flush()
+    sys.stderr.flush()
+    saved = [os.dup(1), os.dup(2)]
+    with tempfile.TemporaryFile(mode="w+b") as tmp:
+        try:
+            os.dup2(tmp.fileno(), 1)
+            os.dup2(tmp.fileno(), 2)
+            yield lines
+        finally:
+            os.dup2(saved[0], 1)
+            os.dup2(saved[1], 2)
+            for fd in saved:
+                os.close(fd)
+            tmp.seek(0)
+            lines.extend(line.strip() for line in tmp.read().decode("utf-8", "replace").splitlines() if line.strip())
+
+
+def _pcd_size(path: Path) -> tuple[int, int] | None:
+    """(WIDTH, HEIGHT) of an organised ``.pcd`` (HEIGHT > 1), else None."""
+    head: dict[str, str] = {}
+    with open(path, "rb") as fh:
+        for raw in fh:
+            key, _, value = raw.decode("ascii", "replace").strip().partition(" ")
+            head[key.upper()] = value.strip()
+            if key.upper() == "DATA" or len(head) > 20:
+                break
+    try:
+        w, h = int(head.get("WIDTH", "0")), int(head.get("HEIGHT", "0"))
+    except ValueError:
+        return None
+    return (w, h) if h > 1 and w > 1 else None
+
+
 def _read_open3d(path: Path) -> tuple[np.ndarray, np.ndarray | None]:
+    """Points (N, 3) and colours of a .ply / .pcd; an organised .pcd as (H, W, 3) and (H, W, 3)."""
     import open3d as o3d
 
-    pcd = o3d.io.read_point_cloud(str(path))
+    with native_output() as said, o3d.utility.VerbosityContextManager(o3d.utility.VerbosityLevel.Error):
+        pcd = o3d.io.read_point_cloud(str(path), remove_nan_points=False, remove_infinite_points=False)
     pts = np.asarray(pcd.points)
     if len(pts) == 0:
-        raise DataError(f"{path}: no points (an empty or unreadable {path.suffix} file)")
-    return pts, (np.asarray(pcd.colors) if pcd.has_colors() else None)
+        why = f": {'; '.join(said)}" if said else ""
+        raise DataError(f"{path}: no points (an empty or unreadable {path.suffix} file{why})")
+    rgb = np.asarray(pcd.colors) if pcd.has_colors() else None
+    size = _pcd_size(path) if path.suffix.lower() == ".pcd" else None
+    if size is not None and size[0] * size[1] == len(pts):
+        w, h = size
+        return pts.reshape(h, w, 3), None if rgb is None else rgb.reshape(h, w, 3)
+    return pts, rgb
 
 
 def _split_columns(arr: np.ndarray, where: str) -> tuple[np.ndarray, np.ndarray | None]:
-    if arr.ndim == 2 and arr.shape[1] == 6:
-        return arr[:, :3], arr[:, 3:]
-    if arr.ndim == 2 and arr.shape[1] == 3:
+    if arr.ndim in (2, 3) and arr.shape[-1] == 6:
+        return arr[..., :3], arr[..., 3:]
+    if arr.ndim in (2, 3) and arr.shape[-1] == 3:
         return arr, None
-    raise DataError(f"{where}: expected an array of shape (N, 3) (xyz) or (N, 6) (xyz + rgb), got {arr.shape}")
+    raise DataError(f"{where}: expected an array of shape (N, 3) (xyz) or (N, 6) (xyz + rgb), or an organised "
+                    f"(H, W, 3) / (H, W, 6), got {arr.shape}")
+
+
+def estimate_intrinsics(grid: np.ndarray) -> np.ndarray | None:
+    """Pinhole intrinsics (3, 3) of an organised cloud (H, W, 3) (pixel (u, v) holds the point seen
+    there: u = fx x / z + cx, v = fy y / z + cy), fitted by least squares over the pixels with depth;
+    None when fewer than 10 have depth or the fit misses by more than half a pixel."""
+    h, w = grid.shape[:2]
+    v, u = np.mgrid[0:h, 0:w]
+    pts = grid.reshape(-1, 3).astype(np.float64)
+    ok = np.all(np.isfinite(pts), axis=1) & (pts[:, 2] > 0)
+    if ok.sum() < 10:
+        return None
+    p, uv = pts[ok], np.stack([u.reshape(-1)[ok], v.reshape(-1)[ok]], axis=1).astype(np.float64)
+    K = np.eye(3)
+    for axis in (0, 1):
+        A = np.stack([p[:, axis] / p[:, 2], np.ones(len(p))], axis=1)
+        (f, c), *_ = np.linalg.lstsq(A, uv[:, axis], rcond=None)
+        if not f > 0 or np.sqrt(np.mean((A @ (f, c) - uv[:, axis]) ** 2)) > 0.5:
+            return None
+        K[axis, axis], K[axis, 2] = f, c
+    return K
+
+
+def _flatten_organised(pts: np.ndarray, rgb: np.ndarray | None) -> tuple[np.ndarray, np.ndarray | None]:
+    """An organised cloud's points (N, 3) and colours without its holes (pixels with no depth:
+    NaN / inf or z <= 0)."""
+    flat = pts.reshape(-1, 3)
+    with np.errstate(invalid="ignore"):
+        ok = np.all(np.isfinite(flat), axis=1) & (flat[:, 2] > 0)
+    return flat[ok], None if rgb is None else np.asarray(rgb).reshape(-1, 3)[ok]
 
 
 def _first_key(z, names: tuple[str, ...]) -> str | None:
@@ -181,14 +271,26 @@ def make_cloud(points: np.ndarray, colors: np.ndarray | None = None, *, camera_p
     (unless ``drop_nonfinite``, which drops those rows), a cloud wider than ``max_extent`` m
     (likely millimetres), bad colours or camera fields.
     """
-    pts = _check_points(np.asarray(points), where)
+    points = np.asarray(points)
+    source = "none" if intrinsics is None else "file"
+    if points.ndim == 3 and points.shape[-1] == 3 and np.issubdtype(points.dtype, np.number):
+        if colors is not None and np.shape(colors) != points.shape:
+            raise DataError(f"{where}: colours must have shape {points.shape} like the organised points, got {np.shape(colors)}")
+        if intrinsics is None and (K := estimate_intrinsics(points)) is not None:
+            intrinsics, source = K, "estimated"
+        image_size = image_size if image_size is not None else (points.shape[1], points.shape[0])
+        grid = points.shape
+        points, colors = _flatten_organised(points, colors)
+        if len(points) == 0:
+            raise DataError(f"{where}: no pixel of the organised {grid} cloud has depth (all NaN, inf or z <= 0)")
+    pts = _check_points(points, where)
     rgb = None if colors is None else _colors(colors, len(pts), where)
     keep = _finite_rows(pts, where, drop_nonfinite)
     pts = pts[keep]
     rgb = None if rgb is None else rgb[keep]
     _check_extent(pts, where, max_extent)
     fields = {"camera_pose": camera_pose, "intrinsics": intrinsics, "image_size": image_size, "timestamp": timestamp}
-    return Cloud(pts.astype(np.float32), rgb, *_camera_fields(fields, where), path=path)
+    return Cloud(pts.astype(np.float32), rgb, *_camera_fields(fields, where), path=path, intrinsics_source=source)
 
 
 def _camera_fields(fields: dict, where: str) -> tuple:
@@ -224,20 +326,54 @@ def default_intrinsics(image_size: tuple[int, int] = DEFAULT_IMAGE_SIZE) -> np.n
     return intrinsics(int(image_size[0]), int(image_size[1]), DEFAULT_FOV_DEG)
 
 
+def parse_intrinsics(spec: str) -> tuple[np.ndarray, tuple[int, int] | None]:
+    """(K (3, 3), image size or None) from ``fx,fy,cx,cy[,width,height]`` or a file holding K
+    (``.npy`` (3, 3), or text readable by ``np.loadtxt``); a DataError naming what is wrong."""
+    where = f"--intrinsics {spec}"
+    if Path(spec).is_file():
+        try:
+            K = np.load(spec, allow_pickle=False) if spec.lower().endswith(".npy") else np.loadtxt(spec)
+        except (OSError, ValueError, EOFError) as exc:
+            raise DataError(f"{where}: cannot read it: {exc}") from None
+        K, size = np.asarray(K, np.float64), None
+    else:
+        try:
+            values = [float(v) for v in spec.split(",")]
+        except ValueError:
+            raise DataError(f"{where}: expected fx,fy,cx,cy[,width,height] in pixels or a file holding a (3, 3) matrix") from None
+        if len(values) not in (4, 6):
+            raise DataError(f"{where}: expected 4 or 6 numbers (fx,fy,cx,cy[,width,height]), got {len(values)}")
+        fx, fy, cx, cy = values[:4]
+        K = np.array([[fx, 0.0, cx], [0.0, fy, cy], [0.0, 0.0, 1.0]])
+        size = (int(values[4]), int(values[5])) if len(values) == 6 else None
+    if K.shape != (3, 3) or not np.all(np.isfinite(K)) or not (K[0, 0] > 0 and K[1, 1] > 0):
+        raise DataError(f"{where}: intrinsics must be a finite (3, 3) matrix with fx, fy > 0")
+    if size is not None and min(size) <= 0:
+        raise DataError(f"{where}: width and height must be positive")
+    return K, size
+
+
+def image_size_of(K: np.ndarray) -> tuple[int, int]:
+    """(width, height) of a camera whose principal point (K's cx, cy) is the image centre."""
+    return max(1, int(round(2 * K[0, 2]))), max(1, int(round(2 * K[1, 2])))
+
+
 def to_frame(cloud: Cloud, index: int = 0, timestamp: float | None = None, camera_pose: np.ndarray | None = None) -> Frame:
     """The :class:`Frame` of a cloud (``index``: its frame number).
 
     ``timestamp`` (s), when given, replaces the file's (a sequence's ``timestamps.txt``); without
     either it is ``index``. The file's camera pose comes first, then ``camera_pose``, then a
-    table-plane fit. Missing colours are grey; missing intrinsics a placeholder camera.
+    table-plane fit. Missing colours are grey; missing intrinsics a placeholder camera; a missing
+    image size that of the intrinsics' principal point (the image centre).
     """
     from .camera import table_camera_pose
 
     pose = cloud.camera_pose if cloud.camera_pose is not None else camera_pose
     if pose is None:
         pose = table_camera_pose(cloud.points)
-    size = cloud.image_size or DEFAULT_IMAGE_SIZE
-    K = cloud.intrinsics if cloud.intrinsics is not None else default_intrinsics(size)
+    K = cloud.intrinsics
+    size = cloud.image_size or (DEFAULT_IMAGE_SIZE if K is None else image_size_of(K))
+    K = K if K is not None else default_intrinsics(size)
     stamp = timestamp if timestamp is not None else (cloud.timestamp if cloud.timestamp is not None else float(index))
     return Frame(cloud.points, cloud.colors, float(stamp), K, pose, size, index)
 

@@ -8,11 +8,11 @@ cloud), ``recording.rrd``, ``config.yaml``, ``plugins.json``, ``log.txt`` and, l
 
 from __future__ import annotations
 
-
 from omegaconf import DictConfig
 
 from ..atomic import atomic_path
 from ..config import build
+from ..detector_output import before_floor
 from ..experiment import seed_everything
 from ..runs import RunDir
 from .clouds import Cloud, to_frame
@@ -43,12 +43,15 @@ def detect_cloud(cloud: Cloud, cfg: DictConfig, run_dir: RunDir) -> dict:
     detector = build("detector", cfg.detector)
     dets, ms = timed(detector.detect, frame)
     grasps = dets.grasps
-    run_dir.log(f"detector {cfg.detector.name}: {len(grasps)} grasps in {ms:.1f} ms")
+    made = before_floor(detector)
+    min_score = float(cfg.detector.min_score)
+    run_dir.log(f"detector {cfg.detector.name}: {made} grasps in {ms:.1f} ms, {len(grasps)} kept at "
+                f"detector.min_score = {min_score:g}; intrinsics: {cloud.intrinsics_source}")
     with atomic_path(run_dir.path / GRASPS, suffix=".npy") as tmp:
         grasps.save_npy(tmp)
     best = grasps[: opts.picture_grasps]
     draw_grasps(run_dir.path / PICTURE, frame, best, f"{name}: best {len(best)} of {len(grasps)} grasps "
-                f"({cfg.detector.name}; yellow = best score)", opts.seed)
+                f"({cfg.detector.name}; yellow = best score)", opts.seed, whole_image=cloud.intrinsics_source != "none")
     rec = LiveRecorder(run_dir.recording_path, opts.record_points, opts.seed)
     try:
         rec.cloud(frame)
@@ -57,8 +60,9 @@ def detect_cloud(cloud: Cloud, cfg: DictConfig, run_dir: RunDir) -> dict:
         rec.close()
     summary = {
         "experiment": str(cfg.experiment), "cloud": str(cloud.path.resolve()) if cloud.path is not None else None, "points": len(cloud.points),
-        "camera_pose": camera_source(cloud), "detector": {"name": str(cfg.detector.name), "num_grasps": int(cfg.detector.num_grasps)},
-        "grasps": len(grasps), "best_score": float(grasps.scores[0]) if len(grasps) else None, "detector_ms": ms,
+        "camera_pose": camera_source(cloud), "intrinsics": cloud.intrinsics_source,
+        "detector": {"name": str(cfg.detector.name), "num_grasps": int(cfg.detector.num_grasps), "min_score": min_score},
+        "detected": made, "grasps": len(grasps), "best_score": float(grasps.scores[0]) if len(grasps) else None, "detector_ms": ms,
     }
     run_dir.write_summary(summary)
     return summary

@@ -17,10 +17,13 @@ from .recording import score_colors
 MAX_POINTS = 30000
 
 
-def draw_grasps(path: str | Path, frame: Frame, grasps: GraspGroup, title: str = "", seed: int = 0) -> Path:
-    """Write a PNG of ``frame``'s cloud seen from its camera with ``grasps`` drawn over it (best
-    on top, coloured by score: yellow best); atomic. Points behind the camera are left out; a
-    cloud of one colour is shaded by depth (near = dark)."""
+def draw_grasps(path: str | Path, frame: Frame, grasps: GraspGroup, title: str = "", seed: int = 0,
+                whole_image: bool = False) -> Path:
+    """Write a PNG of ``frame``'s cloud seen through its camera (``frame.intrinsics``) with ``grasps``
+    drawn over it (best on top, coloured by score: yellow best); atomic. ``whole_image``: the
+    picture is the camera's image (``frame.image_size``; for a cloud's own intrinsics), else the
+    cloud's extent (for a stand-in camera). Points behind the camera are left out; a cloud of
+    one colour is shaded by depth (near = dark)."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -46,7 +49,10 @@ def draw_grasps(path: str | Path, frame: Frame, grasps: GraspGroup, title: str =
             q = q[np.isfinite(q).all(axis=1)]
             if len(q) > 1:
                 ax.plot(q[:, 0], q[:, 1], color=colors[i], linewidth=1.6 if i else 2.4)
-    if len(uv):
+    if whole_image:
+        ax.set_xlim(0, frame.image_size[0])
+        ax.set_ylim(frame.image_size[1], 0)  # image y grows downwards
+    elif len(uv):
         lo, hi = uv.min(axis=0), uv.max(axis=0)
         pad = 0.03 * (hi - lo).max()
         ax.set_xlim(lo[0] - pad, hi[0] + pad)

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import re
 from collections.abc import Iterator
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -22,7 +23,7 @@ from ..errors import DataError, InputError
 from ..frames import Frame
 from ..geometry import check_pose
 from ..grasps import GraspGroup
-from .clouds import EXTENSIONS, MAX_EXTENT, read_cloud, to_frame
+from .clouds import EXTENSIONS, MAX_EXTENT, Cloud, read_cloud, to_frame
 
 TIMESTAMPS = "timestamps.txt"
 CAMERA_POSES = "camera_poses.npy"
@@ -80,15 +81,47 @@ def read_camera_poses(folder: str | Path, count: int) -> np.ndarray | None:
         raise DataError(str(exc)) from None
 
 
-def read_frames(folder: str | Path, max_extent: float = MAX_EXTENT, drop_nonfinite: bool = False) -> Iterator[tuple[Path, Frame]]:
-    """(file, Frame) per cloud file, read lazily. A frame without a camera pose (in its file or in
-    ``camera_poses.npy``) gets the first frame's, fitted to the table when that one has none."""
+@dataclass(frozen=True)
+class BadFrame:
+    """A cloud file of a sequence that cannot be used: its position in the folder, the file, why."""
+
+    index: int
+    file: Path
+    reason: str
+
+
+def _read(j: int, path: Path, max_extent: float, drop_nonfinite: bool) -> Cloud | BadFrame:
+    try:
+        return read_cloud(path, max_extent, drop_nonfinite)
+    except DataError as exc:
+        return BadFrame(j, path, str(exc))
+
+
+def check_frames(folder: str | Path, max_extent: float = MAX_EXTENT, drop_nonfinite: bool = False) -> list[BadFrame]:
+    """Read every cloud file of ``folder`` as :func:`read_frames` will (existence, format, point count,
+    finiteness, extent) and check ``timestamps.txt`` and ``camera_poses.npy``; returns the files
+    that cannot be used, in folder order (DataError for the side files, which cannot be skipped)."""
+    files = frame_files(folder)
+    read_timestamps(folder, len(files))
+    read_camera_poses(folder, len(files))
+    found = (_read(j, p, max_extent, drop_nonfinite) for j, p in enumerate(files))
+    return [b for b in found if isinstance(b, BadFrame)]
+
+
+def read_frames(folder: str | Path, max_extent: float = MAX_EXTENT,
+                drop_nonfinite: bool = False) -> Iterator[tuple[Path, Frame | BadFrame]]:
+    """(file, Frame) per cloud file, read lazily; (file, :class:`BadFrame`) for a file that cannot be
+    read, its frame number left unused. A frame without a camera pose (in its file or in
+    ``camera_poses.npy``) gets the first good frame's, fitted to the table when that one has none."""
     files = frame_files(folder)
     stamps = read_timestamps(folder, len(files))
     poses = read_camera_poses(folder, len(files))
     fallback = None
     for j, path in enumerate(files):
-        cloud = read_cloud(path, max_extent, drop_nonfinite)
+        cloud = _read(j, path, max_extent, drop_nonfinite)
+        if isinstance(cloud, BadFrame):
+            yield path, cloud
+            continue
         pose = poses[j] if poses is not None else fallback
         frame = to_frame(cloud, j, None if stamps is None else float(stamps[j]), pose)
         if fallback is None:
@@ -97,21 +130,26 @@ def read_frames(folder: str | Path, max_extent: float = MAX_EXTENT, drop_nonfini
 
 
 def parse_rows(spec: str, count: int, where: str) -> np.ndarray:
-    """Row numbers (R,) from ``0,3,5``, ``0:4`` (end excluded) or a mix (``0:2,7``), each in [0, count)."""
+    """Row numbers (R,) from ``0,3,5``, ``0:4`` (end excluded; ``2:`` to the end) or a mix
+    (``0:2,7``), each in [0, count); a range reaching past the end is refused like a row past it."""
+    holds = f"the file holds {count} grasps (rows 0..{count - 1})"
     rows: list[int] = []
     for part in spec.split(","):
         part = part.strip()
         try:
             if ":" in part:
-                lo, _, hi = part.partition(":")
-                rows.extend(range(*slice(int(lo) if lo else None, int(hi) if hi else None).indices(count)))
+                lo_s, _, hi_s = part.partition(":")
+                lo, hi = int(lo_s) if lo_s else 0, int(hi_s) if hi_s else count
+                if not (0 <= lo <= count and 0 <= hi <= count):
+                    raise InputError(f"{where}: rows {part} out of range; {holds}")
+                rows.extend(range(lo, hi))
             else:
                 rows.append(int(part))
         except ValueError:
             raise InputError(f"{where}: bad row selection '{spec}' (use e.g. 0,3,5 or 0:4)") from None
     bad = [r for r in rows if not 0 <= r < count]
     if bad:
-        raise InputError(f"{where}: row {bad[0]} out of range; the file holds {count} grasps (rows 0..{count - 1})")
+        raise InputError(f"{where}: row {bad[0]} out of range; {holds}")
     if not rows:
         raise InputError(f"{where}: the row selection '{spec}' selects no grasp")
     if len(set(rows)) != len(rows):

@@ -4,9 +4,9 @@ Layout (flat rows, as ``outputs.npz`` of ``tz run``; grasps in graspnet's 17-col
 in its own frame's camera frame):
 
 ``format_version`` ()
-    int64, 1.
-``frame_file`` (F,), ``frame_timestamp`` (F,)
-    str, float64 s: the cloud file and time of each frame.
+    int64, 2 (1 had no ``frame_index`` and ``skipped_*``).
+``frame_index`` (F,), ``frame_file`` (F,), ``frame_timestamp`` (F,)
+    int64, str, float64 s: each tracked frame's position in the folder, its cloud file and time.
 ``detector_ms``, ``tracker_ms``, ``latency_ms`` (F,)
     float64: each frame's detection and tracking times and their sum.
 ``num_detections`` (F,)
@@ -14,8 +14,11 @@ in its own frame's camera frame):
 ``target_track_id`` (K,), ``target_grasp`` (K, 17)
     int64, float64: the targets (track id = row in the ``--targets`` file).
 ``output_frame`` (R,), ``output_track_id`` (R,), ``output_grasp`` (R, 17)
-    int64, int64, float64: one row per tracked grasp; frame 0's outputs are the targets; a target
-    the tracker lost in a frame has no row there.
+    int64, int64, float64: one row per tracked grasp (``output_frame``: the frame's position in the
+    folder); the first frame's outputs are the targets; a target the tracker lost in a frame has
+    no row there.
+``skipped_index`` (S,), ``skipped_file`` (S,), ``skipped_reason`` (S,)
+    int64, str, str: the cloud files ``--skip-bad-frames`` skipped, and why.
 """
 
 from __future__ import annotations
@@ -30,7 +33,7 @@ from ..grasps import GraspGroup
 from .session import Step
 
 FILE_NAME = "tracked.npz"
-FORMAT_VERSION = 1
+FORMAT_VERSION = 2
 LATENCY_COLUMNS = ["frame", "file", "timestamp", "detections", "tracked", "detector_ms", "tracker_ms", "latency_ms"]
 
 
@@ -41,11 +44,16 @@ class TrackLog:
         self.targets = targets
         self.files: list[str] = []
         self.steps: list[Step] = []
+        self.skipped: list[tuple[int, str, str]] = []
 
     def add(self, file: str, step: Step) -> None:
         """Add one frame's step (``file``: its cloud file's name)."""
         self.files.append(file)
         self.steps.append(step)
+
+    def skip(self, index: int, file: str, reason: str) -> None:
+        """Record a frame left out: its position in the folder, its file's name, why."""
+        self.skipped.append((index, file, reason))
 
     def latency_rows(self) -> list[dict]:
         """One row per frame (:data:`LATENCY_COLUMNS`)."""
@@ -59,6 +67,7 @@ class TrackLog:
         out = [x.grasps for x in s]
         return {
             "format_version": np.array(FORMAT_VERSION, np.int64),
+            "frame_index": np.array([x.frame.index for x in s], np.int64),
             "frame_file": np.array(self.files, dtype=str),
             "frame_timestamp": np.array([x.frame.timestamp for x in s], np.float64),
             "detector_ms": np.array([x.detector_ms for x in s], np.float64),
@@ -70,6 +79,9 @@ class TrackLog:
             "output_frame": np.concatenate([np.full(len(g), x.frame.index, np.int64) for g, x in zip(out, s)] or [np.zeros(0, np.int64)]),
             "output_track_id": np.concatenate([g.track_ids for g in out] or [np.zeros(0, np.int64)]).astype(np.int64),
             "output_grasp": np.concatenate([g.array for g in out] or [np.zeros((0, GRASP_ARRAY_LEN))]).astype(np.float64),
+            "skipped_index": np.array([k[0] for k in self.skipped], np.int64),
+            "skipped_file": np.array([k[1] for k in self.skipped], dtype=str),
+            "skipped_reason": np.array([k[2] for k in self.skipped], dtype=str),
         }
 
     def write(self, folder: str | Path) -> Path:
@@ -81,8 +93,9 @@ class TrackLog:
 
 
 def load_tracked(path: str | Path) -> dict[int, GraspGroup]:
-    """``{frame: GraspGroup}`` (track ids set) from a ``tracked.npz``."""
+    """``{frame position in the folder: GraspGroup}`` (track ids set) of the tracked frames of a
+    ``tracked.npz`` (format 1 or 2)."""
     with np.load(path, allow_pickle=False) as z:
         frames, ids, rows = z["output_frame"], z["output_track_id"], z["output_grasp"]
-        n = len(z["frame_file"])
-    return {j: GraspGroup(rows[frames == j], ids[frames == j]) for j in range(n)}
+        index = z["frame_index"] if "frame_index" in z.files else np.arange(len(z["frame_file"]))
+    return {int(j): GraspGroup(rows[frames == j], ids[frames == j]) for j in index}
