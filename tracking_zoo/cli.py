@@ -3,7 +3,7 @@
 
 Each command prints its main result (a folder or a file) as the last line of
 stdout. Bad input exits with status 2 and a one-paragraph message on stderr;
-``--debug`` adds the traceback.
+``--debug`` adds the traceback. Warnings are printed as one line each, naming the command.
 """
 
 from __future__ import annotations
@@ -13,11 +13,12 @@ import json
 import os
 import sys
 import traceback
+import warnings
 from collections.abc import Sequence
 from pathlib import Path
 
 from . import __version__, progress
-from .errors import ConfigError, TrackingZooError
+from .errors import ConfigError, DataWarning, TrackingZooError
 
 EXIT_USAGE = 2
 EXIT_INTERNAL = 1
@@ -181,6 +182,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     debug = getattr(args, "debug", False)
     progress.set_quiet(getattr(args, "quiet", False))
+    shown = warnings.showwarning
+    if not debug:  # one line per warning, naming the command, not the library's source line
+        warnings.showwarning = lambda message, category, *_, **__: print(
+            f"tz {args.command}: warning: {message}" if issubclass(category, DataWarning)
+            else f"tz {args.command}: warning ({category.__name__}): {message}", file=sys.stderr)
     try:
         handler = COMMANDS.get(args.command) or _command_modules()[args.command].run
         return handler(args)
@@ -197,6 +203,8 @@ def main(argv: Sequence[str] | None = None) -> int:
             traceback.print_exc()
         print(f"tz {args.command}: internal error: {type(exc).__name__}: {exc} (run with --debug for the traceback)", file=sys.stderr)
         return EXIT_INTERNAL
+    finally:
+        warnings.showwarning = shown
 
 
 if __name__ == "__main__":

@@ -13,6 +13,13 @@ calls it once per plugin class::
 
 Classes are registered, not instances: building one may load weights or start
 a simulator, which only happens when an experiment asks for it by name.
+
+Training is declared on the classes, not by a hook of its own: a class of any kind that sets
+``TrainConfig`` (a dataclass) and overrides ``train`` (:meth:`tracking_zoo.interfaces.Plugin.train`)
+is what ``tz train <kind> FILE`` trains, and a dataset that overrides ``training_sequence`` and
+``training_key`` (:class:`tracking_zoo.interfaces.Dataset`) is what training code of another
+plugin draws its sequences from. A plugin reaches another plugin only through these interfaces
+and the registry (:func:`tracking_zoo.config.build`), never by importing its modules.
 """
 
 from __future__ import annotations
@@ -44,6 +51,12 @@ def register_detectors(register: Callable[[type[Detector]], None]) -> None:
         naming both distributions, when another package already registered a
         detector under the same ``name``.
 
+    .. note::
+        A trainable class sets ``TrainConfig``, the dataclass its experiment's ``train:``
+        block is validated against, and overrides the classmethod ``train(config) -> Path``,
+        which ``tz train detector FILE`` calls with the composed experiment and which returns
+        the checkpoint written. The registry refuses a class with one and not the other.
+
     Use in plugin modules
     ---------------------
     Any module named by a ``tracking_zoo`` entry point may implement this hook.
@@ -64,6 +77,12 @@ def register_trackers(register: Callable[[type[Tracker]], None]) -> None:
         A tracker never receives ground truth: :meth:`Tracker.reset` and
         :meth:`Tracker.update` get frames and detections only. Thresholds it
         needs are chosen on the ``val`` split.
+
+    .. note::
+        A trainable tracker declares ``TrainConfig`` and ``train`` as a detector does
+        (:func:`register_detectors`); ``tz train tracker FILE`` calls it. Its training code
+        gets sequences with ground truth from a dataset's ``training_sequence`` and
+        detections from a detector built by :func:`tracking_zoo.config.build`.
 
     Use in plugin modules
     ---------------------
@@ -93,6 +112,15 @@ def register_datasets(register: Callable[[type[Dataset]], None]) -> None:
     :param register:
         Call ``register(cls)`` once per class. ``cls`` must subclass
         :class:`tracking_zoo.Dataset` and set ``name`` and a dataclass ``Config``.
+
+    .. note::
+        A dataset that can make training data overrides
+        ``training_sequence(stream, index) -> TrainingSequence`` (a
+        :class:`~tracking_zoo.interfaces.TrainingStream` names the object set, frames, seed
+        and stream) and ``training_key(stream) -> dict`` (what identifies that data, for the
+        caches training keeps). The defaults raise :class:`~tracking_zoo.errors.PluginError`
+        naming the dataset. A training sequence's truth is its own type
+        (:class:`~tracking_zoo.interfaces.TrainingTruth`), for losses and labels only.
 
     Use in plugin modules
     ---------------------

@@ -136,6 +136,18 @@ def _check_class(kind: str, base: type, cls: Any, dist: str) -> None:
         raise PluginError(f"{dist}: {kind} class {cls.__name__} has no 'name'")
     if not dataclasses.is_dataclass(getattr(cls, "Config", None)):
         raise PluginError(f"{dist}: {kind} '{cls.name}' has no dataclass 'Config'")
+    _check_trainable(kind, cls, dist)
+
+
+def _check_trainable(kind: str, cls: type, dist: str) -> None:
+    """A trainable class declares both halves of :meth:`Plugin.train`'s interface, or neither."""
+    schema = getattr(cls, "TrainConfig", None)
+    overrides = getattr(cls.train, "__func__", None) is not Plugin.train.__func__
+    if schema is not None and not dataclasses.is_dataclass(schema):
+        raise PluginError(f"{dist}: {kind} '{cls.name}': TrainConfig must be a dataclass, got {schema!r}")
+    if (schema is not None) != overrides:
+        have, lack = ("TrainConfig", "a train classmethod") if schema is not None else ("a train method", "TrainConfig")
+        raise PluginError(f"{dist}: {kind} '{cls.name}' declares {have} but not {lack}; a trainable plugin needs both")
 
 
 def get(kind: str, name: str) -> type:
