@@ -54,7 +54,7 @@ def main() -> None:
 
     torch.set_num_threads(args.threads)
     model = ModelConfig(**block.pop("model", {}))
-    ckpt = block.pop("checkpoint") if args.checkpoint is None else args.checkpoint
+    ckpt = block.pop("checkpoint", TrackerConfig().checkpoint) if args.checkpoint is None else args.checkpoint
     if args.paper_sizes:
         model = ModelConfig(part_dim=256, model_dim=256, rounds=4, crop_samples=256, temporal_dim=512,
                             temporal_layers=12, temporal_heads=8, window=5)
@@ -64,7 +64,7 @@ def main() -> None:
         block["refine"] = False
     block.update(num_threads=args.threads)
     if block.get("pipeline") == "pick":
-        block["lost_threshold"] = -1e9  # never lost: every target is output
+        block["pick.lost_threshold"] = -1e9  # never lost: every target is output
     from tracking_zoo.config import build
 
     base = None if args.baseline == "none" else OmegaConf.create({"name": args.baseline})
@@ -78,7 +78,7 @@ def main() -> None:
             dets = [det.detect(f) for f in frames]
         else:
             dets = [Detections(GraspGroup.from_parts(f.grasp_R, f.grasp_t)) for f in win]
-        trk = GnnTracker(TrackerConfig(checkpoint=ckpt, model=model, **block))
+        trk = GnnTracker(TrackerConfig(checkpoint=ckpt, model=model).with_options(block))
         other = None if base is None else build("tracker", base)
         targets = dets[0].grasps[np.arange(args.targets)].with_columns(track_ids=np.arange(args.targets))
         for t in (trk, other):
@@ -107,7 +107,7 @@ def main() -> None:
                      f"gnn / {args.baseline} = {ratio:.2f} wall, {cratio:.2f} CPU")
         print(line, flush=True)
     print(json.dumps({"threads": args.threads, "loadavg": os.getloadavg(), "paper_sizes": args.paper_sizes,
-                      "tracker": {k: v for k, v in block.items() if k != "lost_threshold"}, "results": results}))
+                      "tracker": {k: v for k, v in block.items() if k != "pick.lost_threshold"}, "results": results}))
 
 
 if __name__ == "__main__":

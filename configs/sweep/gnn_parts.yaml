@@ -12,5 +12,5 @@ overrides:
   - "tracker.refine=false"
 variants:
   gnn: []
-  gnn_no_align: [tracker.align_dist=0.0]
-  align_only: [tracker.transfer_min_inliers=1000000]
+  gnn_no_align: [tracker.hybrid.align.dist=0.0]
+  align_only: [tracker.hybrid.votes.min_inliers=1000000]

@@ -5,7 +5,9 @@
 include: [tracker:gnn]
 tracker:
   checkpoint: checkpoints/gnn_contact_graspnet/gnn.pt
-  features: detector
+  inputs: {features: detector}
   model: {detector_feature_dim: 128, detector_feature_log: true}
-  reacquire: 4
-  reacquire_min_score: 0.6   # on this checkpoint's score scale, chosen on val (research/studies/gnn-contact-graspnet-features.md)
+  hybrid:
+    reacquire:
+      detections: 4
+      min_score: 0.6   # on this checkpoint's score scale, chosen on val (research/studies/gnn-contact-graspnet-features.md)

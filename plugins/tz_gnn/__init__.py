@@ -19,8 +19,8 @@ class GnnTracker(tz.Tracker):
 
     Inputs: each frame's cloud and detections; the K target grasps at reset.
     State kept: the targets' reference features (computed once), per target a
-    bounded memory pool of tracked poses and features, and the pipeline's own
-    state (``tracker.pipeline``: ``hybrid``, the default, keeps each target's last
+    bounded memory pool of tracked poses and features (``tracker.refiner.kind=memory``), and
+    the pipeline's own state (``tracker.pipeline``: ``hybrid``, the default, keeps each target's last
     estimate; ``pick``, the paper's, its last pick).
     Failure modes: a target the pipeline does not find this frame is absent from
     the output (lost) until it is found again.

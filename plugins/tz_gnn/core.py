@@ -9,15 +9,17 @@ counterpart (``anchor_poses``; the targets themselves otherwise).
 Every ``update`` drops detections approaching from below, brings the frame into
 the reference camera's frame (``camera_compensation``), encodes it and hands the
 rest to the pipeline's ``step`` (``pick.py``, ``hybrid.py``); the answer goes
-back to the frame's camera. The memory-augmented refinement (``refine``) keeps per
-target a bounded pool of (frame index, feature, refined pose). Ground truth is
-never read.
+back to the frame's camera. The refinement both pipelines hand their poses to is one
+strategy object built with the tracker (``refiners.py``: none, the memory or the
+geometric refiner). Ground truth is never read.
 """
 
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
-from dataclasses import asdict
+from dataclasses import asdict, dataclass
+from functools import cached_property
+from typing import Any, Optional
 
 import numpy as np
 
@@ -29,56 +31,46 @@ from tracking_zoo.grasps import GraspGroup
 from tracking_zoo.interfaces import Detections
 from tracking_zoo.paths import resolve_path
 
-from .settings import TrackerConfig
+from .refiners import build_refinement, orthonormal
+from .settings import FollowConfig, TrackerConfig
 
 
-class Pool:
-    """Bounded memory of one target: frame indices, features (D,), rotations (3, 3), translations (3,)."""
+@dataclass
+class FrameView:
+    """One frame as a pipeline's ``step`` and the refinement see it: the frame, its encoder code
+    ``scene`` and crop cloud ``crop``, the detector's features ``ds`` / ``dg`` of the kept detections
+    (or None) and T_cam (4, 4), the move of its points into the reference camera's frame (None: they are)."""
 
-    def __init__(self, size: int) -> None:
-        self.size = max(2, size)
-        self.frames: list[int] = []
-        self.feats: list = []
-        self.R: list = []
-        self.t: list = []
+    frame: Frame
+    scene: Any
+    crop: Any
+    ds: Any
+    dg: Any
+    T_cam: Optional[np.ndarray]
 
-    def __len__(self) -> int:
-        return len(self.frames)
-
-    def add(self, frame: int, feat, R, t) -> None:
-        """Append an entry; a full pool first drops every other entry (uniform in time, the newest kept)."""
-        if len(self.frames) >= self.size:
-            keep = list(range(len(self.frames) - 1, -1, -2))[::-1]
-            for name in ("frames", "feats", "R", "t"):
-                setattr(self, name, [getattr(self, name)[i] for i in keep])
-        self.frames.append(frame)
-        self.feats.append(feat)
-        self.R.append(R)
-        self.t.append(t)
-
-    def sample(self, n: int) -> list[int]:
-        """n pool indices spread uniformly over the stored past, oldest first, repeated when short."""
-        if not self.frames or n <= 0:
-            return []
-        return [int(i) for i in np.linspace(0, len(self.frames) - 1, n).round()]
+    @cached_property
+    def points(self) -> np.ndarray:
+        """The frame's points (N, 3) float64 in the reference camera's frame (computed once)."""
+        return transform_points(np.eye(4) if self.T_cam is None else self.T_cam, self.frame.points)
 
 
 class GnnCore(ABC):
     """The network, the reference side and the memory of one tracked sequence.
 
     Subclasses implement ``step`` (one frame, in the reference camera's frame) and may extend
-    ``start`` (what the pipeline keeps from the reference frame).
+    ``start`` (what the pipeline keeps from the reference frame); ``follow`` is the pipeline's
+    options of ``_follow_scores``. ``refinement`` is the strategy both pipelines hand their poses to.
     """
 
-    def __init__(self, cfg: TrackerConfig) -> None:
+    def __init__(self, cfg: TrackerConfig, follow: FollowConfig) -> None:
         import torch
 
         from .checkpoint import load_checkpoint
         from .model import GnnNet
 
-        self.cfg = cfg
-        if cfg.features == "detector" and not cfg.model.detector_feature_dim:
-            raise ConfigError("tracker.features=detector needs tracker.model.detector_feature_dim > 0 "
+        self.cfg, self.follow = cfg, follow
+        if cfg.inputs.features == "detector" and not cfg.model.detector_feature_dim:
+            raise ConfigError("tracker.inputs.features=detector needs tracker.model.detector_feature_dim > 0 "
                               "(and a checkpoint trained with the detector's features)")
         if cfg.num_threads:
             from tracking_zoo.threads import set_open3d_threads
@@ -92,13 +84,8 @@ class GnnCore(ABC):
             payload, self.manifest = load_checkpoint(resolve_path(cfg.checkpoint), asdict(cfg.model))
             self.net.load_state_dict(payload["state_dict"])
         self.net.to(self.device).eval()
-        self.geo_net = None
-        if cfg.refine and cfg.refine_with == "geometry":
-            from .geo_refine import load_geo_refiner
-
-            self.geo_net = load_geo_refiner(resolve_path(cfg.geo_checkpoint), "tracker.geo_checkpoint").to(self.device)
+        self.refinement = build_refinement(cfg, self.device)
         self.ref = None
-        self.geo = None  # refine_with=geometry: the GeometricRefinement of the sequence (set at reset)
         self._aligner = None  # reference_aligner: the targets' reference neighbourhoods of the sequence
         self._started = False
         self.L = cfg.model.window
@@ -113,7 +100,6 @@ class GnnCore(ABC):
         self.cam0 = np.asarray(frame.camera_pose, dtype=np.float64)
         self.targets = targets
         self.ids = targets.track_ids.copy()
-        self.pools = [Pool(self.cfg.memory_size) for _ in range(len(targets))]
         self.last_scores = np.zeros(len(targets))
         self.estimate = list(targets.poses)  # (4, 4) each target's last output (kept while lost)
         self.lost_for = np.zeros(len(targets), dtype=int)  # frames since each target was last found
@@ -124,16 +110,16 @@ class GnnCore(ABC):
             enc, crop = self._clouds(frame)
             scene = self._encode(enc)
             det = detections.grasps
-            keep = self._kept(frame, det)[: self.cfg.context_grasps]
+            keep = self._kept(frame, det)[: self.cfg.inputs.context_grasps]
             ds, dg = self._det_inputs(detections, keep)
             t_seeds = None
             self.anchor_poses = targets.poses  # (K, 4, 4) what each target's features stand for
             if ds is not None:  # targets take the seed feature of the nearest detection, their anchor
                 if len(keep) == 0:
-                    raise InputError("tracker.features=detector needs detections in the reference frame")
+                    raise InputError("tracker.inputs.features=detector needs detections in the reference frame")
                 near = anchor_indices(targets, det[keep])
                 t_seeds = ds[:, torch.as_tensor(near, device=self.device)]
-                if self.cfg.anchor_offset:
+                if self.cfg.pick.anchor_offset:
                     self.anchor_poses = det[keep].poses[near]
             poses = np.concatenate([targets.poses, det[keep].poses]) if len(keep) else targets.poses
             seeds = None if ds is None else torch.cat([t_seeds, ds], 1)
@@ -142,10 +128,10 @@ class GnnCore(ABC):
             self.ref_parts = self.net.features.parts(scene, crop[..., :3], crop[..., 3:], R, t, self.cfg.global_features,
                                                      seeds, dg)
             self.ref_poses = poses  # (K + C, 4, 4) in the reference camera's frame
-            self.ref = self.net.features.finish(self.ref_parts, R, t, self.cfg.pose_code)  # (1, K + C, D)
+            self.ref = self.net.features.finish(self.ref_parts, R, t, self.cfg.inputs.pose_code)  # (1, K + C, D)
             self.ref_targets = self.ref[0, : len(targets)]
             self._aligner = None
-            self.geo = None if self.geo_net is None else self._geometric_refinement(frame)
+            self.refinement.start(self, frame)
             self.start(frame)
 
     def update(self, frame: Frame, detections: Detections) -> GraspGroup:
@@ -168,17 +154,16 @@ class GnnCore(ABC):
             enc, crop = self._clouds(frame, T)
             scene = self._encode(enc)
             ds, dg = self._det_inputs(detections, keep)
-            out = self.step(frame, det, scene, crop, ds, dg, T)
+            out = self.step(det, FrameView(frame, scene, crop, ds, dg, T))
         return out if T is None else out.transform(np.linalg.inv(T))
 
     def start(self, frame: Frame) -> None:
         """What the pipeline keeps from the reference frame (called at the end of ``reset``)."""
 
     @abstractmethod
-    def step(self, frame: Frame, det: GraspGroup, scene, crop, ds, dg, T_cam: np.ndarray | None) -> GraspGroup:
-        """One frame: det (M,) the kept detections in the reference camera's frame, scene / crop this
-        frame's encoder code and crop cloud, ds / dg the detector's features of det (or None), T_cam
-        (4, 4) the move of this frame's points into the reference camera's frame (None: they are)."""
+    def step(self, det: GraspGroup, view: FrameView) -> GraspGroup:
+        """One frame: det (M,) the kept detections in the reference camera's frame, ``view`` the frame
+        with its encoder code, crop cloud and the detector's features of det."""
 
     # -- helpers -----------------------------------------------------------------------------
     def reference_aligner(self, frame: Frame):
@@ -187,45 +172,21 @@ class GnnCore(ABC):
         if self._aligner is None:
             from .align import ReferenceAligner
 
-            c = self.cfg
-            self._aligner = ReferenceAligner(frame.points, self.targets.translations, c.align_radius, c.align_voxel,
-                                             max(c.align_dist, 1e-3), point_to_point=c.align_point_to_point)
+            i, a = self.cfg.inputs, self.cfg.hybrid.align
+            self._aligner = ReferenceAligner(frame.points, self.targets.translations, i.neighbourhood_radius,
+                                             i.neighbourhood_voxel, max(a.dist, 1e-3), point_to_point=a.point_to_point)
         return self._aligner
-
-    def _geometric_refinement(self, frame: Frame):
-        """refine_with=geometry: the trained refiner with every target's reference crop (its
-        neighbourhood as ``align.py`` keeps it, in its reference grasp's frame)."""
-        from .geo_refine import POINTS, GeometricRefinement, crop_in_frame
-
-        c = self.cfg
-        rng = np.random.default_rng(0)
-        crops = [crop_in_frame(np.asarray(src.points), pose, c.align_radius + 1e-6, POINTS, rng)
-                 for src, pose in zip(self.reference_aligner(frame).sources, self.targets.poses)]
-        return GeometricRefinement(self.geo_net, crops, c.geo_iterations, self.device)
-
-    @staticmethod
-    def _points_in_reference_camera(frame: Frame, T_cam: np.ndarray | None) -> np.ndarray:
-        """This frame's points (N, 3) float64, moved by T_cam (4, 4) into the reference camera's frame
-        (None: they are in it)."""
-        return transform_points(np.eye(4) if T_cam is None else T_cam, frame.points)
-
-    def _refine_geometry(self, pts: np.ndarray, index: int, found: np.ndarray, R: np.ndarray,
-                         t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """refine_with=geometry: the poses R (F, 3, 3), t (F, 3) of targets ``found`` corrected against
-        frame ``index``'s cloud pts (N, 3) in the reference camera's frame. Returns R, t."""
-        out = self.geo(self._aligner.surroundings(pts), np.asarray(found), make_pose(R, t), seed=1000 + index)
-        return out[:, :3, :3], out[:, :3, 3]
 
     def _kept(self, frame: Frame, det: GraspGroup) -> np.ndarray:
         """Indices of the detections kept: those not approaching from below (world z up), when asked."""
-        if not self.cfg.drop_from_below:
+        if not self.cfg.inputs.drop_from_below:
             return np.arange(len(det))
         approach_world = np.einsum("ij,nj->ni", frame.camera_pose[:3, :3], det.rotation_matrices[:, :, 0])
         return np.nonzero(~(approach_world[:, 2] > 0.0))[0]
 
     def _encode(self, enc):
         """The encoder's scene code of an encoder cloud (1, N, 6); None when the detector gives the features."""
-        return None if self.cfg.features == "detector" else self.net.features.encode(enc[..., :3], enc[..., 3:])
+        return None if self.cfg.inputs.features == "detector" else self.net.features.encode(enc[..., :3], enc[..., 3:])
 
     def _clouds(self, frame: Frame, T: np.ndarray | None = None):
         """Encoder and crop clouds (1, N, 6) [xyz, rgb], optionally moved by T (4, 4)."""
@@ -246,7 +207,7 @@ class GnnCore(ABC):
         Frame.camera_pose is an observation (the robot knows where its camera is); working in the
         reference camera's frame makes a moving camera look like the fixed one the network was trained with.
         """
-        if not self.cfg.camera_compensation:
+        if not self.cfg.inputs.camera_compensation:
             return None
         T = np.linalg.inv(self.cam0) @ frame.camera_pose
         return None if np.allclose(T, np.eye(4), atol=1e-9) else T
@@ -260,18 +221,22 @@ class GnnCore(ABC):
         """Features (1, M, D) of any grasps in this frame."""
         R, t = self._tensor(grasps.rotation_matrices), self._tensor(grasps.translations)
         return self.net.features(scene, crop[..., :3], crop[..., 3:], R, t, self.cfg.global_features, det_seeds, det_glob,
-                                 self.cfg.pose_code)
+                                 self.cfg.inputs.pose_code)
+
+    def features_of(self, view: FrameView, grasps: GraspGroup, det_seeds=None):
+        """Features (1, M, D) of any grasps in the frame of ``view`` (det_seeds (1, M, Cd): their detector seeds)."""
+        return self._feats(view.scene, view.crop, grasps, det_seeds, view.dg)
 
     def _det_inputs(self, detections: Detections, keep: np.ndarray):
         """The detector's feature tensors of the kept detections ((1, M, Cd), (1, Cd)) with features=detector."""
-        if self.cfg.features != "detector":
+        if self.cfg.inputs.features != "detector":
             return None, None
         if detections.seed_features is None or detections.global_feature is None:
-            raise InputError("tracker.features=detector: the detector gives no seed_features / global_feature "
+            raise InputError("tracker.inputs.features=detector: the detector gives no seed_features / global_feature "
                              "(graspnet and contact_graspnet do)")
         if self.cfg.model.detector_feature_dim != detections.seed_features.shape[1]:
             raise ConfigError(
-                f"tracker.features=detector: the detector gives {detections.seed_features.shape[1]}-d features but "
+                f"tracker.inputs.features=detector: the detector gives {detections.seed_features.shape[1]}-d features but "
                 f"tracker.model.detector_feature_dim is {self.cfg.model.detector_feature_dim}"
             )
         return self._tensor(detections.seed_features[keep]), self._tensor(detections.global_feature)
@@ -281,44 +246,6 @@ class GnnCore(ABC):
         import torch
 
         return None if ds is None else ds[:, torch.as_tensor(idx, device=self.device)]
-
-    def _refine(self, frame, scene, crop, found, cur_feats, R, t, pick_seeds, dg):
-        """Refine the current poses of targets ``found`` with their memory; update the pools.
-
-        cur_feats (F, D) the poses' features; R (F, 3, 3), t (F, 3) the poses; pick_seeds
-        (1, F, Cd) their detector seed features (or None). Returns refined R, t.
-        """
-        import torch
-
-        n_hist = self.L - 2
-        groups: dict[int, list[int]] = {}
-        for j, k in enumerate(found):
-            groups.setdefault(min(len(self.pools[k]), 1) * n_hist, []).append(j)
-        R_out, t_out = R.copy(), t.copy()
-        dev = self.device
-        for h, members in groups.items():
-            ks = [int(found[j]) for j in members]
-            samples = [self.pools[k].sample(h) for k in ks]
-            seq = [torch.stack([self.pools[k].feats[i] for i in s] + [cur_feats[j]]) for k, s, j in zip(ks, samples, members)]
-            Rs = [np.stack([self.pools[k].R[i] for i in s] + [R[j]]) for k, s, j in zip(ks, samples, members)]
-            ts = [np.stack([self.pools[k].t[i] for i in s] + [t[j]]) for k, s, j in zip(ks, samples, members)]
-            rR, rt = self.net.refiner(
-                self.ref_targets[ks],
-                torch.stack(seq),
-                torch.as_tensor(np.stack(Rs), dtype=torch.float32, device=dev),
-                torch.as_tensor(np.stack(ts), dtype=torch.float32, device=dev),
-            )
-            rR, rt = rR.double().cpu().numpy(), rt.double().cpu().numpy()
-            for b, (k, s, j) in enumerate(zip(ks, samples, members)):
-                for i in dict.fromkeys(s):  # refined history replaces the pool's poses
-                    first = s.index(i)
-                    self.pools[k].R[i], self.pools[k].t[i] = orthonormal(rR[b, first]), rt[b, first]
-                R_out[j], t_out[j] = orthonormal(rR[b, -1]), rt[b, -1]
-        # the refined current grasps, with features recomputed at their refined poses, join the pools
-        fr = self._feats(scene, crop, GraspGroup.from_parts(R_out, t_out), pick_seeds, dg)[0]
-        for j, k in enumerate(found):
-            self.pools[k].add(frame.index, fr[j], R_out[j], t_out[j])
-        return R_out, t_out
 
     def _advance(self, found, R: np.ndarray | None, t: np.ndarray | None) -> None:
         """End of a frame: targets ``found`` now sit at R (F, 3, 3), t (F, 3); the others were not found once more."""
@@ -330,13 +257,13 @@ class GnnCore(ABC):
     def _follow_scores(self, det: GraspGroup, feats) -> list:
         """Follow: each target's reference side (itself + the reference context within ``follow_context``)
         matched with its pose code placed at the target's ``estimate`` (``lost_for`` widens
-        ``follow_radius``) against the detections near it. Per target (context poses (R, 4, 4) placed at its estimate, detection indices (Mk,),
+        ``follow.radius``; ``follow`` the pipeline's FollowConfig) against the detections near it. Per target (context poses (R, 4, 4) placed at its estimate, detection indices (Mk,),
         the context's scores against them (R, Mk), the target's own scores (Mk,)), None where no
         detection is near. The detections' features come from ``feats(indices)``, computed only for
         those some target looks at."""
         import torch
 
-        K, M = len(self.targets), len(det)
+        K, M, fc = len(self.targets), len(det), self.follow
         local: list = [None] * K
         P = self.ref_poses
         ctx = np.arange(K, len(P))
@@ -344,15 +271,15 @@ class GnnCore(ABC):
         for k in range(K):
             T = self.estimate[k] @ np.linalg.inv(P[k])
             rows = ctx
-            if self.cfg.follow_context > 0:
-                rows = ctx[np.linalg.norm(P[ctx, :3, 3] - P[k, :3, 3], axis=1) <= self.cfg.follow_context]
+            if fc.context > 0:
+                rows = ctx[np.linalg.norm(P[ctx, :3, 3] - P[k, :3, 3], axis=1) <= fc.context]
             rows = np.concatenate([[k], rows])
             dist = np.linalg.norm(det.translations - self.estimate[k][:3, 3], axis=1)
             cols = np.arange(M)
-            if self.cfg.follow_radius > 0:
-                cols = np.nonzero(dist <= self.cfg.follow_radius * (1 + self.lost_for[k]))[0]
-            if 0 < self.cfg.follow_detections < len(cols):
-                cols = cols[np.argsort(dist[cols], kind="stable")[: self.cfg.follow_detections]]
+            if fc.radius > 0:
+                cols = np.nonzero(dist <= fc.radius * (1 + self.lost_for[k]))[0]
+            if 0 < fc.detections < len(cols):
+                cols = cols[np.argsort(dist[cols], kind="stable")[: fc.detections]]
             if len(cols):
                 batch.append((k, rows, cols, T[None] @ P[rows]))
         if not batch:
@@ -372,7 +299,7 @@ class GnnCore(ABC):
         dev = self.device
         x = self.ref_parts[0, torch.as_tensor(rows_i, device=dev)]  # (B, nr, 4C)
         q = self.net.features.finish(x, torch.as_tensor(placed[..., :3, :3], dtype=torch.float32, device=dev),
-                                     torch.as_tensor(placed[..., :3, 3], dtype=torch.float32, device=dev), self.cfg.pose_code)
+                                     torch.as_tensor(placed[..., :3, 3], dtype=torch.float32, device=dev), self.cfg.inputs.pose_code)
         Sb = self.net.match(q, fd[0, torch.as_tensor(cols_i, device=dev)], torch.as_tensor(va, device=dev),
                             torch.as_tensor(vb, device=dev)).cpu().numpy()
         for b, (k, rows, cols, moved) in enumerate(batch):
@@ -395,19 +322,9 @@ def anchor_indices(targets: GraspGroup, detections: GraspGroup) -> np.ndarray:
                                detections.rotation_matrices).argmin(1)
 
 
-def orthonormal(R: np.ndarray) -> np.ndarray:
-    """Nearest rotation (float32 round-off from the network is removed)."""
-    U, _, Vt = np.linalg.svd(R)
-    out = U @ Vt
-    if np.linalg.det(out) < 0:
-        U[:, -1] *= -1
-        out = U @ Vt
-    return out
-
-
 def poses(R: np.ndarray, t: np.ndarray) -> np.ndarray:
     """Poses (F, 4, 4) from rotations R (F, 3, 3), orthonormalised, and translations t (F, 3)."""
     return make_pose(np.stack([orthonormal(r) for r in R]), t)
 
 
-__all__ = ["GnnCore", "Pool", "anchor_indices", "orthonormal", "poses"]
+__all__ = ["FrameView", "GnnCore", "anchor_indices", "orthonormal", "poses"]

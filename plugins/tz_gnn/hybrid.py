@@ -2,24 +2,23 @@
 
 Per target k and frame:
 
-1. follow: the target's reference side (itself + the reference context within
-   ``follow_context``) keeps its reference parts but gets the pose code of those
+1. follow (``hybrid.follow``): the target's reference side (itself + the reference context
+   within ``context``) keeps its reference parts but gets the pose code of those
    grasps moved onto the target's last estimate (T_k = E_k G_k^-1), so the network
-   sees one frame's displacement, not the sequence's; only the ``follow_detections``
-   detections nearest the estimate (within ``follow_radius``, widening while lost)
+   sees one frame's displacement, not the sequence's; only the ``detections``
+   detections nearest the estimate (within ``radius``, widening while lost)
    are scored, all targets in one padded, masked GNN call;
-2. transfer: the context grasps' (mutual) best matches vote for a rigid motion
-   (``transfer.py``); with at least ``transfer_min_inliers`` agreeing votes the
-   estimate moves by it;
-3. align (``align_dist`` > 0): ICP of the target's reference neighbourhood onto the
+2. votes (``hybrid.votes``): the context grasps' (mutual) best matches vote for a rigid motion
+   (``transfer.py``); with at least ``min_inliers`` agreeing votes the estimate moves by it;
+3. align (``hybrid.align``, ``dist`` > 0): ICP of the target's reference neighbourhood onto the
    cloud (``align.py``) from the voted motion; a target without enough votes is
-   aligned from its last estimate and found at a fitness of ``align_rescue``;
-4. re-acquisition (``reacquire`` > 0): a target still not found is aligned from each of
-   its ``reacquire`` best-scoring detections (the target's own row of the scores, those scoring at
-   least ``reacquire_min_score``; both gripper flips: the motion that brings its reference grasp
-   onto the detection) and found at the best fit when ``reacquire_fitness`` of its points lie
-   within ``reacquire_check`` of the cloud;
-5. refinement (``refine``) of the result with the target's memory.
+   aligned from its last estimate and found at a fitness of ``rescue``;
+4. re-acquisition (``hybrid.reacquire``, ``detections`` > 0): a target still not found is aligned
+   from each of its ``detections`` best-scoring detections (the target's own row of the scores, those
+   scoring at least ``min_score``; both gripper flips: the motion that brings its reference grasp
+   onto the detection) and found at the best fit when ``fitness`` of its points lie
+   within ``check`` of the cloud;
+5. refinement (``refine``, ``refiner``) of the result.
 
 The output is the (refined) estimate, scored by its vote count (the ICP fitness for
 a rescued or re-acquired target); a target not found keeps its estimate and is absent.
@@ -33,45 +32,48 @@ from tracking_zoo.frames import Frame
 from tracking_zoo.geometry import flip_grasp_rotation, make_pose
 from tracking_zoo.grasps import GraspGroup
 
-from .core import GnnCore
+from .core import FrameView, GnnCore
+from .settings import TrackerConfig
 
 
 class HybridRuntime(GnnCore):
     """Follow + correspondence-voted motion + ICP alignment, then refinement."""
 
-    def start(self, frame: Frame) -> None:
-        self.aligner = self.reference_aligner(frame) if self.cfg.align_dist > 0 else None
+    def __init__(self, cfg: TrackerConfig) -> None:
+        super().__init__(cfg, cfg.hybrid.follow)
+        self.opt = cfg.hybrid
 
-    def step(self, frame, det, scene, crop, ds, dg, T_cam) -> GraspGroup:
-        local = self._follow_scores(det, lambda idx: self._feats(scene, crop, det[idx], self._seeds_at(ds, idx), dg))
+    def start(self, frame: Frame) -> None:
+        self.aligner = self.reference_aligner(frame) if self.opt.align.dist > 0 else None
+
+    def step(self, det: GraspGroup, view: FrameView) -> GraspGroup:
+        ds = view.ds
+        local = self._follow_scores(det, lambda idx: self.features_of(view, det[idx], self._seeds_at(ds, idx)))
         self.last_scores = np.zeros(len(self.targets))
         found, moved = [], []
         for k, (T, inliers) in self._voted_motions(det, local).items():
-            if inliers < self.cfg.transfer_min_inliers:
+            if inliers < self.opt.votes.min_inliers:
                 continue
             found.append(k)
             moved.append(T @ self.estimate[k])
             self.last_scores[k] = inliers
-        needs_cloud = self.aligner is not None or self.geo is not None
-        pts = self._points_in_reference_camera(frame, T_cam) if needs_cloud else None  # (N, 3) float64
         if self.aligner is not None:
-            found, moved = self._align(pts, found, moved)
-            if self.cfg.reacquire > 0:
-                found, moved = self._reacquire(pts, det, local, found, moved)
+            found, moved = self._align(view.points, found, moved)
+            if self.opt.reacquire.detections > 0:
+                found, moved = self._reacquire(view.points, det, local, found, moved)
         if not found:
             self._advance(found, None, None)
             return GraspGroup.empty()
         found_a = np.asarray(found)
         R, t = np.stack(moved)[:, :3, :3], np.stack(moved)[:, :3, 3]
-        if self.geo is not None:
-            R, t = self._refine_geometry(pts, frame.index, found_a, R, t)
-        elif self.cfg.refine:
-            near = np.linalg.norm(t[:, None] - det.translations[None], axis=-1).argmin(1)
-            seeds = self._seeds_at(ds, near)
-            cur = self._feats(scene, crop, GraspGroup.from_parts(R, t), seeds, dg)[0]
-            R, t = self._refine(frame, scene, crop, found_a, cur, R, t, seeds, dg)
+
+        def current():  # the found poses' features, each with the seed feature of its nearest detection
+            seeds = self._seeds_at(ds, np.linalg.norm(t[:, None] - det.translations[None], axis=-1).argmin(1))
+            return self.features_of(view, GraspGroup.from_parts(R, t), seeds)[0], seeds
+
+        R, t = self.refinement.refine(self, view, found_a, R, t, current)
         self._advance(found, R, t)
-        shown = self.last_scores[found_a] >= self.cfg.transfer_output_inliers
+        shown = self.last_scores[found_a] >= self.opt.votes.output_inliers
         if not shown.any():
             return GraspGroup.empty()
         return self._output(found_a[shown], R[shown], t[shown])
@@ -87,19 +89,20 @@ class HybridRuntime(GnnCore):
             if entry is None:
                 continue
             placed, cols, Sk, _ = entry
-            rows, mcols = mutual_matches(Sk) if self.cfg.transfer_mutual else (np.arange(len(Sk)), Sk.argmax(1))
-            m = estimate_motion(placed[rows, :3, 3], det[cols[mcols]].translations, self.cfg.transfer_inlier)
+            rows, mcols = mutual_matches(Sk) if self.opt.votes.mutual else (np.arange(len(Sk)), Sk.argmax(1))
+            m = estimate_motion(placed[rows, :3, 3], det[cols[mcols]].translations, self.opt.votes.inlier)
             if m is not None:
                 out[k] = (m.T, m.inliers)
         return out
 
     def _align(self, pts: np.ndarray, found: list, moved: list) -> tuple[list, list]:
         """The poses (4, 4) of targets ``found`` refined by ICP of their reference neighbourhoods onto
-        pts (N, 3) (the voted pose stays where the fit is poor); with ``align_rescue``, targets without
+        pts (N, 3) (the voted pose stays where the fit is poor); with ``align.rescue``, targets without
         enough votes are aligned from their last estimate and found when the fit reaches it. Returns the
         found targets and their poses, in target order."""
         start = dict(zip(found, moved))
-        rescue = [k for k in range(len(self.targets)) if k not in start] if self.cfg.align_rescue > 0 else []
+        a_opt = self.opt.align
+        rescue = [k for k in range(len(self.targets)) if k not in start] if a_opt.rescue > 0 else []
         ks = list(start) + rescue
         if not ks:
             return [], []
@@ -107,7 +110,7 @@ class HybridRuntime(GnnCore):
         a = self.aligner.align(pts, np.asarray(ks, dtype=int), init)
         out = {}
         for j, k in enumerate(ks):
-            if a.fitness[j] >= (self.cfg.align_min_fitness if k in start else self.cfg.align_rescue):
+            if a.fitness[j] >= (a_opt.min_fitness if k in start else a_opt.rescue):
                 out[k] = a.T[j] @ self.ref_poses[k]
                 self.last_scores[k] = max(self.last_scores[k], float(a.fitness[j]))
         for k in start:
@@ -116,19 +119,19 @@ class HybridRuntime(GnnCore):
 
     def _reacquire(self, pts: np.ndarray, det: GraspGroup, local: list, found: list, moved: list) -> tuple[list, list]:
         """Targets not ``found`` with detections near: ICP of their reference neighbourhoods onto pts
-        (N, 3) from the motions that bring the reference grasp onto one of its ``reacquire``
-        best-scoring detections (of those scoring at least ``reacquire_min_score``), either gripper
-        flip; found at the best fit when ``reacquire_fitness`` of the aligned points lie within
-        ``reacquire_check`` of the cloud. Returns the found targets and their poses (4, 4), in target order."""
-        have = set(found)
+        (N, 3) from the motions that bring the reference grasp onto one of its ``reacquire.detections``
+        best-scoring detections (of those scoring at least ``reacquire.min_score``), either gripper
+        flip; found at the best fit when ``reacquire.fitness`` of the aligned points lie within
+        ``reacquire.check`` of the cloud. Returns the found targets and their poses (4, 4), in target order."""
+        have, opt = set(found), self.opt.reacquire
         ks, inits = [], []
         for k, entry in enumerate(local):
             if k in have or entry is None:
                 continue
             _, cols, _, s = entry
-            top = np.argsort(-s, kind="stable")[: self.cfg.reacquire]
-            if self.cfg.reacquire_min_score is not None:
-                top = top[s[top] >= self.cfg.reacquire_min_score]
+            top = np.argsort(-s, kind="stable")[: opt.detections]
+            if opt.min_score is not None:
+                top = top[s[top] >= opt.min_score]
             if not len(top):
                 continue
             G = det[cols[top]].poses  # (n, 4, 4)
@@ -139,12 +142,12 @@ class HybridRuntime(GnnCore):
         if not ks:
             return found, moved
         ks_a = np.asarray(ks, dtype=int)
-        a = self.aligner.align(pts, ks_a, np.stack(inits), check_dist=self.cfg.reacquire_check)
+        a = self.aligner.align(pts, ks_a, np.stack(inits), check_dist=opt.check)
         out = dict(zip(found, moved))
         for k in np.unique(ks_a):
             j = np.nonzero(ks_a == k)[0]
             best = j[int(np.argmax(a.fitness[j]))]
-            if a.fitness[best] >= self.cfg.reacquire_fitness:
+            if a.fitness[best] >= opt.fitness:
                 out[int(k)] = a.T[best] @ self.ref_poses[k]
                 self.last_scores[k] = float(a.fitness[best])
         return _in_target_order(out)

@@ -1,20 +1,18 @@
 """The paper's pipeline (``tracker.pipeline=pick``, sections 4.2-4.3): each target's best-matching detection.
 
 Every frame the GNN matches the reference side (targets + reference-frame context;
-with ``match_to=previous`` each target's previous pick and the previous frame's
+with ``pick.match_to=previous`` each target's previous pick and the previous frame's
 detections) against all kept detections, S = <f1, f2> / d. With
 ``match_to=follow`` each target's reference side gets the pose code of its last
-output, as the hybrid places it (``core.GnnCore._follow_scores``: what the
-network is trained on), and only the detections near that output are scored;
+output, as the hybrid places it (``core.GnnCore._follow_scores`` with ``pick.follow``:
+what the network is trained on), and only the detections near that output are scored;
 a lost target keeps its last output and the search radius widens. Per target the
-best-scoring detection is the pick (``pick=nearest``: of those within
-``pick_margin`` of the best, the one nearest the last output). With the
-detector's features a target is represented by its anchor, the reference
-detection nearest in position and rotation (whose seed feature it takes), so the output is the pick
-moved by the target's offset from its anchor (``anchor_offset``). Below
-``lost_threshold`` the target is lost (absent, memory untouched) until a
-detection scores high enough again. With ``refine`` the pick is refined with the
-target's memory (``core.GnnCore._refine``).
+best-scoring detection is the pick. With the detector's features a target is
+represented by its anchor, the reference detection nearest in position and rotation
+(whose seed feature it takes), so the output is the pick moved by the target's offset
+from its anchor (``anchor_offset``). Below ``lost_threshold`` the target is lost
+(absent, memory untouched) until a detection scores high enough again. With
+``refine`` the pick is handed to the tracker's refinement (``refiners.py``).
 """
 
 from __future__ import annotations
@@ -24,15 +22,17 @@ import numpy as np
 from tracking_zoo.frames import Frame
 from tracking_zoo.grasps import GraspGroup
 
-from .core import GnnCore
+from .core import FrameView, GnnCore
+from .settings import TrackerConfig
 
 
 class PickRuntime(GnnCore):
     """Best-matching detection per target, then refinement."""
 
-    def __init__(self, cfg) -> None:
-        super().__init__(cfg)
-        threshold = cfg.lost_threshold
+    def __init__(self, cfg: TrackerConfig) -> None:
+        super().__init__(cfg, cfg.pick.follow)
+        self.opt = cfg.pick
+        threshold = cfg.pick.lost_threshold
         if threshold is None and cfg.checkpoint:
             threshold = float(self.manifest.get("lost_threshold", float("-inf")))
         self.threshold = float("-inf") if threshold is None else float(threshold)
@@ -44,13 +44,13 @@ class PickRuntime(GnnCore):
         # each target's pose in its anchor's frame: a pick stands for the anchor (core.GnnCore.reset)
         self.offset = np.linalg.inv(self.anchor_poses) @ self.targets.poses
 
-    def step(self, frame, det, scene, crop, ds, dg, T_cam) -> GraspGroup:
+    def step(self, det: GraspGroup, view: FrameView) -> GraspGroup:
         K = len(self.targets)
-        fd = self._feats(scene, crop, det, ds, dg)
-        S = self._follow(fd, det) if self.cfg.match_to == "follow" else self._scores(fd, det, T_cam)
-        if self.cfg.max_jump > 0:  # optional gate around each target's position in the frame before
+        fd = self.features_of(view, det, view.ds)
+        S = self._follow(fd, det) if self.opt.match_to == "follow" else self._scores(fd, det, view.T_cam)
+        if self.opt.max_jump > 0:  # optional gate around each target's position in the frame before
             for k in np.nonzero(self.lost_for == 0)[0]:
-                far = np.linalg.norm(det.translations - self.estimate[k][:3, 3], axis=1) > self.cfg.max_jump
+                far = np.linalg.norm(det.translations - self.estimate[k][:3, 3], axis=1) > self.opt.max_jump
                 S[k, far] = -np.inf
         idx = S.argmax(-1)
         best = S[np.arange(K), idx]
@@ -59,25 +59,22 @@ class PickRuntime(GnnCore):
         if len(found) == 0:
             self._advance(found, None, None)
             return GraspGroup.empty()
-        if self.cfg.pick == "nearest":
-            idx[found] = self._nearest_picks(S[found], found, det, idx[found])
         picked = det[idx[found]]
         moved = picked.poses @ self.offset[found]
         R, t = moved[:, :3, :3], moved[:, :3, 3]
-        if self.geo is not None:
-            R, t = self._refine_geometry(self._points_in_reference_camera(frame, T_cam), frame.index, found, R, t)
-        elif self.cfg.refine:
-            R, t = self._refine(frame, scene, crop, found, fd[0, idx[found]], R, t, self._seeds_at(ds, idx[found]), dg)
+        R, t = self.refinement.refine(self, view, found, R, t,
+                                      lambda: (fd[0, idx[found]], self._seeds_at(view.ds, idx[found])))
         self._advance(found, R, t)
-        if self.cfg.match_to == "previous":
+        if self.opt.match_to == "previous":
             self.prev_feats = [None] * K
             for k in found:
                 self.prev_feats[k] = fd[0, idx[k]]
-            self.prev_context = fd[:, : self.cfg.context_grasps]
+            self.prev_context = fd[:, : self.cfg.inputs.context_grasps]
         return self._output(found, R, t, base=picked)
 
     def _scores(self, fd, det: GraspGroup, T_cam) -> np.ndarray:
-        """Correspondence scores (K, M) of the targets against the detections' features fd (1, M, D)."""
+        """Correspondence scores (K, M) of the targets against the detections' features fd (1, M, D) of det
+        (T_cam: the move of the frame into the reference camera's frame, None when it is)."""
         return self.net.match(self._query(), fd)[0, : len(self.targets)].cpu().numpy()
 
     def _follow(self, fd, det: GraspGroup) -> np.ndarray:
@@ -102,27 +99,11 @@ class PickRuntime(GnnCore):
         """
         import torch
 
-        if self.cfg.match_to != "previous" or self.prev_context is None:
+        if self.opt.match_to != "previous" or self.prev_context is None:
             return self.ref
         K = len(self.targets)
         rows = [self.ref[0, k] if f is None else f for k, f in enumerate(self.prev_feats)]
         return torch.cat([torch.stack(rows)[None], self.prev_context], 1)[:, : K + self.prev_context.shape[1]]
-
-    def _nearest_picks(self, S: np.ndarray, found: np.ndarray, det: GraspGroup, best: np.ndarray) -> np.ndarray:
-        """Per row of S (F, M): among the detections scoring within ``pick_margin`` of the row's best,
-        the one nearest (dt / 3 cm + dR / 30 deg) to the target's output in the frame before (its
-        reference pose in the first); the best where the target was lost in the frame before."""
-        from tracking_zoo.geometry import pairwise_grasp_cost
-
-        out = best.copy()
-        for f, k in enumerate(found):
-            if self.lost_for[k] > 0:
-                continue
-            R, t = self.estimate[k][:3, :3], self.estimate[k][:3, 3]
-            cand = np.nonzero(S[f] >= S[f, best[f]] - self.cfg.pick_margin)[0]
-            cost = pairwise_grasp_cost(t[None], R[None], det.translations[cand], det.rotation_matrices[cand])[0]
-            out[f] = cand[int(np.argmin(cost))]
-        return out
 
 
 __all__ = ["PickRuntime"]

@@ -110,7 +110,7 @@ def main() -> None:
     from tracking_zoo.config import compose
 
     # the paper's pipeline, never lost: every pick and its score is recorded
-    cfg = compose(args.config, ["splits=[val]", "tracker.name=gnn", "tracker.pipeline=pick", "tracker.lost_threshold=-1e9",
+    cfg = compose(args.config, ["splits=[val]", "tracker.name=gnn", "tracker.pipeline=pick", "tracker.pick.lost_threshold=-1e9",
                                 *args.overrides])
     scores, correct, absent = collect(cfg, args.sequences)
     res = choose(scores, correct)

@@ -5,25 +5,25 @@
 # gnn_no_align, the correspondence votes alone; paper_pick / paper_pick_no_refine, the paper's
 # pipeline with and without refinement, at the lost threshold chosen on val, and *_all, never lost,
 # where the network decides every output; paper_pick_follow_all*, the same with each target's pose code
-# at its last output (tracker.match_to=follow, as training places it); *_geometry, refined by the
-# geometric refiner (tracker.refine_with=geometry) instead of the memory; gnn_m512 / gnn_m1024 / gnn_m2048,
+# at its last output (tracker.pick.match_to=follow, as training places it); *_geometry, refined by the
+# geometric refiner (tracker.refiner.kind=geometry) instead of the memory; gnn_m512 / gnn_m1024 / gnn_m2048,
 # the number of detections M.
 sweep: gnn_contact_graspnet
 base: ../../configs/experiment/table1_gnn_contact_graspnet.yaml
 variants:
   gnn: [tracker.refine=false]
-  gnn_no_align: [tracker.refine=false, tracker.align_dist=0.0]
-  gnn_no_reacquire: [tracker.refine=false, tracker.reacquire=0]
-  align_only: [tracker.refine=false, tracker.transfer_min_inliers=1000000, tracker.reacquire=0]
+  gnn_no_align: [tracker.refine=false, tracker.hybrid.align.dist=0.0]
+  gnn_no_reacquire: [tracker.refine=false, tracker.hybrid.reacquire.detections=0]
+  align_only: [tracker.refine=false, tracker.hybrid.votes.min_inliers=1000000, tracker.hybrid.reacquire.detections=0]
   paper_pick: [tracker.pipeline=pick]
   paper_pick_no_refine: [tracker.pipeline=pick, tracker.refine=false]
-  paper_pick_all: [tracker.pipeline=pick, tracker.lost_threshold=-1.0e9]
-  paper_pick_all_no_refine: [tracker.pipeline=pick, tracker.lost_threshold=-1.0e9, tracker.refine=false]
-  paper_pick_follow_all: [tracker.pipeline=pick, tracker.match_to=follow, tracker.lost_threshold=-1.0e9]
-  paper_pick_follow_all_no_refine: [tracker.pipeline=pick, tracker.match_to=follow, tracker.lost_threshold=-1.0e9, tracker.refine=false]
-  gnn_geometry: [tracker.refine_with=geometry]
-  paper_pick_all_geometry: [tracker.pipeline=pick, tracker.lost_threshold=-1.0e9, tracker.refine_with=geometry]
-  paper_pick_follow_all_geometry: [tracker.pipeline=pick, tracker.match_to=follow, tracker.lost_threshold=-1.0e9, tracker.refine_with=geometry]
+  paper_pick_all: [tracker.pipeline=pick, tracker.pick.lost_threshold=-1.0e9]
+  paper_pick_all_no_refine: [tracker.pipeline=pick, tracker.pick.lost_threshold=-1.0e9, tracker.refine=false]
+  paper_pick_follow_all: [tracker.pipeline=pick, tracker.pick.match_to=follow, tracker.pick.lost_threshold=-1.0e9]
+  paper_pick_follow_all_no_refine: [tracker.pipeline=pick, tracker.pick.match_to=follow, tracker.pick.lost_threshold=-1.0e9, tracker.refine=false]
+  gnn_geometry: [tracker.refiner.kind=geometry]
+  paper_pick_all_geometry: [tracker.pipeline=pick, tracker.pick.lost_threshold=-1.0e9, tracker.refiner.kind=geometry]
+  paper_pick_follow_all_geometry: [tracker.pipeline=pick, tracker.pick.match_to=follow, tracker.pick.lost_threshold=-1.0e9, tracker.refiner.kind=geometry]
   gnn_m512: [detector.num_grasps=512]
   gnn_m1024: [detector.num_grasps=1024]
   gnn_m2048: [detector.num_grasps=2048]

@@ -8,13 +8,13 @@ overrides:
 variants:
   default: []                                            # tz_gnn/defaults.yaml as shipped
   no_refine: [tracker.refine=false]
-  no_align: [tracker.align_dist=0.0]                     # the correspondence-voted motion alone
-  no_rescue: [tracker.align_rescue=0.0]
-  rescue_50: [tracker.align_rescue=0.5]
-  align_only: [tracker.transfer_min_inliers=1000000]     # ICP from the last estimate, no correspondences
-  point_to_plane_only: [tracker.align_point_to_point=false]  # point-to-plane ICP alone (it runs off from starts 1-3 cm away)
-  all_votes: [tracker.transfer_mutual=false]
-  context_45mm: [tracker.follow_context=0.045]
-  min_inliers_8: [tracker.transfer_min_inliers=8]
+  no_align: [tracker.hybrid.align.dist=0.0]                     # the correspondence-voted motion alone
+  no_rescue: [tracker.hybrid.align.rescue=0.0]
+  rescue_50: [tracker.hybrid.align.rescue=0.5]
+  align_only: [tracker.hybrid.votes.min_inliers=1000000]     # ICP from the last estimate, no correspondences
+  point_to_plane_only: [tracker.hybrid.align.point_to_point=false]  # point-to-plane ICP alone (it runs off from starts 1-3 cm away)
+  all_votes: [tracker.hybrid.votes.mutual=false]
+  context_45mm: [tracker.hybrid.follow.context=0.045]
+  min_inliers_8: [tracker.hybrid.votes.min_inliers=8]
   paper_pick: [tracker.pipeline=pick]                    # the paper's pick, the checkpoint's lost threshold
-  paper_pick_12: [tracker.pipeline=pick, tracker.lost_threshold=1.2]
+  paper_pick_12: [tracker.pipeline=pick, tracker.pick.lost_threshold=1.2]

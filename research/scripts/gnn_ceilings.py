@@ -33,7 +33,6 @@ replaces the pick pipeline's scores in a subclass that only this script builds.
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import json
 import sys
 import time
@@ -93,13 +92,14 @@ def oracle_runtime(cfg):
                     S[k, i] = 0.0
             return S
 
-    return OraclePick(dataclasses.replace(cfg, pipeline="pick", lost_threshold=-1e9, drop_from_below=False, refine=True))
+    return OraclePick(cfg.with_options({"pipeline": "pick", "pick.lost_threshold": -1e9, "inputs.drop_from_below": False,
+                                        "refine": True}))
 
 
 def reference_from_camera(rt, camera_pose: np.ndarray) -> np.ndarray:
     """The move (4, 4) from a frame's camera (its pose (4, 4)) into runtime ``rt``'s reference camera's
     frame, where the runtime keeps its estimates (the identity without camera compensation)."""
-    return np.linalg.inv(rt.cam0) @ camera_pose if rt.cfg.camera_compensation else np.eye(4)
+    return np.linalg.inv(rt.cam0) @ camera_pose if rt.cfg.inputs.camera_compensation else np.eye(4)
 
 
 def oracle_votes_runtime(cfg):
@@ -111,7 +111,7 @@ def oracle_votes_runtime(cfg):
         motions: dict = {}
 
         def _voted_motions(self, det, local):
-            votes = max(self.cfg.transfer_min_inliers, self.cfg.transfer_output_inliers)
+            votes = max(self.cfg.hybrid.votes.min_inliers, self.cfg.hybrid.votes.output_inliers)
             return {k: (T, votes) for k, T in self.motions.items()}
 
     return OracleVotes(cfg)
@@ -138,15 +138,16 @@ def perfect_refiner_runtime(cfg, gate: float):
     """The pick pipeline as ``cfg`` has it, whose refinement puts each output within ``gate`` m of the
     truth onto its nearest truth pose (``truth`` must be set to :func:`truth_sets` of the frame before each update)."""
     from tz_gnn.pick import PickRuntime
+    from tz_gnn.refiners import NoRefinement
 
-    class PerfectRefiner(PickRuntime):
-        truth: list = []
+    class PerfectRefinement(NoRefinement):
+        """The refinement strategy that puts each output near the truth (``core.truth``) onto it."""
 
-        def _refine(self, frame, scene, crop, found, cur_feats, R, t, pick_seeds, dg):
-            T = reference_from_camera(self, frame.camera_pose)
+        def refine(self, core, view, found, R, t, current):
+            T = reference_from_camera(core, view.frame.camera_pose)
             R, t = R.copy(), t.copy()
             for j, k in enumerate(found):
-                sets = self.truth[k]
+                sets = core.truth[k]
                 if sets is None:
                     continue
                 ref = T @ sets  # the truth in the reference camera's frame
@@ -155,7 +156,9 @@ def perfect_refiner_runtime(cfg, gate: float):
                     R[j], t[j] = ref[e, :3, :3], ref[e, :3, 3]
             return R, t
 
-    return PerfectRefiner(dataclasses.replace(cfg, pipeline="pick", refine=True))
+    rt = PickRuntime(cfg.with_options({"pipeline": "pick", "refine": True}))
+    rt.truth, rt.refinement = [], PerfectRefinement()
+    return rt
 
 
 def put_back(rt, frame, sets: np.ndarray, element: int, k: int) -> None:
@@ -176,14 +179,15 @@ def runtimes(trk_cfg, rows: tuple) -> dict:
     from tz_gnn.pick import PickRuntime
     from tz_gnn.settings import TrainConfig
 
-    never_lost = dataclasses.replace(trk_cfg, pipeline="pick", lost_threshold=-1e9)
+    never_lost = trk_cfg.with_options({"pipeline": "pick", "pick.lost_threshold": -1e9})
     make = {
         "default": lambda: HybridRuntime(trk_cfg),
         "reacquire": lambda: HybridRuntime(trk_cfg),
         "refine_on_ceiling": lambda: oracle_runtime(trk_cfg),
-        "align_only": lambda: HybridRuntime(dataclasses.replace(trk_cfg, transfer_min_inliers=10**6, reacquire=0)),
+        "align_only": lambda: HybridRuntime(trk_cfg.with_options({"hybrid.votes.min_inliers": 10**6,
+                                                                   "hybrid.reacquire.detections": 0})),
         "votes_ceiling": lambda: oracle_votes_runtime(trk_cfg),
-        "pick": lambda: PickRuntime(dataclasses.replace(never_lost, refine=False)),
+        "pick": lambda: PickRuntime(never_lost.with_options({"refine": False})),
         "refine_perfect": lambda: perfect_refiner_runtime(never_lost, TrainConfig().refine_gate),
     }
     return {r: make[r]() for r in rows if r in make}

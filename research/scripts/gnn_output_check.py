@@ -36,7 +36,6 @@ CHECKS = {"within_3mm": 0.003, "within_5mm": 0.005, "within_8mm": 0.008}
 
 def recorder(cfg):
     """The hybrid runtime that keeps, per frame, the scores of its follow step and the cloud it aligned to."""
-    from tracking_zoo.geometry import transform_points
     from tz_gnn.hybrid import HybridRuntime
 
     class Recorder(HybridRuntime):
@@ -44,9 +43,9 @@ def recorder(cfg):
             self.seen = (super()._follow_scores(det, feats), det)
             return self.seen[0]
 
-        def step(self, frame, det, scene, crop, ds, dg, T_cam):
-            self.cloud = transform_points(np.eye(4) if T_cam is None else T_cam, frame.points)
-            return super().step(frame, det, scene, crop, ds, dg, T_cam)
+        def step(self, det, view):
+            self.cloud = view.points
+            return super().step(det, view)
 
     return Recorder(dataclasses.replace(cfg, refine=False))
 
@@ -119,8 +118,8 @@ def main() -> None:
     extra = [f"dataset.splits.{s}.sequences={args.sequences}" for s in args.splits] if args.sequences else []
     cfg = compose(args.config, args.overrides + extra)
     trk_cfg = plugin_config("tracker", cfg.tracker)[1]
-    if trk_cfg.pipeline != "hybrid" or trk_cfg.align_dist <= 0:
-        raise SystemExit(f"{args.config}: the check needs the hybrid pipeline with ICP (tracker.pipeline=hybrid, align_dist > 0)")
+    if trk_cfg.pipeline != "hybrid" or trk_cfg.hybrid.align.dist <= 0:
+        raise SystemExit(f"{args.config}: the check needs the hybrid pipeline with ICP (tracker.pipeline=hybrid, tracker.hybrid.align.dist > 0)")
     dataset = build("dataset", cfg.dataset)
     res = {s: run_split(cfg, trk_cfg, dataset, s, args.sequences, EvalConfig().revolution_steps) for s in args.splits}
     n = f"{args.sequences} seq." if args.sequences else "all seq."

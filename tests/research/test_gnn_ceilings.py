@@ -30,14 +30,15 @@ def box():
 @pytest.fixture
 def cfg(tiny):
     """TrackerConfig(**overrides) with random tiny weights, refine off, every detection kept."""
-    return lambda **kw: TrackerConfig(checkpoint="", model=tiny, refine=False, drop_from_below=False, num_threads=1, **kw)
+    return lambda options={}: TrackerConfig(checkpoint="", model=tiny, refine=False, num_threads=1).with_options(
+        {"inputs.drop_from_below": False, **options})
 
 
 def test_true_motions_span_the_frames_since_each_target_was_last_found(box, cfg):
     seq, dets = box
     truth = seq.truth()
     frames = list(seq.frames())
-    rt = ceilings.oracle_votes_runtime(cfg(align_dist=0.0))
+    rt = ceilings.oracle_votes_runtime(cfg({"hybrid.align.dist": 0.0}))
     rt.reset(frames[0], dets[0], seq.references)
     cams = [f.camera_pose for f in frames]
     rt.lost_for[:] = [0, 2, 0]
@@ -52,7 +53,7 @@ def test_perfect_votes_track_the_truth_and_the_network_alone_does_not(box, cfg):
     same pipeline's own votes from random weights do not."""
     seq, dets = box
     torch.manual_seed(0)  # the random weights, whatever ran before
-    res, _ = ceilings.run_sequence(seq, dets, cfg(align_dist=0.0), 72, rows=("votes_ceiling", "default"))
+    res, _ = ceilings.run_sequence(seq, dets, cfg({"hybrid.align.dist": 0.0}), 72, rows=("votes_ceiling", "default"))
     assert res["votes_ceiling"].mgta == pytest.approx(1.0)
     assert res["default"].mgta < 0.9
 
@@ -66,7 +67,7 @@ def test_the_perfect_refiner_puts_picks_within_its_gate_on_the_truth(box, cfg):
     res, _ = ceilings.run_sequence(seq, dets, cfg(), 72, rows=("pick", "refine_perfect"))
     assert res["refine_perfect"].mgta == pytest.approx(1.0)
     torch.manual_seed(0)  # the same random weights for both
-    tight = ceilings.perfect_refiner_runtime(cfg(lost_threshold=-1e9), gate=0.001)
+    tight = ceilings.perfect_refiner_runtime(cfg({"pick.lost_threshold": -1e9}), gate=0.001)
     torch.manual_seed(0)
     plain = ceilings.runtimes(cfg(), ("pick",))["pick"]
     for rt in (tight, plain):

@@ -15,7 +15,7 @@ def test_signals_fall_when_an_output_moves_off_the_object(tiny):
     frames = list(seq.frames())
     dets = [Detections(box_grasps(np.array([0.005 * j, 0, 0]), count=5).with_columns(scores=0.5, track_ids=-1))
             for j in range(3)]
-    rt = check.recorder(TrackerConfig(checkpoint="", model=tiny, drop_from_below=False, num_threads=1))
+    rt = check.recorder(TrackerConfig(checkpoint="", model=tiny, num_threads=1).with_options({"inputs.drop_from_below": False}))
     rt.reset(frames[0], dets[0], seq.references)
     for f, d in zip(frames[1:], dets[1:]):
         out = rt.update(f, d)

@@ -8,19 +8,29 @@ import pytest
 from tz_gnn.settings import ModelConfig
 
 
-@pytest.fixture
-def tiny() -> ModelConfig:
+def tiny_model() -> ModelConfig:
     """An architecture small enough for fast tests."""
     return ModelConfig(part_dim=16, model_dim=32, rounds=1, heads=4, crop_samples=8, encoder_points=256,
                        crop_points=512, temporal_dim=32, temporal_layers=1, temporal_heads=4, window=4)
 
 
-@pytest.fixture(scope="session")
-def window():
+def window_of():
     """Four rendered frames of one random scene (tz_gnn.synth), 64 grasps each."""
     from tz_gnn.synth import WindowGenerator
 
     return WindowGenerator(4, 64).window(np.random.default_rng(7))
+
+
+@pytest.fixture
+def tiny() -> ModelConfig:
+    """An architecture small enough for fast tests."""
+    return tiny_model()
+
+
+@pytest.fixture(scope="session")
+def window():
+    """Four rendered frames of one random scene (tz_gnn.synth), 64 grasps each."""
+    return window_of()
 
 
 @pytest.fixture(scope="session")

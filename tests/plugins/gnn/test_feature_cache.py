@@ -60,7 +60,7 @@ def test_stream_detections_and_features_are_cached_by_detector(data_root, featur
 
 @pytest.mark.slow
 def test_a_short_stretch_on_detector_features_trains_and_tracks_with_them(tmp_path, data_root, featured, tiny):
-    """tracker.features=detector: the model trains on the cached features with no encoder pass, and the
+    """tracker.inputs.features=detector: the model trains on the cached features with no encoder pass, and the
     tracker built from the checkpoint takes its seed and global parts from the detector's Detections."""
     from tracking_zoo.config import build
     from tz_gnn import GnnTracker, TrackerConfig
@@ -70,7 +70,7 @@ def test_a_short_stretch_on_detector_features_trains_and_tracks_with_them(tmp_pa
 
     model = {**asdict(tiny), "detector_feature_dim": 8}
     cfg = OmegaConf.create({
-        "tracker": {"name": "gnn", "features": "detector", "model": model},
+        "tracker": {"name": "gnn", "inputs": {"features": "detector"}, "model": model},
         "train": {"data": "moving_synth", "detector": featured, "stream_frames": 4, "out": str(tmp_path / "ck" / "gnn.pt"),
                   "work_dir": str(tmp_path / "work"), "steps": 2, "targets": 4, "grasps_per_frame": 16,
                   "val_windows": 1, "val_every": 1000, "log_every": 1, "refine_after": 1, "device": "cpu"},
@@ -80,8 +80,8 @@ def test_a_short_stretch_on_detector_features_trains_and_tracks_with_them(tmp_pa
     det = build("detector", OmegaConf.create(featured))
     frames, _ = as_frames(WindowGenerator(3, 16).window(np.random.default_rng(3)))
     dets = [det.detect(f) for f in frames]
-    trk = GnnTracker(TrackerConfig(checkpoint=str(path), model=type(tiny)(**model), features="detector",
-                                   pipeline="pick", lost_threshold=-1e9))
+    trk = GnnTracker(TrackerConfig(checkpoint=str(path), model=type(tiny)(**model), pipeline="pick").with_options(
+        {"inputs.features": "detector", "pick.lost_threshold": -1e9}))
     trk.reset(frames[0], dets[0], dets[0].grasps[:3].with_columns(track_ids=np.arange(3)))
     assert sorted(trk.update(frames[1], dets[1]).track_ids.tolist()) == [0, 1, 2]
     with pytest.raises(tz.errors.InputError, match="seed_features"):

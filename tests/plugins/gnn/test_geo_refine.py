@@ -12,13 +12,13 @@ from tz_gnn.geo_refine_train import GeoTrainConfig, compose, correction_loss, cr
 
 from .conftest import as_frames
 
-SHIPPED = project_root() / TrackerConfig().geo_checkpoint
+SHIPPED = project_root() / TrackerConfig().refiner.geometry_checkpoint
 
 
 def _shipped_refiner() -> GeoRefiner:
     if not SHIPPED.is_file():
         pytest.fail(f"no shipped geometric refiner at {SHIPPED}")
-    return load_geo_refiner(SHIPPED, "tracker.geo_checkpoint")
+    return load_geo_refiner(SHIPPED, "tracker.refiner.geometry_checkpoint")
 
 
 def test_crop_in_frame_gives_the_points_near_the_pose_in_its_frame():
@@ -107,12 +107,13 @@ def test_the_shipped_refiner_corrects_outputs_put_off_the_truth_on_rendered_fram
 
 
 @pytest.mark.parametrize("pipeline", ["pick", "hybrid"])
-def test_refine_with_geometry_runs_in_both_pipelines_and_moves_their_outputs(window, pipeline):
+def test_the_geometric_refiner_runs_in_both_pipelines_and_moves_their_outputs(window, pipeline):
     frames, dets = as_frames(window)
     targets = dets[0].grasps[np.arange(5)].with_columns(track_ids=np.arange(10, 15))
     outs = {}
     for refine in (False, True):
-        trk = GnnTracker(TrackerConfig(pipeline=pipeline, lost_threshold=-1e9, refine=refine, refine_with="geometry"))
+        trk = GnnTracker(TrackerConfig(pipeline=pipeline, refine=refine).with_options(
+            {"pick.lost_threshold": -1e9, "refiner.kind": "geometry"}))
         trk.reset(frames[0], dets[0], targets)
         outs[refine] = trk.update(frames[1], dets[1])
     assert len(outs[True]) and outs[True].track_ids.tolist() == outs[False].track_ids.tolist()
@@ -122,8 +123,9 @@ def test_refine_with_geometry_runs_in_both_pipelines_and_moves_their_outputs(win
 
 
 def test_a_missing_geometric_refiner_names_its_key_and_file(tmp_path):
-    with pytest.raises(CheckpointError, match="geo_checkpoint.*none.pt"):
-        GnnTracker(TrackerConfig(pipeline="pick", refine_with="geometry", geo_checkpoint=str(tmp_path / "none.pt")))
+    with pytest.raises(CheckpointError, match=r"refiner\.geometry_checkpoint.*none\.pt"):
+        GnnTracker(TrackerConfig(pipeline="pick").with_options(
+            {"refiner.kind": "geometry", "refiner.geometry_checkpoint": str(tmp_path / "none.pt")}))
 
 
 def test_training_without_samples_names_the_missing_file_and_the_command(tmp_path, monkeypatch):

@@ -7,14 +7,17 @@ import torch
 from tracking_zoo.errors import ConfigError, InputError
 from tracking_zoo.grasps import GraspGroup
 from tracking_zoo.paths import project_root
+from omegaconf import OmegaConf
 from tz_gnn import GnnTracker, TrackerConfig
+from tz_gnn.settings import MOVED_KEYS, InputsConfig
 from tz_gnn.checkpoint import save_checkpoint
 from tz_gnn.model import GnnNet
 
 from .conftest import as_frames
 
-PICK = dict(pipeline="pick")
-HYBRID_VOTES = dict(pipeline="hybrid", align_dist=0.0, transfer_min_inliers=1)  # the correspondence votes alone
+PICK = {"pipeline": "pick"}
+NEVER_LOST = {"pipeline": "pick", "pick.lost_threshold": -1e9}  # the pick pipeline where the network decides every output
+HYBRID_VOTES = {"pipeline": "hybrid", "hybrid.align.dist": 0.0, "hybrid.votes.min_inliers": 1}  # the correspondence votes alone
 
 
 def _targets(det, n=5):
@@ -32,8 +35,13 @@ def _weights(tmp_path, tiny, name="gnn.pt", edit=None) -> str:
     return str(path)
 
 
-def _tiny_tracker(tmp_path, tiny, **kw):
-    return GnnTracker(TrackerConfig(checkpoint=_weights(tmp_path, tiny), model=tiny, num_threads=1, **kw))
+def _config(checkpoint, tiny, options=None) -> TrackerConfig:
+    """The tracker config with weights ``checkpoint``, the tiny architecture and ``options`` by dotted key."""
+    return TrackerConfig(checkpoint=checkpoint, model=tiny, num_threads=1).with_options(options or {})
+
+
+def _tiny_tracker(tmp_path, tiny, options=None):
+    return GnnTracker(_config(_weights(tmp_path, tiny), tiny, options))
 
 
 def _run(trk, frames, dets, targets=None):
@@ -56,18 +64,35 @@ def test_python_defaults_are_the_shipped_config():
 def test_choices_are_checked_from_python_and_from_configs():
     from tracking_zoo.config import compose
 
-    for key, value in (("pipeline", "transfer"), ("match_to", "nearest"), ("pick", "mean"), ("features", "both")):
-        with pytest.raises(ConfigError, match=key):
-            TrackerConfig(**{key: value})
-        with pytest.raises(ConfigError, match=key):
+    for key, value in (("pipeline", "transfer"), ("pick.match_to", "nearest"), ("refiner.kind", "both"),
+                       ("inputs.features", "both")):
+        with pytest.raises(ConfigError, match=key.replace(".", r"\.")):
+            TrackerConfig().with_options({key: value})
+        with pytest.raises(ConfigError, match=key.rpartition(".")[2]):
             compose(project_root() / "configs/experiment/quickstart.yaml", [f"tracker.{key}={value}"])
+    with pytest.raises(ConfigError, match=r"tracker\.inputs\.features=.both"):
+        TrackerConfig(inputs=InputsConfig(features="both"))  # nested dataclasses built in Python are checked too
     with pytest.raises(ConfigError, match="detector_feature_dim"):
-        GnnTracker(TrackerConfig(checkpoint="", features="detector"))
+        GnnTracker(TrackerConfig().with_options({"checkpoint": "", "inputs.features": "detector"}))
+
+
+def test_an_option_of_the_old_flat_block_names_its_new_key():
+    """Options given the flat way (before tracker.hybrid / pick / refiner / inputs) are refused with the key
+    they moved to; a removed one with why."""
+    with pytest.raises(ConfigError, match=r"tracker\.align_dist is now tracker\.hybrid\.align\.dist"):
+        TrackerConfig().with_options({"align_dist": 0.0})
+    with pytest.raises(ConfigError, match=r"tracker\.follow_radius is now tracker\.hybrid\.follow\.radius \(pick\.follow"):
+        TrackerConfig().with_options({"follow_radius": 0.1})
+    with pytest.raises(ConfigError, match=r"geo_iterations was removed: .*gnn-geometric-refiner"):
+        TrackerConfig().with_options({"geo_iterations": 2})
+    schema, absent = OmegaConf.structured(TrackerConfig), object()
+    for new in MOVED_KEYS.values():  # every key named is an option of the nested block
+        assert OmegaConf.select(schema, new, default=absent) is not absent, new
 
 
 def test_pick_tracks_every_target_with_its_id_for_longer_than_its_memory(tmp_path, tiny, window):
     frames, dets = as_frames(window)
-    trk = _tiny_tracker(tmp_path, tiny, memory_size=2, lost_threshold=-1e9, **PICK)
+    trk = _tiny_tracker(tmp_path, tiny, {"refiner.memory_size": 2, **NEVER_LOST})
     trk.reset(frames[0], dets[0], _targets(dets[0]))
     for _ in range(3):  # 9 updates: more than the pool holds
         for f, d in zip(frames[1:], dets[1:]):
@@ -79,7 +104,7 @@ def test_pick_tracks_every_target_with_its_id_for_longer_than_its_memory(tmp_pat
 
 
 def test_memory_pool_stays_bounded_and_samples_its_past_in_order():
-    from tz_gnn.core import Pool
+    from tz_gnn.refiners import Pool
 
     pool = Pool(4)
     for i in range(11):
@@ -93,22 +118,22 @@ def test_memory_pool_stays_bounded_and_samples_its_past_in_order():
 
 def test_pick_outputs_exactly_the_targets_scoring_at_least_the_threshold(tmp_path, tiny, window):
     frames, dets = as_frames(window)
-    open_trk = _tiny_tracker(tmp_path, tiny, refine=False, lost_threshold=-1e9, **PICK)
+    open_trk = _tiny_tracker(tmp_path, tiny, {"refine": False, **NEVER_LOST})
     open_trk.reset(frames[0], dets[0], _targets(dets[0]))
     out = open_trk.update(frames[1], dets[1])
     scores = open_trk.last_scores.copy()
     assert len(out) == 5 and np.allclose(np.sort(out.scores), np.sort(scores))
     th = float(np.median(scores))
-    trk = _tiny_tracker(tmp_path, tiny, refine=False, lost_threshold=th, **PICK)
+    trk = _tiny_tracker(tmp_path, tiny, {"refine": False, "pick.lost_threshold": th, **PICK})
     trk.reset(frames[0], dets[0], _targets(dets[0]))
     assert sorted(trk.update(frames[1], dets[1]).track_ids.tolist()) == sorted((10 + np.nonzero(scores >= th)[0]).tolist())
-    never = _tiny_tracker(tmp_path, tiny, lost_threshold=1e6, **PICK)
+    never = _tiny_tracker(tmp_path, tiny, {"pick.lost_threshold": 1e6, **PICK})
     assert all(len(o) == 0 for o in _run(never, frames, dets))
 
 
 def test_pick_without_refinement_returns_detections(tmp_path, tiny, window):
     frames, dets = as_frames(window)
-    trk = _tiny_tracker(tmp_path, tiny, refine=False, global_features=False, lost_threshold=-1e9, **PICK)
+    trk = _tiny_tracker(tmp_path, tiny, {"refine": False, "global_features": False, **NEVER_LOST})
     trk.reset(frames[0], dets[0], _targets(dets[0]))
     out = trk.update(frames[1], dets[1])
     det_t = dets[1].grasps.translations
@@ -125,9 +150,8 @@ def test_refinement_moves_the_picks_off_the_detections(tmp_path, tiny, window):
             torch.nn.init.normal_(head[-1].weight, std=0.1)
 
     path = _weights(tmp_path, tiny, "heads.pt", heads)
-    for kw in (dict(lost_threshold=-1e9, **PICK), HYBRID_VOTES):
-        outs = [_run(GnnTracker(TrackerConfig(checkpoint=path, model=tiny, refine=r, **kw)), frames, dets)[0]
-                for r in (True, False)]
+    for kw in (NEVER_LOST, HYBRID_VOTES):
+        outs = [_run(GnnTracker(_config(path, tiny, {"refine": r, **kw})), frames, dets)[0] for r in (True, False)]
         assert len(outs[0]) and outs[0].track_ids.tolist() == outs[1].track_ids.tolist()
         assert not np.allclose(outs[0].translations, outs[1].translations)
 
@@ -149,7 +173,7 @@ def test_shipped_checkpoint_loads_and_runs(window):
 
 def test_max_jump_gate_loses_then_reacquires_without_gate(tmp_path, tiny, window):
     frames, dets = as_frames(window)
-    trk = _tiny_tracker(tmp_path, tiny, max_jump=1e-6, lost_threshold=-1e9, **PICK)  # no frame-1 detection sits on a target
+    trk = _tiny_tracker(tmp_path, tiny, {"pick.max_jump": 1e-6, **NEVER_LOST})  # no frame-1 detection sits on a target
     trk.reset(frames[0], dets[0], _targets(dets[0]))
     assert len(trk.update(frames[1], dets[1])) == 0
     assert len(trk.update(frames[2], dets[2])) == 5  # after a lost frame the gate is open
@@ -161,7 +185,7 @@ def test_match_to_previous_matches_against_the_last_picks(tmp_path, tiny, window
     frames, dets = as_frames(window)
     scores = {}
     for match_to in ("reference", "previous"):
-        trk = _tiny_tracker(tmp_path, tiny, match_to=match_to, refine=False, lost_threshold=-1e9, **PICK)
+        trk = _tiny_tracker(tmp_path, tiny, {"pick.match_to": match_to, "refine": False, **NEVER_LOST})
         trk.reset(frames[0], dets[0], _targets(dets[0]))
         scores[match_to] = []
         for f, d in zip(frames[1:], dets[1:]):
@@ -172,13 +196,13 @@ def test_match_to_previous_matches_against_the_last_picks(tmp_path, tiny, window
 
 
 def test_match_to_follow_scores_only_detections_near_each_targets_last_output(tmp_path, tiny, window):
-    """match_to=follow: each pick lies within follow_radius of the target's last output (the targets are
+    """match_to=follow: each pick lies within pick.follow.radius of the target's last output (the targets are
     reference detections, so an output is its pick); matched against all detections the picks scatter."""
     frames, dets = as_frames(window)
     far = {}
     for match_to in ("follow", "reference"):
-        trk = _tiny_tracker(tmp_path, tiny, match_to=match_to, refine=False, lost_threshold=-1e9, follow_radius=0.03,
-                            follow_detections=0, **PICK)
+        trk = _tiny_tracker(tmp_path, tiny, {"pick.match_to": match_to, "refine": False, "pick.follow.radius": 0.03,
+                                             "pick.follow.detections": 0, **NEVER_LOST})
         trk.reset(frames[0], dets[0], _targets(dets[0]))
         last = dict(zip(range(10, 15), _targets(dets[0]).translations))  # kept while a target is lost
         lost = dict.fromkeys(last, 0)
@@ -210,33 +234,12 @@ def test_a_moved_camera_is_brought_back_to_the_reference_camera(tmp_path, tiny, 
                   f.camera_pose @ D, f.image_size, f.index)
     outs = []
     for frame, det in ((f, dets[1]), (moved, type(dets[1])(dets[1].grasps.transform(Dinv)))):
-        trk = _tiny_tracker(tmp_path, tiny, refine=False, lost_threshold=-1e9, **PICK)
+        trk = _tiny_tracker(tmp_path, tiny, {"refine": False, **NEVER_LOST})
         trk.reset(frames[0], dets[0], _targets(dets[0]))
         outs.append((trk.update(frame, det), trk.last_scores.copy()))
     (a, sa), (b, sb) = outs
     assert np.allclose(sa, sb, atol=1e-4) and a.track_ids.tolist() == b.track_ids.tolist()
     assert np.allclose(Dinv @ a.poses, b.poses, atol=1e-9)
-
-
-def test_pick_nearest_takes_the_closest_of_the_well_scoring_detections(tmp_path, tiny, window):
-    from tracking_zoo.geometry import pairwise_grasp_distance
-
-    frames, dets = as_frames(window)
-    plain_kw = dict(refine=False, drop_from_below=False, camera_compensation=False, lost_threshold=-1e9, **PICK)
-    wide = _tiny_tracker(tmp_path, tiny, pick="nearest", pick_margin=1e9, **plain_kw)  # every detection qualifies
-    targets = _targets(dets[0])
-    wide.reset(frames[0], dets[0], targets)
-    out = wide.update(frames[1], dets[1])
-    g = dets[1].grasps
-    dt, dR = pairwise_grasp_distance(targets.translations, targets.rotation_matrices, g.translations, g.rotation_matrices)
-    nearest = g[(dt / 0.03 + dR / np.deg2rad(30)).argmin(1)]
-    assert np.allclose(out.translations, nearest.translations)  # with an open margin: the nearest-neighbour pick
-    same_weights = dict(checkpoint=str(tmp_path / "gnn.pt"), model=tiny, num_threads=1, **plain_kw)
-    narrow = GnnTracker(TrackerConfig(pick="nearest", pick_margin=0.0, **same_weights))
-    plain = GnnTracker(TrackerConfig(**same_weights))
-    for trk in (narrow, plain):
-        trk.reset(frames[0], dets[0], targets)
-    assert np.allclose(narrow.update(frames[1], dets[1]).translations, plain.update(frames[1], dets[1]).translations)
 
 
 @pytest.mark.parametrize("pose_code", [True, False])
@@ -251,8 +254,7 @@ def test_pose_code_switch_reaches_the_scores(tmp_path, tiny, window, pose_code):
 
     scores = []
     for path in (_weights(tmp_path, tiny, "a.pt"), _weights(tmp_path, tiny, "b.pt", shift_pose)):
-        trk = GnnTracker(TrackerConfig(checkpoint=path, model=tiny, pose_code=pose_code, refine=False,
-                                       lost_threshold=-1e9, **PICK))
+        trk = GnnTracker(_config(path, tiny, {"inputs.pose_code": pose_code, "refine": False, **NEVER_LOST}))
         trk.reset(frames[0], dets[0], _targets(dets[0]))
         trk.update(frames[1], dets[1])
         scores.append(trk.last_scores.copy())
@@ -261,14 +263,15 @@ def test_pose_code_switch_reaches_the_scores(tmp_path, tiny, window, pose_code):
 
 def test_hybrid_outputs_voted_motions_with_their_support(tmp_path, tiny, window):
     frames, dets = as_frames(window)
-    outs = _run(_tiny_tracker(tmp_path, tiny, refine=False, **HYBRID_VOTES), frames, dets)
+    outs = _run(_tiny_tracker(tmp_path, tiny, {"refine": False, **HYBRID_VOTES}), frames, dets)
     assert any(len(o) for o in outs)
     for o in outs:
         assert set(o.track_ids.tolist()) <= set(range(10, 15))
         assert np.all(o.scores >= 1) and np.array_equal(o.scores, np.round(o.scores))  # vote counts
         R = o.rotation_matrices
         assert np.allclose(np.einsum("nji,njk->nik", R, R), np.eye(3), atol=1e-9)
-    hidden = _run(_tiny_tracker(tmp_path, tiny, refine=False, transfer_output_inliers=10**6, **HYBRID_VOTES), frames, dets)
+    hidden = _run(_tiny_tracker(tmp_path, tiny, {"refine": False, "hybrid.votes.output_inliers": 10**6, **HYBRID_VOTES}),
+                  frames, dets)
     assert all(len(o) == 0 for o in hidden)  # the estimates move, nothing has a million supporters
 
 
@@ -280,8 +283,8 @@ def test_hybrid_votes_from_mutual_or_all_best_matches(tmp_path, tiny, window, mu
     real = transfer.estimate_motion
     monkeypatch.setattr(transfer, "estimate_motion", lambda src, dst, *a, **k: seen.append(len(src)) or real(src, dst, *a, **k))
     frames, dets = as_frames(window)
-    trk = _tiny_tracker(tmp_path, tiny, refine=False, transfer_mutual=mutual, follow_context=0.0, drop_from_below=False,
-                        **HYBRID_VOTES)
+    trk = _tiny_tracker(tmp_path, tiny, {"refine": False, "hybrid.votes.mutual": mutual, "hybrid.follow.context": 0.0,
+                                         "inputs.drop_from_below": False, **HYBRID_VOTES})
     trk.reset(frames[0], dets[0], _targets(dets[0]))
     trk.update(frames[1], dets[1])
     context = len(dets[0].grasps)  # every reference detection is context (none dropped, none too far)
@@ -299,7 +302,7 @@ def test_hybrid_follows_a_shifted_scene_by_icp_from_the_last_estimate(tmp_path, 
     shift = np.array([0.008, -0.004, 0.0])
     moved = Frame(f0.points + shift.astype(np.float32), f0.colors, 0.1, f0.intrinsics, f0.camera_pose, f0.image_size, 1)
     shifted = dets[0].grasps.transform(np.block([[np.eye(3), shift[:, None]], [np.zeros((1, 3)), np.ones((1, 1))]]))
-    trk = _tiny_tracker(tmp_path, tiny, refine=False, transfer_min_inliers=10**6, align_rescue=0.5, reacquire=0)
+    trk = _tiny_tracker(tmp_path, tiny, {"refine": False, "hybrid.votes.min_inliers": 10**6, "hybrid.align.rescue": 0.5})
     targets = _targets(dets[0])
     trk.reset(f0, dets[0], targets)
     out = trk.update(moved, Detections(shifted))
@@ -321,27 +324,28 @@ def test_hybrid_reacquires_a_target_from_its_best_matching_detections(tmp_path, 
     moved = Frame(f0.points + shift.astype(np.float32), f0.colors, 0.1, f0.intrinsics, f0.camera_pose, f0.image_size, 1)
     shifted = Detections(dets[0].grasps.transform(np.block([[np.eye(3), shift[:, None]], [np.zeros((1, 3)), np.ones((1, 1))]])))
     targets = _targets(dets[0])
-    kw = dict(refine=False, transfer_min_inliers=10**6, align_rescue=0.9, follow_detections=0)
-    lost = _tiny_tracker(tmp_path, tiny, reacquire=0, **kw)
+    kw = {"refine": False, "hybrid.votes.min_inliers": 10**6, "hybrid.align.rescue": 0.9, "hybrid.follow.detections": 0}
+    lost = _tiny_tracker(tmp_path, tiny, {"hybrid.reacquire.detections": 0, **kw})
     lost.reset(f0, dets[0], targets)
     assert len(lost.update(moved, shifted)) == 0
-    trk = _tiny_tracker(tmp_path, tiny, reacquire=len(shifted.grasps), **kw)
+    trk = _tiny_tracker(tmp_path, tiny, {"hybrid.reacquire.detections": len(shifted.grasps), **kw})
     trk.reset(f0, dets[0], targets)
     out = trk.update(moved, shifted)
     assert len(out) >= 3 and np.all(out.scores >= 0.9)  # ICP fitness
     err = np.linalg.norm(out.translations - targets.translations[out.track_ids - 10] - shift, axis=1)
     assert (err <= 3e-3).sum() >= 3
     # a minimum score above every score leaves no detection to start from
-    gated = _tiny_tracker(tmp_path, tiny, reacquire=len(shifted.grasps), reacquire_min_score=1e9, **kw)
+    gated = _tiny_tracker(tmp_path, tiny, {"hybrid.reacquire.detections": len(shifted.grasps),
+                                           "hybrid.reacquire.min_score": 1e9, **kw})
     gated.reset(f0, dets[0], targets)
     assert len(gated.update(moved, shifted)) == 0
 
 
 def test_hybrid_with_align_moves_but_never_drops_the_voted_targets(tmp_path, tiny, window):
     frames, dets = as_frames(window)
-    plain = _run(_tiny_tracker(tmp_path, tiny, refine=False, **HYBRID_VOTES), frames, dets)[0]
-    kw = {**HYBRID_VOTES, "align_dist": 0.015, "align_min_fitness": 0.0, "align_rescue": 0.0}
-    aligned = _run(_tiny_tracker(tmp_path, tiny, refine=False, **kw), frames, dets)[0]
+    plain = _run(_tiny_tracker(tmp_path, tiny, {"refine": False, **HYBRID_VOTES}), frames, dets)[0]
+    kw = {**HYBRID_VOTES, "hybrid.align.dist": 0.015, "hybrid.align.min_fitness": 0.0, "hybrid.align.rescue": 0.0}
+    aligned = _run(_tiny_tracker(tmp_path, tiny, {"refine": False, **kw}), frames, dets)[0]
     assert len(aligned) and plain.track_ids.tolist() == aligned.track_ids.tolist()
     assert not np.allclose(plain.poses, aligned.poses)
 
@@ -352,10 +356,9 @@ def test_two_runs_with_alignment_are_bit_identical(tmp_path, tiny, window):
     import open3d as o3d
 
     frames, dets = as_frames(window)
-    kw = dict(transfer_min_inliers=1)
     runs = []
     for _ in range(2):
-        trk = _tiny_tracker(tmp_path, tiny, **kw)
+        trk = _tiny_tracker(tmp_path, tiny, {"hybrid.votes.min_inliers": 1})
         assert o3d.utility.get_max_threads() == 1
         runs.append(_run(trk, frames, dets))
     assert any(len(o) for o in runs[0])
@@ -387,7 +390,7 @@ def test_shipped_detector_feature_checkpoint_tracks_on_its_detectors_detections(
     dets = request.getfixturevalue(detections)
     assert dets[0].seed_features.shape == (len(dets[0].grasps), dim)
     # pick: never lost (its val-chosen threshold outputs almost nothing), so every pick is the network's
-    for pipeline, extra in (("hybrid", {}), ("pick", {"lost_threshold": -1e9})):
+    for pipeline, extra in (("hybrid", {}), ("pick", {"pick": {"lost_threshold": -1e9}})):
         trk = build("tracker", OmegaConf.merge(cfg.tracker, {"pipeline": pipeline, **extra}))
         model = trk.manifest["config"]["model"]
         assert model["detector_feature_dim"] == dim and model.get("detector_feature_log", False) == log
@@ -422,8 +425,8 @@ def test_pick_moves_each_pick_by_its_targets_anchor_offset(window, graspnet_dete
     targets = targets.with_poses(targets.poses @ local)  # off their detections by 1 cm, 20 deg
     out = {}
     for offset in (False, True):
-        trk = build("tracker", OmegaConf.merge(cfg.tracker, {"pipeline": "pick", "lost_threshold": -1e9,
-                                                             "refine": False, "anchor_offset": offset}))
+        trk = build("tracker", OmegaConf.merge(cfg.tracker, {"pipeline": "pick", "refine": False,
+                                                             "pick": {"lost_threshold": -1e9, "anchor_offset": offset}}))
         trk.reset(frames[0], det, targets)
         out[offset] = trk.update(frames[0], det)
         assert out[offset].track_ids.tolist() == list(range(10, 15))

@@ -13,7 +13,7 @@ def test_collect_scores_every_present_target_frame_and_shares_tz_runs_detection_
     prepared folder's name included), so its detections are tz run's and go stale with the data."""
     cfg = compose(project_root() / "configs/experiment/quickstart.yaml", [
         "splits=[val]", "dataset.splits.val.sequences=1", "dataset.splits.val.frames=3", "dataset.splits.val.max_objects=2",
-        "detector.num_grasps=128", "tracker.pipeline=pick", "tracker.lost_threshold=-1e9"])
+        "detector.num_grasps=128", "tracker.pipeline=pick", "tracker.pick.lost_threshold=-1e9"])
     scores, correct, absent = collect(cfg, 1)
     assert len(scores) == len(correct) > 0 and np.isfinite(scores).all() and absent >= 0
     dataset = build("dataset", cfg.dataset)
