@@ -1,6 +1,7 @@
 """Training the geometric refiner (``geo_refine.py``): ``python -m tz_gnn.geo_refine_train [key=value ...]``.
 
-Data: sequences of the moving_synth training stream (train objects, never a benchmark's). In
+Data: sequences of the moving_synth dataset's training stream (``Dataset.training_sequence``: train
+objects, never a benchmark's). In
 each, grasp-like frames on the objects of a few reference frames are targets (``surface_grasps``); for
 later frames their true poses follow from the objects' poses (ground truth, used only here for
 the labels). A sample is the target's reference crop (as the tracker keeps it: ``align.py``'s
@@ -24,6 +25,8 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+
+from tracking_zoo.interfaces import Dataset, TrainingStream
 
 DATA_VERSION = "geo-refine-1"
 REF_FRAMES = 3  # reference frames per sequence
@@ -66,12 +69,8 @@ def data_dir() -> Path:
     return data_root() / "gnn_features" / "geo_refine" / DATA_VERSION
 
 
-def stream_config(frames: int = 40):
-    """The moving_synth config whose ``stream`` split is the training stream (train objects, no augmentation)."""
-    from tz_moving_synth import Config
-    from tz_moving_synth.stream import StreamSettings, TrainingStream
-
-    return TrainingStream(Config(), StreamSettings(objects="train", window=frames, frames=frames, seed=0, augment=False)).cfg
+#: The training stream the samples come from: the dataset's ``train`` objects, 40-frame sequences.
+STREAM = TrainingStream(objects="train", frames=40, seed=0)
 
 
 def surface_grasps(points: np.ndarray, point_ids: np.ndarray, n: int, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
@@ -106,27 +105,24 @@ def _unit_perp(v: np.ndarray, rng: np.random.Generator) -> np.ndarray:
     return r / np.linalg.norm(r, axis=1, keepdims=True)
 
 
-def make_sequence(index: int, cfg: GeoTrainConfig, models: list, out: Path) -> int:
-    """Samples of training-stream sequence ``index`` into ``out`` (npz: ref (S, REF_KEEP, 3), cur (S,
-    CUR_KEEP, 3), both float32 in the reference / true grasp's frame); returns S."""
-    from tz_moving_synth.generate import generate_sequence
-    from tz_moving_synth.stream import POINT_SCALE
-
+def make_sequence(index: int, cfg: GeoTrainConfig, dataset: Dataset, out: Path) -> int:
+    """Samples of sequence ``index`` of ``dataset``'s training stream (:data:`STREAM`) into ``out``
+    (npz: ref (S, REF_KEEP, 3), cur (S, CUR_KEEP, 3), both float32 in the reference / true grasp's
+    frame); returns S."""
     from tracking_zoo.geometry import transform_points
 
     from .align import ReferenceAligner
     from .geo_refine import CUR_RADIUS, crop_in_frame
 
-    mcfg = stream_config()
-    arrays, _ = generate_sequence(mcfg, "stream", index, models, with_references=False)
+    seq = dataset.training_sequence(STREAM, index)
     rng = np.random.default_rng(index)
-    points = arrays["points"].astype(np.float64) * POINT_SCALE  # (T, N, 3) m, each frame's camera
+    points = seq.points  # (T, N, 3) m, each frame's camera
     T = len(points)
-    cams, P, ids = arrays["camera_poses"], arrays["object_poses"], np.asarray(arrays["object_ids"])
+    cams, P, ids = seq.camera_poses, seq.truth.object_poses, np.asarray(seq.truth.object_ids)
     refs, curs = [], []
     for i in range(0, T - 1, max(1, T // REF_FRAMES))[:REF_FRAMES]:
         pts_i = points[i]
-        G, obj = surface_grasps(pts_i, arrays["point_object_ids"][i], TARGETS, rng)
+        G, obj = surface_grasps(pts_i, seq.truth.point_object_ids[i], TARGETS, rng)
         if not len(G):
             continue
         aligner = ReferenceAligner(pts_i, G[:, :3, 3], cfg.align_radius, cfg.align_voxel, 0.015)
@@ -155,16 +151,16 @@ def make_sequence(index: int, cfg: GeoTrainConfig, models: list, out: Path) -> i
 
 def make(cfg: GeoTrainConfig, part: int, parts: int) -> None:
     """Make this part's share of the training and val sequences' samples (those not made yet)."""
-    from tz_moving_synth.objects_io import models_by_name
+    from .stream_windows import training_dataset
 
-    models = list(models_by_name("train").values())
+    dataset = training_dataset()
     indices = list(range(cfg.sequences)) + list(range(VAL_FROM, VAL_FROM + cfg.val_sequences))
     for index in indices[part::parts]:
         path = data_dir() / f"seq_{index:06d}.npz"
         if path.is_file():
             continue
         t = time.time()
-        n = make_sequence(index, cfg, models, path)
+        n = make_sequence(index, cfg, dataset, path)
         print(f"sequence {index}: {n} samples ({time.time() - t:.1f} s)", flush=True)
 
 
@@ -336,7 +332,7 @@ def train(cfg: GeoTrainConfig) -> Path:
                       "threads": cfg.threads, "beside": cfg.beside, "started": time.strftime("%Y-%m-%dT%H:%M:%S", time.localtime(t0)), "val": val})
     manifest = {"config": dataclasses.asdict(cfg), "arch": arch, "steps": step, "stretches": stretches,
                 "wall_time_s": round(sum(s["wall_s"] for s in stretches), 1), "val": val, "git_commit": git_commit(),
-                "data": {"version": DATA_VERSION, "source": "tz_moving_synth.stream (train objects), surface_grasps",
+                "data": {"version": DATA_VERSION, "source": "moving_synth's training stream (train objects), surface_grasps",
                          "sequences": cfg.sequences, "val_sequences": cfg.val_sequences, "samples": len(ref)},
                 "parameters": sum(p.numel() for p in net.parameters())}
     save_checkpoint(out, {"state_dict": net.state_dict(), "arch": arch}, manifest)

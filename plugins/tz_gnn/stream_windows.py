@@ -2,9 +2,9 @@
 
 ``train.data=moving_synth``: every window is a reference frame and L-1 later
 frames (at random gaps) of a sequence generated on the fly from the object
-library's ``train`` set (never a benchmark object) by
-:mod:`tz_moving_synth.stream`, optionally with its
-augmentation (``train.augment``), and the detector's grasps on each observed
+library's ``train`` set (never a benchmark object) by the dataset's training stream
+(:meth:`tracking_zoo.interfaces.Dataset.training_sequence`), optionally with the paper's
+augmentation (``train.augment``, :mod:`tz_gnn.stream_augment`), and the detector's grasps on each observed
 cloud (``train.detector``, antipodal by default): the data the tracker meets at
 test time. A grasp's object is the one the object-switch rule of docs/definitions.md gives
 (the majority object among the observed points in its closing region; 0 = none,
@@ -16,7 +16,7 @@ Without augmentation each generated sequence is detected once and its detections
 in a feature cache, ``$TRACKING_ZOO_DATA/gnn_features/<detector>-<key>/``, keyed
 with the detector's config and identity (``detection_cache.detector_identity``: its
 plugin's version and the digests of the files it names) and the stream's
-settings, so later training stretches on the same sequences cost only the network.
+settings and the dataset's ``training_key`` (its generator revision and configuration), so later training stretches on the same sequences cost only the network.
 With ``pool`` > 0 (``train.sequences``) the windows come from a fixed set of that many
 sequences (indices 0 .. pool-1 of the stream), each generated and detected once and then
 kept in memory (about 70 MB a sequence with graspnet's 256-d features at 1024 grasps): the
@@ -30,6 +30,9 @@ import dataclasses
 
 import numpy as np
 
+from tracking_zoo.interfaces import Dataset, TrainingSequence, TrainingStream
+
+from .stream_augment import WindowSettings, make_window
 from .synth import SynthFrame
 
 FORMAT_VERSION = "gnn-moving-synth-2"  # 2: a reference frame + later frames at random gaps
@@ -38,6 +41,15 @@ FORMAT_VERSION = "gnn-moving-synth-2"  # 2: a reference frame + later frames at 
 def _name(index: int) -> str:
     """A training-stream sequence's key in the feature cache."""
     return f"stream_{index:010d}"
+
+
+def training_dataset(name: str = "moving_synth") -> Dataset:
+    """The dataset ``name`` (its default config) built through the registry, to draw training sequences from."""
+    from omegaconf import OmegaConf
+
+    from tracking_zoo.config import build
+
+    return build("dataset", OmegaConf.create({"name": name}))
 
 
 def feature_cache(detector: dict, stream_doc: dict):
@@ -65,25 +77,22 @@ class StreamWindows:
 
     def __init__(self, length: int = 4, grasps: int = 256, detector_grasps: int = 1024, seed: int = 0,
                  augment: float = 0.0, frames: int = 16, detector: dict | None = None, cache: bool = True,
-                 pool: int = 0, consecutive: bool = False) -> None:
-        from tz_moving_synth import Config
-        from tz_moving_synth.generate import GENERATOR_REVISION
-        from tz_moving_synth.stream import StreamSettings, TrainingStream
-
+                 pool: int = 0, consecutive: bool = False, dataset: str = "moving_synth") -> None:
         if pool > 0 and augment > 0:
             raise ValueError("a fixed pool of sequences (train.sequences > 0) needs train.augment=0")
+        if length < 2:
+            raise ValueError(f"a training window needs at least 2 frames, got {length}")
         self.grasps, self.augment, self.pool, self.consecutive = grasps, augment, pool, consecutive
         self._memo: dict[int, tuple[dict, list]] = {}  # pool index -> (whole-sequence window, detections)
-        s = StreamSettings(objects="train", window=length, frames=max(frames, length), seed=seed, augment=augment > 0,
-                           max_object_shift=0.2 * augment, max_object_rot_deg=30.0 * augment,
-                           max_scene_rot_deg=30.0 * augment)
-        self.stream = TrainingStream(Config(), s)
+        self.settings = s = WindowSettings(objects="train", window=length, frames=max(frames, length), seed=seed,
+                                           augment=augment > 0, max_object_shift=0.2 * augment,
+                                           max_object_rot_deg=30.0 * augment, max_scene_rot_deg=30.0 * augment)
+        self.dataset = training_dataset(dataset)
+        self.stream = TrainingStream(objects=s.objects, frames=s.frames, seed=s.seed)
         self._queue: list[list[SynthFrame]] = []
-        self._models: list | None = None  # the object set, loaded once
         self._detector = None
         self.detector_block = dict(detector or {"name": "antipodal", "num_grasps": detector_grasps})
-        doc = {"stream": dataclasses.asdict(dataclasses.replace(s, window=s.frames)), "generator": GENERATOR_REVISION,
-               "config": dataclasses.asdict(self.stream.cfg) if dataclasses.is_dataclass(self.stream.cfg) else str(self.stream.cfg)}
+        doc = {"stream": dataclasses.asdict(dataclasses.replace(s, window=s.frames)), **self.dataset.training_key(self.stream)}
         self.cache = feature_cache(self.detector_block, doc) if cache and augment <= 0 else None
 
     def window(self, rng: np.random.Generator) -> list[SynthFrame]:
@@ -99,7 +108,7 @@ class StreamWindows:
             raise ValueError("nothing to fill: the feature cache is off (train.feature_cache=false or train.augment > 0)")
         done = 0
         for index in indices:
-            if self.cache.load(_name(int(index)), self.stream.settings.frames) is None:
+            if self.cache.load(_name(int(index)), self.settings.frames) is None:
                 self._sequence(int(index), np.random.default_rng(0), keep=False)
                 done += 1
         return done
@@ -109,21 +118,15 @@ class StreamWindows:
         when a pool is used and ``keep``)."""
         if index in self._memo:
             return self._memo[index]
-        from tz_moving_synth.generate import generate_sequence
-        from tz_moving_synth.objects_io import models_by_name
-        from tz_moving_synth.stream import make_window
-
-        s = self.stream.settings
-        if self._models is None:
-            self._models = list(models_by_name(s.objects).values())
-        arrays, _ = generate_sequence(self.stream.cfg, "stream", index, self._models, with_references=False)
-        w = make_window(arrays, 0, dataclasses.replace(s, window=s.frames), rng)
+        s = self.settings
+        seq = self.dataset.training_sequence(self.stream, index)
+        w = make_window(seq, 0, dataclasses.replace(s, window=s.frames), rng)
         name = _name(index)
         hit = None if self.cache is None else self.cache.load(name, s.frames)
         if hit is not None:
             dets = hit[0]
         else:
-            dets = [self._detect(f) for f in self._observed(w, arrays)]
+            dets = [self._detect(f) for f in self._observed(w, seq)]
             if self.cache is not None:
                 self.cache.save(name, dets, [0.0] * len(dets))
         if self.pool > 0 and keep:
@@ -138,20 +141,14 @@ class StreamWindows:
         to the whole sequence: the gaps the tracker meets between a reference and the current
         frame); with it, consecutive windows are augmented one by one and detected again.
         """
-        from tz_moving_synth.generate import generate_sequence
-        from tz_moving_synth.objects_io import models_by_name
-        from tz_moving_synth.stream import make_window
-
-        s = self.stream.settings
+        s = self.settings
         L = s.window
         if self.augment > 0:
-            if self._models is None:
-                self._models = list(models_by_name(s.objects).values())
-            arrays, _ = generate_sequence(self.stream.cfg, "stream", index, self._models, with_references=False)
+            seq = self.dataset.training_sequence(self.stream, index)
             windows = []
             for start in range(0, s.frames - L + 1, max(1, L - 1)):
-                w = make_window(arrays, start, s, rng)
-                windows.append(self._frames(w, [self._detect(f) for f in self._observed(w, arrays)], rng))
+                w = make_window(seq, start, s, rng)
+                windows.append(self._frames(w, [self._detect(f) for f in self._observed(w, seq)], rng))
         else:
             w, dets = self._sequence(index, rng)
             whole = self._frames(w, dets, rng)
@@ -165,32 +162,32 @@ class StreamWindows:
                 windows.append([whole[start]] + [whole[i] for i in later])
         return [windows[i] for i in rng.permutation(len(windows))]
 
-    def _observed(self, w: dict, arrays: dict) -> list:
-        """The :class:`tracking_zoo.frames.Frame` of every frame of a window ``w``."""
+    def _observed(self, w: dict, seq: TrainingSequence) -> list:
+        """The :class:`tracking_zoo.frames.Frame` of every frame of a window ``w`` of ``seq`` (its
+        timestamps from the window's first frame)."""
         from tracking_zoo.frames import Frame
 
-        K = np.asarray(arrays["intrinsics"], dtype=np.float64)
-        cfg = self.stream.cfg
-        return [Frame(w["points"][i].numpy(), w["colors"][i].numpy(), i / cfg.fps, K, w["camera_poses"][i].numpy(),
-                      (int(cfg.width), int(cfg.height)), i) for i in range(len(w["points"]))]
+        t = seq.timestamps[w["frame_index"]]
+        return [Frame(w["points"][i], w["colors"][i], float(t[i] - t[0]), seq.intrinsics, w["camera_poses"][i],
+                      tuple(seq.image_size), i) for i in range(len(w["points"]))]
 
     def _frames(self, w: dict, dets: list, rng: np.random.Generator) -> list[SynthFrame]:
         """SynthFrames of a window ``w`` and its detections, ``grasps`` of them drawn per frame."""
         from tracking_zoo.eval.metrics import object_under
 
-        ids = w["object_ids"].numpy()
+        ids = w["object_ids"]
         out = []
         for i, d in enumerate(dets):
             if len(d.grasps) == 0:
                 raise RuntimeError("the detector found no grasp")
-            points = w["points"][i].numpy()
+            points = w["points"][i]
             pick = rng.choice(len(d.grasps), self.grasps, replace=len(d.grasps) < self.grasps)
             g = d.grasps[pick]
-            obj = object_under(points, w["point_object_ids"][i].numpy(), g)
-            poses = {int(o): w["object_poses"][i, k].numpy() for k, o in enumerate(ids) if o > 0}
+            obj = object_under(points, w["point_object_ids"][i], g)
+            poses = {int(o): w["object_poses"][i, k] for k, o in enumerate(ids) if o > 0}
             seeds = None if d.seed_features is None else np.asarray(d.seed_features)[pick]
-            out.append(SynthFrame(points, w["colors"][i].numpy(), g.rotation_matrices.copy(), g.translations.copy(), obj,
-                                  poses, w["camera_poses"][i].numpy(), seeds, d.global_feature))
+            out.append(SynthFrame(points, w["colors"][i], g.rotation_matrices.copy(), g.translations.copy(), obj,
+                                  poses, w["camera_poses"][i], seeds, d.global_feature))
         return out
 
     def _detect(self, frame):

@@ -215,9 +215,11 @@ class WindowGenerator:
         from tracking_zoo.frames import Frame
 
         if self._detector is None:
-            from tz_antipodal import AntipodalDetector
+            from omegaconf import OmegaConf
 
-            self._detector = AntipodalDetector(AntipodalDetector.Config(num_grasps=self.detector_grasps))
+            from tracking_zoo.config import build
+
+            self._detector = build("detector", OmegaConf.create({"name": "antipodal", "num_grasps": self.detector_grasps}))
         keep = rng.choice(len(pts_c), min(20000, len(pts_c)), replace=False)
         K = np.array([[LIB_FOCAL, 0, LIB_W / 2], [0, LIB_FOCAL, LIB_H / 2], [0, 0, 1.0]])
         frame = Frame(pts_c[keep], cols[keep], 0.0, K, cam, (LIB_W, LIB_H), 0)

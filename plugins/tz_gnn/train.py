@@ -17,8 +17,9 @@ from __future__ import annotations
 import json
 import math
 import time
-from dataclasses import asdict
+from dataclasses import asdict, dataclass, field
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -31,11 +32,11 @@ from .settings import ModelConfig, TrackerConfig, TrainConfig
 
 #: train.data values: the plugin's generator with primitives + its own sampler, or with the
 #: object library's train set + the antipodal detector (see tz_gnn.synth.WindowGenerator), or
-#: the moving_synth training stream + the antipodal detector (tz_gnn.stream_windows)
+#: the moving_synth dataset's training stream + a detector (tz_gnn.stream_windows)
 DATA_DESCRIPTIONS = {
     "own": "tz_gnn.synth (own generator: primitives, own sampler)",
     "own_antipodal": "tz_gnn.synth (own generator: library train set, antipodal detector)",
-    "moving_synth": "tz_moving_synth.stream (train objects) + {detector} detector, via tz_gnn.stream_windows",
+    "moving_synth": "moving_synth's training stream (train objects) + {detector} detector, via tz_gnn.stream_windows",
 }
 DATA_SOURCES = tuple(DATA_DESCRIPTIONS)
 #: added to train.seed for the validation stream (other scenes than training's; its rng has the same seed)
@@ -58,7 +59,7 @@ def window_source(tcfg: TrainConfig, mcfg: ModelConfig, seed: int):
 
         return StreamWindows(mcfg.window, tcfg.grasps_per_frame, seed=seed, augment=tcfg.augment, frames=tcfg.stream_frames,
                              detector=dict(tcfg.detector), cache=tcfg.feature_cache, pool=tcfg.sequences,
-                             consecutive=tcfg.rollout)
+                             consecutive=tcfg.rollout, dataset=tcfg.data)
     if mcfg.detector_feature_dim or tcfg.rollout:
         from tracking_zoo.errors import ConfigError
 
@@ -332,24 +333,75 @@ def validate(net, batches: list[dict], tcfg: TrainConfig) -> dict:
     return res
 
 
+@dataclass
+class _Run:
+    """One training process: the net, its optimiser and rng, and what ``last.pt`` and the manifest record."""
+
+    tcfg: TrainConfig
+    mcfg: ModelConfig
+    device: str
+    work: Path
+    out_path: Path
+    net: Any
+    opt: Any
+    rng: np.random.Generator
+    step: int = 0
+    wall_before: float = 0.0  # training time of earlier processes, s
+    history: list[dict] = field(default_factory=list)
+    phases: list[dict] = field(default_factory=list)
+    stretches: list[dict] = field(default_factory=list)  # one per process that trained: steps, wall time, last val
+    t0: float = 0.0
+    log: Any = None
+    rec: Any = None
+
+    @property
+    def stretch(self) -> dict:
+        """This process's entry of ``stretches``."""
+        return self.stretches[-1]
+
+    def wall(self) -> float:
+        """Training time so far, all processes (s)."""
+        return self.wall_before + time.time() - self.t0
+
+
 def train(config) -> Path:
-    """Train from a composed config (``train:`` and ``tracker:`` blocks); returns the checkpoint path."""
+    """Train from a composed config (``train:`` and ``tracker:`` blocks); returns the checkpoint path.
+
+    Phases: set up (a fresh net, or resumed from ``last.pt``, or started from ``train.init``), draw
+    the fixed validation windows, run the steps (logging, validating and saving on their schedules;
+    Ctrl-C ends them early), and a final validation and save.
+    """
+    from tracking_zoo.config import validate_train_block
+
+    from .model import count_parameters
+
+    tcfg: TrainConfig = validate_train_block(config, TrainConfig)
+    run = _start(tcfg, tracker_config(config).model)
+    gen = window_source(tcfg, run.mcfg, tcfg.seed)
+    val = _val_batches(tcfg, run.mcfg)
+    _open_logs(run)
+    print(f"gnn: {count_parameters(run.net)} parameters, device {run.device}, from step {run.step} to {tcfg.steps}")
+    run.t0 = time.time()
+    try:  # Ctrl-C stops early and still evaluates and ships what was reached
+        _steps(run, gen, val)
+    except KeyboardInterrupt:
+        print(f"interrupted at step {run.step}; evaluating and saving", flush=True)
+    val_res = _validate_on(run, val)
+    print("val " + json.dumps({"step": run.step, **val_res}), flush=True)
+    _save(run, val_res)
+    run.log.close()
+    if run.rec is not None:
+        run.rec.flush()
+    return run.out_path
+
+
+def _start(tcfg: TrainConfig, mcfg: ModelConfig) -> _Run:
+    """The run's net, optimiser and rng (seeded by ``train.seed``), its state resumed from
+    ``work_dir/last.pt`` or started from ``train.init``, this data's phase and this process's stretch."""
     import torch
-    from omegaconf import OmegaConf
 
-    from tracking_zoo.runs import git_commit
+    from .model import GnnNet
 
-    from .checkpoint import save_checkpoint
-    from .loss import contrastive_loss, transformation_loss
-    from .model import GnnNet, count_parameters
-
-    try:
-        from tracking_zoo.config import validate_train_block
-    except ImportError:  # the core's config module is optional here
-        tcfg: TrainConfig = OmegaConf.to_object(OmegaConf.merge(OmegaConf.structured(TrainConfig), config.get("train", {})))
-    else:
-        tcfg = validate_train_block(config, TrainConfig)
-    mcfg = tracker_config(config).model
     if tcfg.num_threads:
         torch.set_num_threads(tcfg.num_threads)
     device = str(resolve_device(tcfg.device, "train.device"))
@@ -358,158 +410,216 @@ def train(config) -> Path:
     torch.manual_seed(tcfg.seed)
     work = resolve_path(tcfg.work_dir)
     work.mkdir(parents=True, exist_ok=True)
-    out_path = resolve_path(tcfg.out)
     net = GnnNet(mcfg)
     opt = torch.optim.AdamW(net.parameters(), lr=tcfg.lr, weight_decay=tcfg.weight_decay)
-    rng = np.random.default_rng(tcfg.seed)
-    step, wall_before = 0, 0.0
-    history: list[dict] = []
-    phases: list[dict] = []
-    stretches: list[dict] = []  # one entry per process that trained: its steps, wall time and last val figures
+    run = _Run(tcfg, mcfg, device, work, resolve_path(tcfg.out), net, opt, np.random.default_rng(tcfg.seed))
     last = work / "last.pt"
     if tcfg.resume and last.is_file():
-        st = torch.load(last, map_location="cpu", weights_only=False)
-        if st["arch"] != asdict(mcfg):
-            from tracking_zoo.errors import CheckpointError
-
-            raise CheckpointError(f"{last} was trained with another architecture; remove it or set train.resume=false")
-        net.load_state_dict(st["state_dict"])
-        opt.load_state_dict(st["optimizer"])
-        rng.bit_generator.state = st["rng"]
-        step, wall_before, history = st["step"], st["wall_s"], st.get("history", [])
-        phases = st.get("phases", [{"data": "own", "from_step": 0}])
-        stretches = st.get("stretches", [])
-        print(f"resumed from {last} at step {step}")
+        _resume(run, last)
     elif tcfg.init:
-        from .checkpoint import load_checkpoint
+        _init_from(run, resolve_path(tcfg.init))
+    _add_phase(run)
+    run.stretches.append({"from_step": run.step, "to_step": run.step, "wall_s": 0.0, "device": device,
+                          "started": time.strftime("%Y-%m-%dT%H:%M:%S")})
+    net.to(device)
+    return run
 
-        payload, man = load_checkpoint(resolve_path(tcfg.init), asdict(mcfg))
-        net.load_state_dict(payload["state_dict"])
-        step, wall_before = int(man.get("steps", 0)), float(man.get("wall_time_s", 0.0))
-        phases = list(man.get("data", {}).get("phases", []))
-        stretches = list(man.get("stretches", []))
-        print(f"started from {tcfg.init} (step {step}, {wall_before / 3600:.2f} h of training so far)")
-    phase = {"data": tcfg.data}
+
+def _resume(run: _Run, last: Path) -> None:
+    """Weights, optimiser, rng, step, wall time, history, phases and stretches from ``last.pt``."""
+    import torch
+
+    st = torch.load(last, map_location="cpu", weights_only=False)
+    if st["arch"] != asdict(run.mcfg):
+        from tracking_zoo.errors import CheckpointError
+
+        raise CheckpointError(f"{last} was trained with another architecture; remove it or set train.resume=false")
+    run.net.load_state_dict(st["state_dict"])
+    run.opt.load_state_dict(st["optimizer"])
+    run.rng.bit_generator.state = st["rng"]
+    run.step, run.wall_before, run.history = st["step"], st["wall_s"], st.get("history", [])
+    run.phases = st.get("phases", [{"data": "own", "from_step": 0}])
+    run.stretches = st.get("stretches", [])
+    print(f"resumed from {last} at step {run.step}")
+
+
+def _init_from(run: _Run, path: Path) -> None:
+    """Weights, steps, wall time, phases and stretches of a shipped checkpoint (the optimiser starts afresh)."""
+    from .checkpoint import load_checkpoint
+
+    payload, man = load_checkpoint(path, asdict(run.mcfg))
+    run.net.load_state_dict(payload["state_dict"])
+    run.step, run.wall_before = int(man.get("steps", 0)), float(man.get("wall_time_s", 0.0))
+    run.phases = list(man.get("data", {}).get("phases", []))
+    run.stretches = list(man.get("stretches", []))
+    print(f"started from {run.tcfg.init} (step {run.step}, {run.wall_before / 3600:.2f} h of training so far)")
+
+
+def _add_phase(run: _Run) -> None:
+    """A new entry in ``phases`` when this run's data differ from the last phase's."""
+    tcfg = run.tcfg
+    phase: dict[str, Any] = {"data": tcfg.data}
     if tcfg.follow_noise_t > 0 or tcfg.follow_noise_deg > 0:  # follow-style windows are a phase of their own
         phase.update(follow_noise_t=tcfg.follow_noise_t, follow_noise_deg=tcfg.follow_noise_deg)
     if tcfg.rollout:
         phase["rollout"] = True
-    if not phases or {k: v for k, v in phases[-1].items() if k != "from_step"} != phase:
-        phases.append({**phase, "from_step": step})
-    stretch = {"from_step": step, "to_step": step, "wall_s": 0.0, "device": device, "started": time.strftime("%Y-%m-%dT%H:%M:%S")}
-    stretches.append(stretch)
-    net.to(device)
-    gen = window_source(tcfg, mcfg, tcfg.seed)
-    vgen = window_source(tcfg, mcfg, tcfg.seed + VAL_SEED_OFFSET)  # another stream of scenes
+    if not run.phases or {k: v for k, v in run.phases[-1].items() if k != "from_step"} != phase:
+        run.phases.append({**phase, "from_step": run.step})
+
+
+def _val_batches(tcfg: TrainConfig, mcfg: ModelConfig) -> list[dict]:
+    """``train.val_windows`` fixed batches from another stream of scenes than training's."""
+    vgen = window_source(tcfg, mcfg, tcfg.seed + VAL_SEED_OFFSET)
     vrng = np.random.default_rng(tcfg.seed + VAL_SEED_OFFSET)
-    val = []
+    val: list[dict] = []
     while len(val) < tcfg.val_windows:
         try:
             val.append(make_batch(vgen.window(vrng), mcfg, tcfg, vrng))
         except RuntimeError:  # a scene where nothing graspable is visible
             continue
-    log = open(work / "train.log", "a")
-    rec = None
+    return val
+
+
+def _open_logs(run: _Run) -> None:
+    """``work_dir/train.log`` (appended) and, when rerun is installed, a recording of the losses."""
+    run.log = open(run.work / "train.log", "a")
     try:
         import rerun as rr
 
-        rec = rr.RecordingStream("tz-train-gnn")
-        rec.save(str(work / f"train-{step:06d}.rrd"))
+        run.rec = rr.RecordingStream("tz-train-gnn")
+        run.rec.save(str(run.work / f"train-{run.step:06d}.rrd"))
     except Exception as exc:  # the recording is a convenience; training goes on without it
         print(f"note: no rerun recording ({exc})")
-    print(f"gnn: {count_parameters(net)} parameters, device {device}, from step {step} to {tcfg.steps}")
 
-    def save_all(final_val: dict | None) -> None:
-        stretch.update(to_step=step, wall_s=round(time.time() - t0, 1))
-        if final_val is not None:
-            stretch["val"] = {k: final_val[k] for k in ("top1_within_gate", "mgta_proxy", "pick_t_mean", "pick_r_mean",
-                                                        "ref_t_mean", "ref_r_mean") if k in final_val}
-        payload = {"state_dict": {k: v.cpu() for k, v in net.state_dict().items()}, "arch": asdict(mcfg)}
-        torch.save({**payload, "optimizer": opt.state_dict(), "rng": rng.bit_generator.state, "step": step,
-                    "wall_s": wall_before + time.time() - t0, "history": history, "phases": phases, "stretches": stretches},
-                   work / "last.tmp")
-        (work / "last.tmp").replace(last)
-        if final_val is not None:
-            recent = history[-50:]
-            manifest = {
-                "config": {"model": asdict(mcfg), "train": asdict(tcfg)},
-                "data": {"source": DATA_DESCRIPTIONS[tcfg.data].format(detector=tcfg.detector.get("name", "antipodal")),
-                         "sequences": tcfg.sequences or "a new one each time", "phases": phases,
-                         "format_version": data_format_version(tcfg.data)},
-                "git_commit": git_commit(),
-                "steps": step,
-                "wall_time_s": round(wall_before + time.time() - t0, 1),
-                "stretches": stretches,
-                "device": device,
-                "parameters": count_parameters(net),
-                "final_losses": {k: float(np.mean([h[k] for h in recent])) for k in ("loss", "loss_c", "loss_rt")} if recent else {},
-                "val": final_val,
-                "lost_threshold": final_val["lost_threshold"],
-                "created": time.strftime("%Y-%m-%dT%H:%M:%S"),
-            }
-            save_checkpoint(out_path, payload, manifest)
 
-    t0 = time.time()
-    val_res: dict = {}
+def _steps(run: _Run, gen, val: list[dict]) -> None:
+    """Train until ``train.steps`` or ``train.max_hours``; log every ``log_every`` steps, validate and
+    save every ``val_every``, save ``last.pt`` every ``save_every``."""
+    tcfg = run.tcfg
     t_last = time.time()
-    try:  # Ctrl-C stops early and still evaluates and ships what was reached
-        while step < tcfg.steps and wall_before + time.time() - t0 < tcfg.max_hours * 3600:
-            try:
-                b = make_batch(gen.window(rng), mcfg, tcfg, rng)
-            except RuntimeError:  # nothing graspable in view: draw another scene
-                continue
-            if device != "cpu":
-                b = {k: (v.to(device) if hasattr(v, "to") else v) for k, v in b.items()}
-            use_global = not (rng.random() < tcfg.global_dropout)
-            do_ref = step >= tcfg.refine_after
-            use_pose = not (rng.random() < tcfg.pose_dropout)
-            o = forward_window(net, b, use_global, refine=do_ref, use_pose=use_pose)
-            loss_c = contrastive_loss(o["S"], b["labels"], tau=tcfg.tau)
-            loss_rt = torch.zeros((), device=device)
-            if do_ref:
-                mask = (o["pick_t"] - b["gt_t"]).norm(dim=-1) < tcfg.refine_gate  # picks near the truth
-                loss_rt = transformation_loss(o["ref_R"], o["ref_t"], b["gt_R"], b["gt_t"], mask)
-            loss = loss_c + tcfg.beta * loss_rt
-            opt.zero_grad()
-            loss.backward()
-            torch.nn.utils.clip_grad_norm_(net.parameters(), 1.0)
-            opt.step()
-            step += 1
-            history.append({"step": step, "loss": float(loss.detach()), "loss_c": float(loss_c.detach()),
-                            "loss_rt": float(loss_rt.detach())})
-            if len(history) > 2000:
-                history = history[-2000:]
-            if rec is not None:
-                rec.set_time("step", sequence=step)
-                for k in ("loss", "loss_c", "loss_rt"):
-                    rec.log(f"train/{k}", rr.Scalars(history[-1][k]))
-            if step % tcfg.log_every == 0:
-                recent = history[-tcfg.log_every :]
-                dt = (time.time() - t_last) / tcfg.log_every
-                t_last = time.time()
-                line = (f"step {step} loss {np.mean([h['loss'] for h in recent]):.4f} "
-                        f"c {np.mean([h['loss_c'] for h in recent]):.4f} rt {np.mean([h['loss_rt'] for h in recent]):.4f} "
-                        f"{dt:.2f} s/step wall {(wall_before + time.time() - t0) / 60:.1f} min")
-                print(line, flush=True)
-                log.write(line + "\n")
-                log.flush()
-            if step % tcfg.val_every == 0:
-                val_res = validate(net, [{k: (v.to(device) if hasattr(v, "to") else v) for k, v in vb.items()} for vb in val], tcfg)
-                line = "val " + json.dumps({"step": step, **val_res})
-                print(line, flush=True)
-                log.write(line + "\n")
-                log.flush()
-                if rec is not None:
-                    rec.log("val/top1_within_gate", rr.Scalars(val_res["top1_within_gate"]))
-                save_all(val_res)
-            elif step % tcfg.save_every == 0:
-                save_all(None)
-    except KeyboardInterrupt:
-        print(f"interrupted at step {step}; evaluating and saving", flush=True)
-    val_res = validate(net, [{k: (v.to(device) if hasattr(v, "to") else v) for k, v in vb.items()} for vb in val], tcfg)
-    print("val " + json.dumps({"step": step, **val_res}), flush=True)
-    save_all(val_res)
-    log.close()
-    if rec is not None:
-        rec.flush()
-    return out_path
+    while run.step < tcfg.steps and run.wall() < tcfg.max_hours * 3600:
+        try:
+            b = make_batch(gen.window(run.rng), run.mcfg, tcfg, run.rng)
+        except RuntimeError:  # nothing graspable in view: draw another scene
+            continue
+        _step(run, _on_device(b, run.device))
+        if run.step % tcfg.log_every == 0:
+            t_last = _log_losses(run, t_last)
+        if run.step % tcfg.val_every == 0:
+            val_res = _validate_on(run, val)
+            _write_log(run, "val " + json.dumps({"step": run.step, **val_res}))
+            if run.rec is not None:
+                import rerun as rr
+
+                run.rec.log("val/top1_within_gate", rr.Scalars(val_res["top1_within_gate"]))
+            _save(run, val_res)
+        elif run.step % tcfg.save_every == 0:
+            _save(run, None)
+
+
+def _on_device(b: dict, device: str) -> dict:
+    """A batch's tensors moved to ``device``."""
+    if device == "cpu":
+        return b
+    return {k: (v.to(device) if hasattr(v, "to") else v) for k, v in b.items()}
+
+
+def _step(run: _Run, b: dict) -> None:
+    """One optimiser step on batch ``b`` (global features and pose code dropped at their rates, the
+    refinement loss from ``refine_after`` on); its losses go to ``history`` and the recording."""
+    import torch
+
+    from .loss import contrastive_loss, transformation_loss
+
+    tcfg = run.tcfg
+    use_global = not (run.rng.random() < tcfg.global_dropout)
+    do_ref = run.step >= tcfg.refine_after
+    use_pose = not (run.rng.random() < tcfg.pose_dropout)
+    o = forward_window(run.net, b, use_global, refine=do_ref, use_pose=use_pose)
+    loss_c = contrastive_loss(o["S"], b["labels"], tau=tcfg.tau)
+    loss_rt = torch.zeros((), device=run.device)
+    if do_ref:
+        mask = (o["pick_t"] - b["gt_t"]).norm(dim=-1) < tcfg.refine_gate  # picks near the truth
+        loss_rt = transformation_loss(o["ref_R"], o["ref_t"], b["gt_R"], b["gt_t"], mask)
+    loss = loss_c + tcfg.beta * loss_rt
+    run.opt.zero_grad()
+    loss.backward()
+    torch.nn.utils.clip_grad_norm_(run.net.parameters(), 1.0)
+    run.opt.step()
+    run.step += 1
+    run.history.append({"step": run.step, "loss": float(loss.detach()), "loss_c": float(loss_c.detach()),
+                        "loss_rt": float(loss_rt.detach())})
+    if len(run.history) > 2000:
+        run.history = run.history[-2000:]
+    if run.rec is not None:
+        import rerun as rr
+
+        run.rec.set_time("step", sequence=run.step)
+        for k in ("loss", "loss_c", "loss_rt"):
+            run.rec.log(f"train/{k}", rr.Scalars(run.history[-1][k]))
+
+
+def _log_losses(run: _Run, t_last: float) -> float:
+    """The mean losses of the last ``log_every`` steps and the time per step; returns now."""
+    n = run.tcfg.log_every
+    recent = run.history[-n:]
+    mean = {k: np.mean([h[k] for h in recent]) for k in ("loss", "loss_c", "loss_rt")}
+    now = time.time()
+    _write_log(run, f"step {run.step} loss {mean['loss']:.4f} c {mean['loss_c']:.4f} rt {mean['loss_rt']:.4f} "
+                    f"{(now - t_last) / n:.2f} s/step wall {run.wall() / 60:.1f} min")
+    return now
+
+
+def _write_log(run: _Run, line: str) -> None:
+    print(line, flush=True)
+    run.log.write(line + "\n")
+    run.log.flush()
+
+
+def _validate_on(run: _Run, val: list[dict]) -> dict:
+    """:func:`validate` of the run's net on the fixed validation batches."""
+    return validate(run.net, [_on_device(vb, run.device) for vb in val], run.tcfg)
+
+
+def _save(run: _Run, final_val: dict | None) -> None:
+    """``last.pt`` (to resume from); with ``final_val`` (a validation's figures) also the checkpoint and its manifest."""
+    import torch
+
+    from .checkpoint import save_checkpoint
+
+    run.stretch.update(to_step=run.step, wall_s=round(time.time() - run.t0, 1))
+    if final_val is not None:
+        run.stretch["val"] = {k: final_val[k] for k in ("top1_within_gate", "mgta_proxy", "pick_t_mean", "pick_r_mean",
+                                                        "ref_t_mean", "ref_r_mean") if k in final_val}
+    payload = {"state_dict": {k: v.cpu() for k, v in run.net.state_dict().items()}, "arch": asdict(run.mcfg)}
+    torch.save({**payload, "optimizer": run.opt.state_dict(), "rng": run.rng.bit_generator.state, "step": run.step,
+                "wall_s": run.wall(), "history": run.history, "phases": run.phases, "stretches": run.stretches},
+               run.work / "last.tmp")
+    (run.work / "last.tmp").replace(run.work / "last.pt")
+    if final_val is not None:
+        save_checkpoint(run.out_path, payload, _manifest(run, final_val))
+
+
+def _manifest(run: _Run, final_val: dict) -> dict:
+    """The checkpoint's manifest: configs, data and phases, steps, stretches, losses and val figures."""
+    from tracking_zoo.runs import git_commit
+
+    from .model import count_parameters
+
+    tcfg, recent = run.tcfg, run.history[-50:]
+    return {
+        "config": {"model": asdict(run.mcfg), "train": asdict(tcfg)},
+        "data": {"source": DATA_DESCRIPTIONS[tcfg.data].format(detector=tcfg.detector.get("name", "antipodal")),
+                 "sequences": tcfg.sequences or "a new one each time", "phases": run.phases,
+                 "format_version": data_format_version(tcfg.data)},
+        "git_commit": git_commit(),
+        "steps": run.step,
+        "wall_time_s": round(run.wall(), 1),
+        "stretches": run.stretches,
+        "device": run.device,
+        "parameters": count_parameters(run.net),
+        "final_losses": {k: float(np.mean([h[k] for h in recent])) for k in ("loss", "loss_c", "loss_rt")} if recent else {},
+        "val": final_val,
+        "lost_threshold": final_val["lost_threshold"],
+        "created": time.strftime("%Y-%m-%dT%H:%M:%S"),
+    }

@@ -1,4 +1,4 @@
-"""The cached training set: dense object labels + moving_synth scenes -> per-frame training samples.
+"""The cached training set: dense object labels + moving_synth's training-stream scenes -> per-frame samples.
 
 Layout under the data folder (``TrainConfig.data``, relative to ``$TRACKING_ZOO_DATA``)::
 
@@ -34,10 +34,12 @@ import numpy as np
 from tracking_zoo.atomic import atomic_path
 from tracking_zoo.conventions import FINGER_LENGTH, FINGER_WIDTH, FRICTION_COEFFS, GRIPPER_HEIGHT
 from tracking_zoo.errors import DataError
+from tracking_zoo.interfaces import Dataset, TrainingSequence, TrainingStream
 from tracking_zoo.paths import data_root, resolve_path
 from tracking_zoo.progress import status, track
 
 DATA_FORMAT_VERSION = 1
+TRAINING_DATASET = "moving_synth"  # the dataset whose training stream the scenes come from
 POINT_SCALE = 1e-4  # m per stored int16 unit
 TOLERANCE_RADII = (0.01, 0.02, 0.03, 0.04, 0.05)
 TOLERANCE_SHARE = 0.5
@@ -129,38 +131,56 @@ def load_table(path: Path) -> ObjectTable:
 
 def build_training_set(folder: Path, train_scenes: int, val_scenes: int, objects: str = "train",
                        frames_per_scene: int = 2, seed: int = 0) -> Path:
-    """Generate (or complete) the cached training set in ``folder``; returns it. Resumable: existing files are kept."""
-    from tz_moving_synth import Config as SynthConfig
-    from tz_moving_synth import SplitConfig
-    from tz_moving_synth.generate import generate_sequence
+    """Generate (or complete) the cached training set in ``folder``; returns it. Resumable: existing files are kept.
 
-    from tracking_zoo.objects.annotation import annotate
-    from tracking_zoo.objects.library import load_object_set
-
+    The scenes are the training stream of the dataset :data:`TRAINING_DATASET` (streams ``gn_train``
+    and ``gn_val`` of ``objects``, ``seed``), drawn through the core's dataset interface.
+    """
     folder.mkdir(parents=True, exist_ok=True)
-    models = load_object_set(objects)
-    for obj in track(models, "graspnet labels"):
-        path = folder / "labels" / f"{obj.name}.npz"
-        if not path.exists():
-            save_table(path, object_table(annotate(obj)))
-    cfg = SynthConfig()
-    cfg.seed = seed
+    _write_labels(folder, objects)
+    dataset = None
     for split, count in (("train", train_scenes), ("val", val_scenes)):
-        cfg.splits = {f"gn_{split}": SplitConfig(objects=objects, sequences=count, frames=frames_per_scene)}
+        stream = TrainingStream(objects=objects, frames=frames_per_scene, seed=seed, name=f"gn_{split}")
         for i in track(range(count), f"graspnet {split} scenes"):
             path = folder / "scenes" / f"{split}_{i:04d}.npz"
             if path.exists():
                 continue
-            arrays, entry = generate_sequence(cfg, f"gn_{split}", i, models, with_references=False)
-            _save_npz(path, points=arrays["points"], point_object_ids=arrays["point_object_ids"],
-                      object_ids=arrays["object_ids"], object_names=np.array(entry["object_names"]),
-                      object_poses=arrays["object_poses"], camera_poses=arrays["camera_poses"])
+            dataset = dataset or _training_dataset()
+            _save_scene(path, dataset.training_sequence(stream, i))
     manifest = {"format_version": DATA_FORMAT_VERSION, "objects": objects, "train_scenes": train_scenes,
                 "val_scenes": val_scenes, "frames_per_scene": frames_per_scene, "seed": seed,
                 "created": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())}
     (folder / "manifest.json").write_text(json.dumps(manifest, indent=2) + "\n")
     status(f"graspnet training set ready: {folder}")
     return folder
+
+
+def _write_labels(folder: Path, objects: str) -> None:
+    """The dense labels of every object of the set ``objects`` not yet in ``folder/labels``."""
+    from tracking_zoo.objects import annotation
+    from tracking_zoo.objects.library import load_object_set
+
+    for obj in track(load_object_set(objects), "graspnet labels"):
+        path = folder / "labels" / f"{obj.name}.npz"
+        if not path.exists():
+            save_table(path, object_table(annotation.annotate(obj)))
+
+
+def _training_dataset() -> Dataset:
+    """:data:`TRAINING_DATASET` (its default config), built through the registry."""
+    from omegaconf import OmegaConf
+
+    from tracking_zoo.config import build
+
+    return build("dataset", OmegaConf.create({"name": TRAINING_DATASET}))
+
+
+def _save_scene(path: Path, seq: TrainingSequence) -> None:
+    """One scene in the layout of the module docstring (points as int16 multiples of POINT_SCALE)."""
+    points = np.clip(np.round(seq.points / POINT_SCALE), -32767, 32767).astype(np.int16)
+    t = seq.truth
+    _save_npz(path, points=points, point_object_ids=t.point_object_ids, object_ids=t.object_ids,
+              object_names=np.array(t.object_names), object_poses=t.object_poses, camera_poses=seq.camera_poses)
 
 
 def table_collision(t: ObjectTable, pose_cam: np.ndarray, camera_pose: np.ndarray) -> np.ndarray:

@@ -18,6 +18,9 @@ Observation
 Ground truth
     Object poses, per-point object ids, 10 reference grasps chosen in frame 0,
     their contact points and presence (from the noise-free render).
+Training stream
+    ``training_sequence``: sequences generated on the fly from a training object set
+    (``train``, never a benchmark split's), the same generator without references.
 
 Heavy code lives in submodules imported lazily by the methods.
 """
@@ -28,6 +31,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import tracking_zoo as tz
+from tracking_zoo.interfaces import TrainingSequence, TrainingStream
 
 
 @dataclass
@@ -117,6 +121,19 @@ class MovingSynthDataset(tz.Dataset):
         from .storage import open_split
 
         return open_split(self.prepare(split, progress=True), split)
+
+    def training_sequence(self, stream: TrainingStream, index: int) -> TrainingSequence:
+        """Sequence ``index`` of ``stream``, generated from its object set as a split's sequence is,
+        without references; the same stream and index give the same sequence."""
+        from .training import training_sequence
+
+        return training_sequence(self.cfg, stream, index)
+
+    def training_key(self, stream: TrainingStream) -> dict:
+        """The generator's revision and the stream's generation settings."""
+        from .training import training_key
+
+        return training_key(self.cfg, stream)
 
 
 @tz.hookimpl
