@@ -120,3 +120,9 @@ def test_a_training_sequence_frame_carries_the_observation_alone():
     assert isinstance(f, tz.Frame) and len(seq) == T and f.index == 1 and f.timestamp == 0.1
     assert f.points.dtype == np.float32 and np.allclose(f.points, seq.points[1]) and np.all(f.colors == 1.0)
     assert not any(hasattr(f, k) for k in ("truth", "object_poses", "point_object_ids"))
+
+
+def test_graspnet1b_says_it_offers_no_training_stream():
+    ds = registry.get("dataset", "graspnet1b")()
+    with pytest.raises(PluginError, match="dataset 'graspnet1b' offers no training stream"):
+        ds.training_sequence(TrainingStream(), 0)
