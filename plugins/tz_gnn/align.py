@@ -1,4 +1,4 @@
-"""Aligning each target's reference neighbourhood to the current cloud (``tracker.align_dist``; not in the paper).
+"""Aligning each target's reference neighbourhood to the current cloud (``tracker.hybrid.align.dist``; not in the paper).
 
 The correspondence-voted motion of the hybrid pipeline (``transfer.py``) gets the translation of a
 target's neighbourhood right but hardly its rotation: the context grasps' centres

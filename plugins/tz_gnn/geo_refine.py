@@ -1,4 +1,4 @@
-"""Geometric refinement (``tracker.refine_with=geometry``; not in the paper): a learned local registration.
+"""Geometric refinement (``tracker.refiner.kind=geometry``; not in the paper): a learned local registration.
 
 The memory refiner (``refine.py``) sees grasp features only, never where the output sits
 against the target's reference surroundings, and learned no correction. This refiner

@@ -54,7 +54,7 @@ class ModelConfig:
     temporal_layers: int = 2
     temporal_heads: int = 4
     window: int = 4  # L: reference + L-2 memory frames + current
-    detector_feature_dim: int = 0  # > 0 builds adapters for Detections.seed_features (tracker.features=detector)
+    detector_feature_dim: int = 0  # > 0 builds adapters for Detections.seed_features (tracker.inputs.features=detector)
     # The adapters read sign(x) log(1 + |x|) of the detector's features: contact_graspnet's run from
     # below 1 to above 1e5 between frames, which a linear adapter on the raw values cannot learn from.
     detector_feature_log: bool = False
@@ -302,7 +302,7 @@ class TrainConfig:
     tau: float = 0.1
     beta: float = 1.0
     global_dropout: float = 0.25  # share of windows trained without global features (for the ablation)
-    pose_dropout: float = 0.0  # share of windows trained without the pose code (for tracker.pose_code=false)
+    pose_dropout: float = 0.0  # share of windows trained without the pose code (for tracker.inputs.pose_code=false)
     # > 0: train for the hybrid pipeline: the reference side's pose code is that of its grasps moved with
     # their objects to each later frame and then off by a random error per object of about this size (m, deg)
     follow_noise_t: float = 0.02
@@ -310,7 +310,7 @@ class TrainConfig:
     # True: train on the network's own rollouts. A window's later frames are consecutive (at any distance
     # from its reference frame); the first is placed as above, each next one where the network's own
     # detached pick in the frame before puts it: the target at its pick, its object's other grasps moved
-    # with it (tracker.match_to=follow's placement, and the hybrid's when its estimate is a wrong grasp)
+    # with it (tracker.pick.match_to=follow's placement, and the hybrid's when its estimate is a wrong grasp)
     rollout: bool = False
     refine_after: int = 300  # steps of correspondence only before the refinement loss joins
     # a shipped checkpoint to start from when work_dir holds no last.pt: its weights, steps, wall time

@@ -3,7 +3,7 @@
     python research/scripts/gnn_anchors.py [--config configs/experiment/table1_gnn_contact_graspnet.yaml]
                                      [--splits val seen ...] [--sequences N] [key=value ...]
 
-With ``tracker.features=detector`` the gnn tracker represents a target by the detector's seed feature
+With ``tracker.inputs.features=detector`` the gnn tracker represents a target by the detector's seed feature
 of one reference-frame detection, its anchor (``tz_gnn.core.anchor_indices``: the nearest in the grasp
 cost dt / 3 cm + dR / 30 deg). This prints, per split, the translation and (flip-aware) rotation
 between each target and its anchor, against the anchor chosen by position alone, and the share of

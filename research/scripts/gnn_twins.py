@@ -4,8 +4,8 @@ on a copy, or elsewhere, and whether a right detection was there to pick.
     python research/scripts/gnn_twins.py [--config configs/experiment/table1_gnn_contact_graspnet.yaml]
                                    [--split identical] [--sequences N] [--out twins.json] [key=value ...]
 
-The overrides go to the experiment (for instance ``tracker.pipeline=pick tracker.match_to=follow
-tracker.lost_threshold=-1e9`` for the pipeline where the network decides every output, and
+The overrides go to the experiment (for instance ``tracker.pipeline=pick tracker.pick.match_to=follow
+tracker.pick.lost_threshold=-1e9`` for the pipeline where the network decides every output, and
 ``tracker.global_features=false`` for its ablation). For every present target-frame with an output,
 the output is counted as
 

@@ -35,8 +35,9 @@ def test_moving_synth_windows_give_detections_with_labels(tiny):
 
     gen = StreamWindows(length=3, grasps=32, detector_grasps=64, frames=4)
     rng = np.random.default_rng(0)
-    first = gen.window(rng)
-    assert len(first) == 3 and len(gen._queue) == 1  # 4 frames -> 2 windows of a reference + 2 later frames
+    first, second = gen.window(rng), gen.window(rng)  # 4 frames -> 2 windows of a reference + 2 later frames
+    assert len(first) == len(second) == 3
+    assert set(second[0].obj_poses) == set(first[0].obj_poses)  # both cut from one sequence
     for f in first:
         assert f.points.shape[1] == 3 and f.grasp_R.shape == (32, 3, 3) and f.grasp_t.shape == (32, 3)
         assert set(np.unique(f.grasp_obj)) <= set(f.obj_poses) | {0}
