@@ -235,7 +235,7 @@ __all__ = ["FakeDataset", "FakePlugins", "OracleDetector", "SynthSequence", "mak
 def move_camera(seq: SynthSequence, step_m: float = 0.01, step_deg: float = 2.0) -> SynthSequence:
     """The same scene seen by a camera that moves by ``step_m`` / ``step_deg`` per frame."""
     frames, truths = [], []
-    for j, (f, ft) in enumerate(zip(seq._frames, seq._truth.frames)):
+    for j, (f, ft) in enumerate(zip(seq.frames(), seq.truth().frames)):
         D = make_pose(Rotation.from_euler("xy", [step_deg * j, -step_deg * j], degrees=True).as_matrix(),
                       np.array([step_m * j, 0.0, 0.0]))  # old-camera-from-new-camera
         Di = invert_pose(D)
@@ -245,15 +245,15 @@ def move_camera(seq: SynthSequence, step_m: float = 0.01, step_deg: float = 2.0)
         ORACLE[f.timestamp] = targets
         truths.append(FrameTruth(ft.object_ids, Di @ ft.object_poses, ft.point_object_ids, targets, ft.presence))
     refs = truths[0].targets.with_columns(object_ids=-1)
-    return SynthSequence(seq.name, seq.split, frames, SequenceTruth(truths, seq._truth.objects), refs)
+    return SynthSequence(seq.name, seq.split, frames, SequenceTruth(truths, seq.truth().objects), refs)
 
 
 def without_object(seq: SynthSequence, object_id: int, from_frame: int) -> SynthSequence:
     """The sequence with one object's points removed from ``from_frame`` on (it left the view)."""
     frames, truths = [], []
-    for j, (f, ft) in enumerate(zip(seq._frames, seq._truth.frames)):
+    for j, (f, ft) in enumerate(zip(seq.frames(), seq.truth().frames)):
         keep = np.ones(len(f.points), bool) if j < from_frame else ft.point_object_ids != object_id
         frames.append(Frame(f.points[keep], f.colors[keep], f.timestamp, f.intrinsics, f.camera_pose, index=f.index))
         presence = ft.presence.copy() if j < from_frame else ft.targets.object_ids != object_id
         truths.append(FrameTruth(ft.object_ids, ft.object_poses, ft.point_object_ids[keep], ft.targets, presence))
-    return SynthSequence(seq.name, seq.split, frames, SequenceTruth(truths, seq._truth.objects), seq._refs)
+    return SynthSequence(seq.name, seq.split, frames, SequenceTruth(truths, seq.truth().objects), seq.references)

@@ -36,7 +36,7 @@ def cluster(tmp_path_factory):
     """(gcs address, folder with tiny.yaml, data root) of a local 2-CPU cluster this module starts."""
     import trimesh
 
-    from tracking_zoo.eval.sweep_ray import _start_local
+    from tracking_zoo.eval.sweep_ray import start_local_cluster
     from tracking_zoo.paths import project_root
 
     root = tmp_path_factory.mktemp("ray-sweep")
@@ -50,7 +50,7 @@ def cluster(tmp_path_factory):
         mp.setenv("TRACKING_ZOO_DATA", str(root / "data"))
         mp.chdir(root)
         mp.delenv("TRACKING_ZOO_PLUGINS", raising=False)
-        _start_local({"num_cpus": 2, "include_dashboard": False, "log_to_driver": False, "configure_logging": False})
+        start_local_cluster({"num_cpus": 2, "include_dashboard": False, "log_to_driver": False, "configure_logging": False})
         try:
             yield ray.get_runtime_context().gcs_address, root, root / "data"
         finally:

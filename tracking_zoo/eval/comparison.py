@@ -24,8 +24,11 @@ from pathlib import Path
 from typing import Any
 
 from ..errors import ConfigError
+from ..runs import RunDir, atomic_write_text
 from .fingerprint import flatten
-from .table import EXECUTOR_COLUMNS, TRACKING_COLUMNS, executor_rows, tracking_rows
+from .recording import compare
+from .report import write_report
+from .table import cell, executor_rows, metric_columns, tracking_rows
 
 SUMMARY = "summary.json"
 #: keys that differ between any two runs and say nothing about the method
@@ -115,11 +118,6 @@ def differing_keys(configs: Mapping[str, Mapping[str, Any]]) -> list[str]:
     return out
 
 
-def metric_columns() -> list[str]:
-    """Every metric column a comparison table may have, in order (the sweep table's)."""
-    return [c for c in dict.fromkeys(TRACKING_COLUMNS + EXECUTOR_COLUMNS) if c not in ("variant", "split")]
-
-
 def table_rows(runs: Mapping[str, Path]) -> tuple[list[dict], list[str], dict[str, dict]]:
     """(rows, columns, summaries) of the comparison table (see the module docstring)."""
     summaries = {name: json.loads((f / SUMMARY).read_text()) for name, f in runs.items()}
@@ -149,30 +147,17 @@ def to_csv(rows: list[dict], columns: list[str]) -> str:
     return buf.getvalue()
 
 
-def fmt(v: Any) -> str:
-    """A table cell: floats with 3 decimals, None as ``-``."""
-    if v is None or v == "":
-        return "-"
-    if isinstance(v, float):
-        return f"{v:.3f}"
-    return str(v)
-
-
 def to_markdown(rows: list[dict], columns: list[str]) -> str:
     """``table.md`` text (without the folder column)."""
     cols = [c for c in columns if c != "folder"]
     lines = ["| " + " | ".join(cols) + " |", "|" + "---|" * len(cols)]
-    lines += ["| " + " | ".join(fmt(r.get(c)) for c in cols) + " |" for r in rows]
+    lines += ["| " + " | ".join(cell(r.get(c)) for c in cols) + " |" for r in rows]
     return "\n".join(lines) + "\n"
 
 
 def compare_runs(paths: list[Path], out: Path | None = None) -> Path:
     """Write the comparison of the runs and sweeps at ``paths`` into ``out`` (default a new
     ``runs/compare/<stamp>/``); returns the comparison folder."""
-    from ..runs import RunDir, atomic_write_text
-    from .recording import compare
-    from .report import write_report
-
     if not paths:
         raise ConfigError("tz compare: name at least one run or sweep folder")
     folders = [f for p in paths for f in runs_of(Path(p))]

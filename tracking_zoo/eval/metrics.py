@@ -282,11 +282,30 @@ class SequenceEvaluator:
         ft = self.truth.frames[j]
         present = np.asarray(ft.presence, dtype=bool)[: self.K]
         stats = FrameStats(index=j, num_gt=int(present.sum()))
-
-        # Object switches (independent of presence: an output on another object is a switch).
-        under = object_under(points, ft.point_object_ids, outputs)
         rows = {k: TargetFrame(j, k, bool(present[k]), False) for k in range(self.K)}
-        for k, obj, score in zip(ids, under, outputs.scores):
+        self._count_switches(object_under(points, ft.point_object_ids, outputs), outputs, rows, stats)
+
+        # Don't-care: outputs of absent targets are dropped.
+        keep = present[ids] if len(ids) else np.zeros(0, bool)
+        out = outputs[np.nonzero(keep)[0]]
+        hids = out.track_ids
+        oids = np.nonzero(present)[0]
+        sets = [self.truth.target_poses(j, int(k), self.steps) for k in oids]
+        cost, dt, dR = set_distances(sets, out.translations, out.rotation_matrices)
+        self._own_target_errors(oids, hids, cost, dt, dR, rows, stats)
+        self._match(oids, hids, cost, rows, stats)
+        if detections is not None:
+            dt_, dR_ = detections.translations, detections.rotation_matrices
+            stats.detected = sum(any_admissible(s, dt_, dR_) for s in sets)
+        self._frames.append(stats)
+        self._target_frames.extend(r for r in rows.values() if r.present or r.output)
+        return stats
+
+    def _count_switches(self, under: np.ndarray, outputs: GraspGroup, rows: dict[int, TargetFrame],
+                        stats: FrameStats) -> None:
+        """Object switches of one frame, from the object under each output (``under`` (H,), -1: none);
+        independent of presence: an output on another object is a switch."""
+        for k, obj, score in zip(outputs.track_ids, under, outputs.scores):
             rows[int(k)].output, rows[int(k)].score = True, float(score)
             rows[int(k)].on_object = -1 if obj < 0 else int(obj == self.target_objects[k])
             if obj < 0:
@@ -298,15 +317,10 @@ class SequenceEvaluator:
                 self._switched[k] = True
                 stats.switches += 1
 
-        # Don't-care: outputs of absent targets are dropped.
-        keep = present[ids] if len(ids) else np.zeros(0, bool)
-        out = outputs[np.nonzero(keep)[0]]
-        hids = out.track_ids
-        oids = np.nonzero(present)[0]
-        sets = [self.truth.target_poses(j, int(k), self.steps) for k in oids]
-        cost, dt, dR = set_distances(sets, out.translations, out.rotation_matrices)
-
-        # Own-target errors and coverage.
+    def _own_target_errors(self, oids: np.ndarray, hids: np.ndarray, cost: np.ndarray, dt: np.ndarray,
+                           dR: np.ndarray, rows: dict[int, TargetFrame], stats: FrameStats) -> None:
+        """Each output's errors to its own target's set (present targets ``oids`` (G,), outputs
+        ``hids`` (H,); ``cost``, ``dt``, ``dR`` (G, H)) and the frame's coverage."""
         row_of = {int(k): g for g, k in enumerate(oids)}
         errs_t, errs_r = [], []
         for h, k in enumerate(hids):
@@ -323,7 +337,10 @@ class SequenceEvaluator:
             self._dt.extend(errs_t)
             self._dR.extend(errs_r)
 
-        # CLEAR-MOT: 1. keep still-admissible previous pairs; 2. assign the rest.
+    def _match(self, oids: np.ndarray, hids: np.ndarray, cost: np.ndarray, rows: dict[int, TargetFrame],
+               stats: FrameStats) -> None:
+        """CLEAR-MOT matching of one frame: 1. keep the still-admissible previous pairs; 2. assign
+        the rest; counts tp, idsw, fn and fp."""
         matched_o = np.zeros(len(oids), bool)
         matched_h = np.zeros(len(hids), bool)
         col_of = {int(k): h for h, k in enumerate(hids)}
@@ -347,13 +364,6 @@ class SequenceEvaluator:
             matched_o[g] = matched_h[h] = True
         stats.fn = int((~matched_o).sum())
         stats.fp = int((~matched_h).sum())
-
-        if detections is not None:
-            dt_, dR_ = detections.translations, detections.rotation_matrices
-            stats.detected = sum(any_admissible(s, dt_, dR_) for s in sets)
-        self._frames.append(stats)
-        self._target_frames.extend(r for r in rows.values() if r.present or r.output)
-        return stats
 
     def result(self) -> SequenceResult:
         """Totals over the frames added so far."""

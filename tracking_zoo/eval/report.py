@@ -19,6 +19,7 @@ from pathlib import Path
 from typing import Any
 
 from ..atomic import atomic_path, atomic_write_text
+from .table import cell, metric_columns
 
 #: (column, panel title) of the metrics figure
 PANELS = (("mgta", "MGTA ↑ (95% CI)"), ("trans_err_cm", "translation error (cm) ↓"),
@@ -117,17 +118,13 @@ def per_sequence_figure(runs: Mapping[str, Path], path: Path) -> Path | None:
 
 
 def _table_html(rows: list[dict], cols: list[str]) -> str:
-    from .comparison import fmt
-
     head = "".join(f"<th>{html.escape(c)}</th>" for c in cols)
-    body = "".join("<tr>" + "".join(f"<td>{html.escape(fmt(r.get(c)))}</td>" for c in cols) + "</tr>" for r in rows)
+    body = "".join("<tr>" + "".join(f"<td>{html.escape(cell(r.get(c)))}</td>" for c in cols) + "</tr>" for r in rows)
     return f"<table><thead><tr>{head}</tr></thead><tbody>{body}</tbody></table>"
 
 
 def split_columns(columns: list[str]) -> tuple[list[str], list[str]]:
     """(the differing config keys, the metric columns) of a comparison table's columns."""
-    from .comparison import metric_columns
-
     metrics = set(metric_columns())
     keys = [c for c in columns if c not in ("run", "split", "folder") and c not in metrics]
     return keys, [c for c in columns if c in metrics]

@@ -75,7 +75,7 @@ def detector_call(detector, truth: SequenceTruth, j: int):
     return lambda frame: detector.detect_from_truth(frame, truth.frames[j], truth.objects)
 
 
-class _SequenceRun:
+class SequenceRun:
     """Runs one sequence frame by frame (a generator yielding once per frame)."""
 
     def __init__(self, seq, split: str, get_detector, tracker, cache, recorder, ecfg: EvalConfig, log, warmup: dict,
@@ -165,6 +165,19 @@ class _SequenceRun:
         return r
 
 
+def split_summary(runs: list[SequenceRun], ecfg: EvalConfig, seed: int) -> dict:
+    """The summary of one split from its finished sequence runs: both protocols' metrics (the
+    headline keys those of ``ecfg.protocol``) and the mean detector and tracker times per frame."""
+    summary = summarize_split([r.result for r in runs], ecfg.bootstrap_samples, seed)
+    summary.update(summarize_published([r.published for r in runs], ecfg.bootstrap_samples, seed))
+    summary = select_protocol(summary, ecfg.protocol)
+    det_ms = [m for r in runs for m in r.det_ms]
+    trk_ms = [m for r in runs for m in r.trk_ms]
+    summary["detector_ms_per_frame"] = float(np.mean(det_ms)) if det_ms else float("nan")
+    summary["tracker_ms_per_frame"] = float(np.mean(trk_ms)) if trk_ms else float("nan")
+    return summary
+
+
 def run_tracking(cfg: DictConfig, run_dir) -> dict:
     """Evaluate ``cfg.tracker`` with ``cfg.detector`` on ``cfg.dataset``'s ``cfg.splits``.
 
@@ -216,18 +229,11 @@ def run_tracking(cfg: DictConfig, run_dir) -> dict:
             runs = []
             for i, seq in enumerate(seqs):
                 rec = recorder if recorder is not None and (ecfg.record_sequences < 0 or i < ecfg.record_sequences) else None
-                runs.append(_SequenceRun(seq, split, get_detector, tracker, cache, rec, ecfg, run_dir.log, warmup, export))
+                runs.append(SequenceRun(seq, split, get_detector, tracker, cache, rec, ecfg, run_dir.log, warmup, export))
             total = sum(s.num_frames for s in seqs)
             for _ in track(chain.from_iterable(r.frames() for r in runs), f"{cfg.tracker.name} on {split}", total=total):
                 pass
-            results = [r.result for r in runs]
-            summary = summarize_split(results, ecfg.bootstrap_samples, int(cfg.seed))
-            summary.update(summarize_published([r.published for r in runs], ecfg.bootstrap_samples, int(cfg.seed)))
-            summary = select_protocol(summary, ecfg.protocol)
-            det_ms = [m for r in runs for m in r.det_ms]
-            trk_ms = [m for r in runs for m in r.trk_ms]
-            summary["detector_ms_per_frame"] = float(np.mean(det_ms)) if det_ms else float("nan")
-            summary["tracker_ms_per_frame"] = float(np.mean(trk_ms)) if trk_ms else float("nan")
+            summary = split_summary(runs, ecfg, int(cfg.seed))
             splits[split] = summary
             rows.extend(r.row() for r in runs)
             if ecfg.per_output:

@@ -37,7 +37,10 @@ from ..errors import ConfigError, did_you_mean
 from ..progress import status
 from ..runs import RunDir, atomic_write_text
 from .fingerprint import document, fingerprint_id, first_difference
-from .sweep_tasks import ERROR, SUMMARY, fill_detections, is_complete, log_event, logged, run_unit
+from .sweep_assemble import assemble_variant
+from .sweep_ray import run_ray
+from .sweep_tasks import (ERROR, SUMMARY, detection_jobs, fill_detections, is_complete, log_event, logged,
+                          run_unit)
 
 BACKENDS = ("local", "ray")
 PARTS = "parts"
@@ -194,22 +197,6 @@ def _environment() -> dict[str, str]:
             if k in os.environ}
 
 
-def detection_jobs(runs: list[Run]) -> list[tuple[dict, str]]:
-    """(config, split) of one run per distinct detection cache the runs read."""
-    from omegaconf import OmegaConf
-
-    from .detection_cache import cache_key
-    from .runner import eval_settings
-
-    jobs: dict[str, tuple[dict, str]] = {}
-    for r in runs:
-        if not r.split or not eval_settings(OmegaConf.create(r.config)).detection_cache:
-            continue
-        key = cache_key(r.config["detector"], r.config["dataset"], r.split, r.doc["data"].get(r.split, ""))
-        jobs.setdefault(key, (r.config, r.split))
-    return list(jobs.values())
-
-
 def run_local(todo: list[Run], folder: Path, settings: SweepSettings) -> list[dict]:
     """Run the runs one after another in this process; returns their results."""
     env, cwd = _environment(), os.getcwd()
@@ -228,6 +215,49 @@ def run_local(todo: list[Run], folder: Path, settings: SweepSettings) -> list[di
     return results
 
 
+def read_stored(folder: Path) -> tuple[Path, dict]:
+    """(the folder, its ``sweep.json`` or {}) of a sweep to resume; ConfigError when there is no such folder."""
+    if not folder.is_dir():
+        raise ConfigError(f"--resume {folder}: no such sweep folder")
+    stored = json.loads((folder / "sweep.json").read_text()) if (folder / "sweep.json").is_file() else {}
+    return folder, stored
+
+
+def chosen_variants(variants: dict[str, list[str]], settings: SweepSettings, sweep_path: str | Path) -> dict[str, list[str]]:
+    """The variants ``sweep.variants`` picks (all when unset), in its order; ConfigError naming an unknown one."""
+    if settings.variants is None:
+        return variants
+    unknown = [v for v in settings.variants if v not in variants]
+    if unknown:
+        raise ConfigError(f"sweep.variants: '{unknown[0]}' is not a variant of {sweep_path}."
+                          f"{did_you_mean(unknown[0], list(variants))} Variants: {', '.join(variants)}")
+    return {v: variants[v] for v in settings.variants}
+
+
+def legacy_finished(folder: Path, variants: dict) -> set[str]:
+    """The finished variants of a folder from before per-run fingerprints: they stand as they are,
+    now and in later resumes (``legacy_done``); its unfinished ones are removed, to start again in
+    the new layout."""
+    done = {v for v in variants if (folder / v / SUMMARY).is_file() and not (folder / v / PARTS).is_dir()}
+    for v in variants:
+        if v not in done and (folder / v).exists():
+            shutil.rmtree(folder / v)
+    return done
+
+
+def pending(folder: Path, runs: list[Run], name: str) -> list[Run]:
+    """The runs without a complete summary for their fingerprint; each complete one is reported
+    skipped and gets the ``done`` line in ``events.log`` that a kill -9 may have cut off."""
+    todo = [r for r in runs if not is_complete(r.folder, r.id)]
+    done_logged = logged(folder, "done")
+    for r in runs:
+        if r not in todo:
+            status(f"sweep {name}: {r.name} is complete, skipped")
+            if (r.name, r.id) not in done_logged:  # a kill -9 landed between its summary and its "done" line
+                log_event(folder, "done", r.name, r.id)
+    return todo
+
+
 def run_sweep(sweep_path: str | Path, overrides: list[str] | None = None, resume: Path | None = None) -> Path:
     """Run (or finish, with ``resume``) a sweep; returns the sweep folder.
 
@@ -244,21 +274,12 @@ def run_sweep(sweep_path: str | Path, overrides: list[str] | None = None, resume
     cli_sweep, cli = split_overrides(list(overrides or []))
     stored: dict = {}
     if resume is not None:
-        folder = Path(resume)
-        if not folder.is_dir():
-            raise ConfigError(f"--resume {folder}: no such sweep folder")
-        if (folder / "sweep.json").is_file():
-            stored = json.loads((folder / "sweep.json").read_text())
+        folder, stored = read_stored(Path(resume))
         stored_sweep, stored_cli = split_overrides(list(stored.get("overrides", [])))
         cli = cli or stored_cli
         cli_sweep = stored_sweep + cli_sweep
     settings = parse_settings(common_sweep + cli_sweep)
-    if settings.variants is not None:
-        unknown = [v for v in settings.variants if v not in variants]
-        if unknown:
-            raise ConfigError(f"sweep.variants: '{unknown[0]}' is not a variant of {sweep_path}."
-                              f"{did_you_mean(unknown[0], list(variants))} Variants: {', '.join(variants)}")
-        variants = {v: variants[v] for v in settings.variants}
+    variants = chosen_variants(variants, settings, sweep_path)
     # Compose every variant first: a bad override fails before hours of work.
     def compose_seed(variant: str, seed: int | None = None):
         extra = [] if seed is None else [f"seed={seed}"]
@@ -279,35 +300,20 @@ def run_sweep(sweep_path: str | Path, overrides: list[str] | None = None, resume
            "common_overrides": common, "overrides": cli + cli_sweep, "settings": asdict(settings),
            "runs": {r.name: {"variant": r.variant, "split": r.split, "seed": r.seed, "id": r.id, "fingerprint": r.doc}
                     for r in runs}}
-    # A folder from before per-run fingerprints: its finished variants stand as they are, now and
-    # in later resumes (``legacy_done``); its unfinished ones start again in the new layout.
     done = set(stored.get("legacy_done") or [])
     if legacy:
-        done = {v for v in variants if (folder / v / SUMMARY).is_file() and not (folder / v / PARTS).is_dir()}
-        for v in variants:
-            if v not in done and (folder / v).exists():
-                shutil.rmtree(folder / v)
+        done = legacy_finished(folder, variants)
     if done:
         doc["legacy_done"] = sorted(done)
         runs = [r for r in runs if r.variant not in done]
     atomic_write_text(folder / "sweep.json", json.dumps(doc, indent=2, default=str) + "\n")
 
-    todo = [r for r in runs if not is_complete(r.folder, r.id)]
-    done_logged = logged(folder, "done")
-    for r in runs:
-        if r not in todo:
-            status(f"sweep {name}: {r.name} is complete, skipped")
-            if (r.name, r.id) not in done_logged:  # a kill -9 landed between its summary and its "done" line
-                log_event(folder, "done", r.name, r.id)
+    todo = pending(folder, runs, name)
     if todo:
         if settings.backend == "ray":
-            from .sweep_ray import run_ray
-
             run_ray(todo, folder, settings, _environment())
         else:
             run_local(todo, folder, settings)
-
-    from .sweep_assemble import assemble_variant
 
     by_variant: dict[str, list[Run]] = {}
     for r in runs:

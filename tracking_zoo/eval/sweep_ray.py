@@ -18,7 +18,7 @@ from pathlib import Path
 
 from ..errors import ConfigError
 from ..progress import status
-from .sweep_tasks import failure_reason, fill_detections, run_unit, write_error
+from .sweep_tasks import detection_jobs, failure_reason, fill_detections, run_unit, write_error
 
 LOOPBACK_ENV = "RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER"
 
@@ -46,8 +46,9 @@ def _loopback() -> Iterator[None]:
             os.environ[LOOPBACK_ENV] = saved_env
 
 
-def _start_local(kwargs: dict) -> None:
-    """A local cluster whose every server listens on 127.0.0.1 only (ConfigError if Ray binds elsewhere)."""
+def start_local_cluster(kwargs: dict) -> None:
+    """Start a local cluster whose every server listens on 127.0.0.1 only (``kwargs``: more
+    ``ray.init`` arguments); ConfigError if Ray binds elsewhere."""
     import ray
 
     with _loopback():
@@ -75,7 +76,7 @@ def connect(address: str | None) -> bool:
     kwargs = {"include_dashboard": False, "log_to_driver": False, "configure_logging": False}
     try:
         if not address:
-            _start_local(kwargs)
+            start_local_cluster(kwargs)
         elif address.rsplit(":", 1)[0] in ("127.0.0.1", "localhost"):
             with _loopback():
                 ray.init(address=address, _node_ip_address="127.0.0.1", **kwargs)
@@ -90,8 +91,6 @@ def connect(address: str | None) -> bool:
 def run_ray(todo: list, folder: Path, settings, env: dict[str, str]) -> list[dict]:
     """Run ``todo`` (sweep runs) as Ray tasks; returns their results (failed ones included)."""
     import ray
-
-    from .sweep import detection_jobs
 
     started = connect(settings.address)
     cwd = os.getcwd()

@@ -138,6 +138,22 @@ def _run_locked(config: dict, path: Path, fid: str, name: str, sweep_folder: Pat
     return {"name": name, "status": "ok", "reason": ""}
 
 
+def detection_jobs(runs: list) -> list[tuple[dict, str]]:
+    """(config, split) of one run per distinct detection cache the runs (sweep runs) read."""
+    from omegaconf import OmegaConf
+
+    from .detection_cache import cache_key
+    from .runner import eval_settings
+
+    jobs: dict[str, tuple[dict, str]] = {}
+    for r in runs:
+        if not r.split or not eval_settings(OmegaConf.create(r.config)).detection_cache:
+            continue
+        key = cache_key(r.config["detector"], r.config["dataset"], r.split, r.doc["data"].get(r.split, ""))
+        jobs.setdefault(key, (r.config, r.split))
+    return list(jobs.values())
+
+
 def fill_detections(config: dict, split: str, env: dict[str, str] | None = None, cwd: str = "") -> dict[str, Any]:
     """Detect every frame of ``split`` that the config's detection cache lacks and store it.
 

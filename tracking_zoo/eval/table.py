@@ -33,6 +33,20 @@ SEED_COLUMNS = ("mgta", "trans_err_cm", "rot_err_deg", "coverage")
 EXECUTOR_KINDS = ("single", "multi")
 
 
+def metric_columns() -> list[str]:
+    """Every metric column a table may have, in order (tracking, then executor)."""
+    return [c for c in dict.fromkeys(TRACKING_COLUMNS + EXECUTOR_COLUMNS) if c not in ("variant", "split")]
+
+
+def cell(v: Any) -> str:
+    """A comparison table's cell: floats with 3 decimals, None and empty as ``-``."""
+    if v is None or v == "":
+        return "-"
+    if isinstance(v, float):
+        return f"{v:.3f}"
+    return str(v)
+
+
 def _name(block: Any) -> str:
     return str(block.get("name", "")) if isinstance(block, Mapping) else str(block or "")
 
