@@ -28,3 +28,10 @@ def tilting_tracker(register_plugin):
     """Registers the ``tilting_test`` tracker (its target always out of reach) for one test."""
     register_plugin(make_plugin_module("tests-maniskill-tilting", register_trackers=[maniskill_fakes.TiltingTracker]))
     return maniskill_fakes.TiltingTracker
+
+
+@pytest.fixture
+def rejected_output_detector(register_plugin):
+    """Registers the ``rejected_output_test`` detector (every third call's grasps fail validation) for one test."""
+    register_plugin(make_plugin_module("tests-maniskill-rejected", register_detectors=[maniskill_fakes.RejectedOutputDetector]))
+    return maniskill_fakes.RejectedOutputDetector

@@ -82,6 +82,26 @@ def test_a_target_out_of_reach_is_replaced_by_a_reachable_detection(tmp_path, da
 
 
 @pytest.mark.slow
+def test_a_frame_whose_grasps_fail_validation_is_recorded_and_the_episode_goes_on(tmp_path, data_root,
+                                                                                  rejected_output_detector):
+    cfg = validate(OmegaConf.create({
+        "experiment": "executor_rejected", "mode": "executor", "seed": 0,
+        "detector": {"name": "rejected_output_test"}, "tracker": {"name": "nearest"},
+        "executor": {"name": "maniskill", "episodes": 1, "scenes": "single", "episode_limit": 1, "objects": "seen",
+                     "tick_mode": "fixed", "record": False, "pictures": False},
+    }), {})
+    run = RunDir(tmp_path / "run")
+    execute(cfg, run)
+    with open(run.path / "episodes.csv") as fh:
+        (row,) = list(csv.DictReader(fh))
+    assert not row["reason"].startswith("plugin_error"), row
+    assert int(row["rejected_frames"]) >= 2, row
+    assert row["rejected"].startswith("detector: grasp "), row
+    # the loop went on past the rejected frames to an outcome of the grasp itself
+    assert row["reason"] in {"success", "grasp_failed", "wrong_object"}, row
+
+
+@pytest.mark.slow
 def test_held_objects_follow_their_trajectory_and_fall_once_released(data_root):
     from tz_maniskill import ManiSkillExecutor, assets
     from tz_maniskill.motion import sample_motion

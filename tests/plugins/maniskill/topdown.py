@@ -90,3 +90,34 @@ class TiltingTracker(tz.Tracker):
         pose = self.last.poses[0].copy()
         pose[:3, :3] = Rotation.from_rotvec(np.deg2rad(self.cfg.tilt_deg) * pose[:3, 1]).as_matrix() @ pose[:3, :3]
         return self.last.with_poses(pose[None])
+
+
+class RejectedOutputDetector(TopDownDetector):
+    """The top-down detector, but every ``every``-th call after the first ``clean_calls`` builds its
+    grasps from rotations scaled by 1.05 (far from orthonormal, beyond any round-off repair) or,
+    on alternate rejections, with a NaN translation: the validation of the grasps rejects them."""
+
+    name = "rejected_output_test"
+
+    @dataclass
+    class Config(TopDownDetector.Config):
+        every: int = 3
+        clean_calls: int = 2
+
+    def __init__(self, cfg: Config) -> None:
+        super().__init__(cfg)
+        self.calls = 0
+
+    def detect(self, frame: tz.Frame) -> tz.Detections:
+        self.calls += 1
+        det = super().detect(frame)
+        n = self.calls - self.cfg.clean_calls
+        if n <= 0 or n % self.cfg.every or not len(det.grasps):
+            return det
+        g = det.grasps
+        R, t = g.rotation_matrices.copy(), g.translations.copy()
+        if (n // self.cfg.every) % 2:
+            R *= 1.05
+        else:
+            t[0, 0] = np.nan
+        return tz.Detections(tz.GraspGroup.from_parts(R, t, scores=g.scores, widths=g.widths, depths=g.depths))
