@@ -44,7 +44,7 @@ def test_fps_matches_reference_and_skips_origin(device_path: str) -> None:
     xyz = _cloud(300)
     xyz[0, 5] = 0.0  # near the origin: must never be picked
     ref = _fps_ref(xyz[0].numpy().astype(np.float64), 40)
-    got = ops.furthest_point_sample(xyz, 40) if device_path == "cpu" else ops._fps_torch(xyz, 40)
+    got = ops.furthest_point_sample(xyz, 40) if device_path == "cpu" else ops.furthest_point_sample_torch(xyz, 40)
     assert got.shape == (1, 40)
     assert got[0].tolist() == ref
     assert 5 not in got[0].tolist()
@@ -62,12 +62,11 @@ def _ball_ref(p: np.ndarray, c: np.ndarray, r: float, k: int) -> np.ndarray:
 
 
 @pytest.mark.parametrize("dense", [False, True])
-def test_ball_query_first_in_order(dense: bool, monkeypatch: pytest.MonkeyPatch) -> None:
+def test_ball_query_first_in_order(dense: bool) -> None:
     xyz = _cloud(400, 2)
     centres = torch.cat([xyz[:, :20], torch.tensor([[[5.0, 5.0, 5.0]]])], dim=1)  # the last one is empty
     if dense:  # the GPU code path, run on CPU tensors in small chunks
-        monkeypatch.setattr(ops, "_CHUNK_ELEMS", 4000)
-        got = ops._ball_query_dense(0.06, 8, xyz, centres)
+        got = ops.ball_query_dense(0.06, 8, xyz, centres, chunk_elems=4000)
     else:
         got = ops.ball_query(0.06, 8, xyz, centres)
     ref = _ball_ref(xyz[0].double().numpy(), centres[0].double().numpy(), 0.06, 8)
@@ -107,21 +106,20 @@ def test_cylinder_query_matches_reference() -> None:
         np.testing.assert_array_equal(g[0].numpy(), np.array(ref))
 
 
-def test_dense_paths_agree_with_kdtree_paths(monkeypatch: pytest.MonkeyPatch) -> None:
+def test_dense_paths_agree_with_kdtree_paths() -> None:
     """The chunked dense code (used on GPU) gives the same indices as the KD-tree code (CPU)."""
-    monkeypatch.setattr(ops, "_CHUNK_ELEMS", 5000)
     xyz = _cloud(500, 5)
     centres = xyz[:, :40]
     R = _rot(5, 40)[None]
     np.testing.assert_array_equal(
-        ops.ball_query(0.05, 10, xyz, centres).numpy(), ops._ball_query_dense(0.05, 10, xyz, centres).numpy()
+        ops.ball_query(0.05, 10, xyz, centres).numpy(), ops.ball_query_dense(0.05, 10, xyz, centres, chunk_elems=5000).numpy()
     )
     kd = ops.cylinder_query(0.04, -0.02, [0.02, 0.03], 12, xyz, centres, R)
-    dense = ops._cylinder_query_dense(0.04, -0.02, [0.02, 0.03], 12, xyz, centres, R)
+    dense = ops.cylinder_query_dense(0.04, -0.02, [0.02, 0.03], 12, xyz, centres, R, chunk_elems=5000)
     for a, b in zip(kd, dense):
         np.testing.assert_array_equal(a.numpy(), b.numpy())
     d1, i1 = ops.three_nn(xyz, centres)
-    d2, i2 = ops._three_nn_dense(xyz, centres)
+    d2, i2 = ops.three_nn_dense(xyz, centres, chunk_elems=5000)
     np.testing.assert_array_equal(i1.numpy(), i2.numpy())
     np.testing.assert_allclose(d1.numpy(), d2.numpy(), atol=1e-5)
 

@@ -14,7 +14,7 @@ them behaves the same way (see ``official-code-notes.md`` section 2.6):
 Index work (sampling, queries) runs without gradients; grouping, gathering and
 interpolation are plain indexing and keep autograd. Every op works on CPU and
 GPU tensors alike. On GPU, queries are processed in chunks of query rows so
-the dense (chunk, N) masks stay near ``_CHUNK_ELEMS`` elements; on CPU the
+the dense (chunk, N) masks stay near :data:`CHUNK_ELEMS` elements; on CPU the
 queries use a scipy KD-tree (a dense mask over 20000 points costs ~50x more on
 two cores) and give the same indices.
 """
@@ -26,7 +26,7 @@ import itertools
 import numpy as np
 import torch
 
-_CHUNK_ELEMS = 1 << 22  # elements of one dense (queries x points) block
+CHUNK_ELEMS = 1 << 22  # elements of one dense (queries x points) block
 _FPS_SKIP_SQNORM = 1e-3  # the CUDA kernel ignores points this close to the origin
 _EXACT = "donot_use_mm_for_euclid_dist"  # the matmul form loses ~1e-4 m near zero distance
 
@@ -43,7 +43,7 @@ def furthest_point_sample(xyz: torch.Tensor, npoint: int) -> torch.Tensor:
         pts = xyz.detach().float().numpy()
         out = np.stack([_fps_numpy(p, npoint) for p in pts])
         return torch.from_numpy(out)
-    return _fps_torch(xyz.detach(), npoint)
+    return furthest_point_sample_torch(xyz.detach(), npoint)
 
 
 def _fps_numpy(p: np.ndarray, npoint: int) -> np.ndarray:
@@ -62,8 +62,8 @@ def _fps_numpy(p: np.ndarray, npoint: int) -> np.ndarray:
     return idx
 
 
-def _fps_torch(xyz: torch.Tensor, npoint: int) -> torch.Tensor:
-    """Batched farthest point sampling on any device: (B, N, 3) -> (B, npoint)."""
+def furthest_point_sample_torch(xyz: torch.Tensor, npoint: int) -> torch.Tensor:
+    """:func:`furthest_point_sample` in torch, batched, on any device (the GPU path): (B, N, 3) -> (B, npoint)."""
     b, n, _ = xyz.shape
     idx = torch.zeros(b, npoint, dtype=torch.long, device=xyz.device)
     dist = torch.full((b, n), 1e10, device=xyz.device, dtype=xyz.dtype)
@@ -150,8 +150,8 @@ def _ball_lists(points: np.ndarray, centres: np.ndarray, radius: float) -> list:
     return list(cKDTree(points).query_ball_point(centres, radius, return_sorted=True))
 
 
-def _chunks(m: int, n: int) -> tuple[range, int]:
-    step = max(1, _CHUNK_ELEMS // max(n, 1))
+def _chunks(m: int, n: int, chunk_elems: int) -> tuple[range, int]:
+    step = max(1, chunk_elems // max(n, 1))
     return range(0, m, step), step
 
 
@@ -174,15 +174,16 @@ def ball_query(radius: float, nsample: int, xyz: torch.Tensor, new_xyz: torch.Te
             d2 = ((p[flat] - centre) ** 2).sum(1)
             res.append(_first_k_ragged(lists, d2 < r2, m, nsample))
         return torch.from_numpy(np.stack(res))
-    return _ball_query_dense(radius, nsample, xyz, new_xyz)
+    return ball_query_dense(radius, nsample, xyz, new_xyz)
 
 
-def _ball_query_dense(radius: float, nsample: int, xyz: torch.Tensor, new_xyz: torch.Tensor) -> torch.Tensor:
-    """:func:`ball_query` with chunked dense masks (any device; the GPU path)."""
+def ball_query_dense(radius: float, nsample: int, xyz: torch.Tensor, new_xyz: torch.Tensor,
+                     chunk_elems: int = CHUNK_ELEMS) -> torch.Tensor:
+    """:func:`ball_query` with dense masks of about ``chunk_elems`` elements (any device; the GPU path)."""
     b, m, _ = new_xyz.shape
     r2 = radius * radius
     out = torch.empty(b, m, nsample, dtype=torch.long, device=xyz.device)
-    starts, step = _chunks(m, xyz.shape[1])
+    starts, step = _chunks(m, xyz.shape[1], chunk_elems)
     for i in range(b):
         for s in starts:
             d2 = torch.cdist(new_xyz[i, s : s + step], xyz[i], compute_mode=_EXACT).square_()
@@ -224,18 +225,20 @@ def cylinder_query(
                 res[k].append(_first_k_ragged(lists, base & (local[:, 0] < h), m, nsample))
         outs = [torch.from_numpy(np.stack(r)) for r in res]
     else:
-        outs = _cylinder_query_dense(radius, hmin, hmaxs, nsample, xyz, new_xyz, rot)
+        outs = cylinder_query_dense(radius, hmin, hmaxs, nsample, xyz, new_xyz, rot)
     return outs[0] if isinstance(hmax, (int, float)) else outs
 
 
-def _cylinder_query_dense(
-    radius: float, hmin: float, hmaxs: list[float], nsample: int, xyz: torch.Tensor, new_xyz: torch.Tensor, rot: torch.Tensor
+def cylinder_query_dense(
+    radius: float, hmin: float, hmaxs: list[float], nsample: int, xyz: torch.Tensor, new_xyz: torch.Tensor, rot: torch.Tensor,
+    chunk_elems: int = CHUNK_ELEMS,
 ) -> list[torch.Tensor]:
-    """:func:`cylinder_query` with chunked dense masks (any device; the GPU path)."""
+    """:func:`cylinder_query` (a list of ``hmaxs``) with dense masks of about ``chunk_elems`` elements
+    (any device; the GPU path)."""
     b, m, _ = new_xyz.shape
     r2 = radius * radius
     outs = [torch.empty(b, m, nsample, dtype=torch.long, device=xyz.device) for _ in hmaxs]
-    starts, step = _chunks(m, xyz.shape[1] * 3)
+    starts, step = _chunks(m, xyz.shape[1] * 3, chunk_elems)
     for i in range(b):
         for s in starts:
             c = new_xyz[i, s : s + step]  # (m', 3)
@@ -259,16 +262,17 @@ def three_nn(unknown: torch.Tensor, known: torch.Tensor) -> tuple[torch.Tensor, 
         dist_np = np.stack([d for d, _ in pairs]).astype(np.float32)
         idx_np = np.stack([j for _, j in pairs]).astype(np.int64)
         return torch.from_numpy(dist_np).to(unknown.dtype), torch.from_numpy(idx_np)
-    return _three_nn_dense(unknown, known)
+    return three_nn_dense(unknown, known)
 
 
 @torch.no_grad()
-def _three_nn_dense(unknown: torch.Tensor, known: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
-    """:func:`three_nn` with chunked cdist + topk (any device; the GPU path)."""
+def three_nn_dense(unknown: torch.Tensor, known: torch.Tensor,
+                   chunk_elems: int = CHUNK_ELEMS) -> tuple[torch.Tensor, torch.Tensor]:
+    """:func:`three_nn` with cdist + topk over blocks of about ``chunk_elems`` elements (any device; the GPU path)."""
     b, n, _ = unknown.shape
     dist = torch.empty(b, n, 3, dtype=unknown.dtype, device=unknown.device)
     idx = torch.empty(b, n, 3, dtype=torch.long, device=unknown.device)
-    starts, step = _chunks(n, known.shape[1])
+    starts, step = _chunks(n, known.shape[1], chunk_elems)
     for i in range(b):
         for s in starts:
             d = torch.cdist(unknown[i, s : s + step], known[i], compute_mode=_EXACT)

@@ -38,8 +38,6 @@ def tiny_split(tmp_path_factory):
         ds = MovingSynthDataset(tiny_config(meshes))
         folder = ds.prepare("tiny", progress=False)
         seqs = ds.sequences("tiny")
-        for s in seqs:
-            s._load()
         yield ds, folder, seqs, meshes
 
 
@@ -51,8 +49,9 @@ def models_of(mesh_folder):
 
 def world_poses(seq):
     """(T, K, 4, 4) world-from-object of a stored sequence."""
-    d = seq._load()
-    return np.einsum("tij,tkjl->tkil", d["camera_poses"], d["object_poses"])
+    cameras = np.stack([f.camera_pose for f in seq.frames()])  # world-from-camera
+    objects = np.stack([ft.object_poses for ft in seq.truth().frames])  # camera-from-object
+    return np.einsum("tij,tkjl->tkil", cameras, objects)
 
 
 @pytest.fixture

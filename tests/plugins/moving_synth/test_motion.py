@@ -13,8 +13,7 @@ def test_motion_of_generated_sequences(tiny_split, helpers):
     models = helpers.models_of(meshes)
     for seq in seqs:
         W = helpers.world_poses(seq)
-        d = seq._load()
-        moving = d["moving"]
+        moving = np.isin(seq.truth().frames[0].object_ids, sorted(seq.moving_ids()))
         assert moving.any()
         speed = np.linalg.norm(np.diff(W[:, :, :3, 3], axis=0), axis=-1) * 10.0  # m/s at 10 fps
         assert np.all(speed[:, ~moving] < 1e-9)

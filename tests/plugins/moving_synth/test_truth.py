@@ -51,15 +51,18 @@ def _ray_presence(seq, helpers, j):
     each contact; visible when in view and within 5 mm of the first surface the ray meets."""
     import open3d as o3d
 
-    from tz_moving_synth.render import _table_mesh
+    import trimesh
 
-    d = seq._load()
+    from tz_moving_synth.render import TABLE_HALF, TABLE_THICKNESS
+
     truth = seq.truth()
     infos = truth.objects
     ft = truth.frames[j]
     scene = o3d.t.geometry.RaycastingScene()
-    cam_from_world = invert_pose(d["camera_poses"][j])
-    table = _table_mesh()
+    frame = list(seq.frames())[j]
+    cam_from_world = invert_pose(frame.camera_pose)
+    table = trimesh.creation.box((2 * TABLE_HALF[0], 2 * TABLE_HALF[1], TABLE_THICKNESS))  # its top at z = 0
+    table.apply_translation([0, 0, -TABLE_THICKNESS / 2])
     meshes = [(np.asarray(table.vertices) @ cam_from_world[:3, :3].T + cam_from_world[:3, 3], table.faces)]
     for oid in ft.object_ids:
         T = ft.pose_of(oid)
@@ -70,8 +73,8 @@ def _ray_presence(seq, helpers, j):
     dist = np.linalg.norm(c, axis=1)
     rays = np.concatenate([np.zeros_like(c), c / dist[:, None]], axis=1).astype(np.float32)
     hit = scene.cast_rays(o3d.core.Tensor(rays))["t_hit"].numpy()
-    K = d["intrinsics"]
-    W, H = d["image_size"]
+    K = frame.intrinsics
+    W, H = frame.image_size
     u = K[0, 0] * c[:, 0] / c[:, 2] + K[0, 2]
     v = K[1, 1] * c[:, 1] / c[:, 2] + K[1, 2]
     inside = (c[:, 2] > 0) & (u >= 0) & (u < W) & (v >= 0) & (v < H)

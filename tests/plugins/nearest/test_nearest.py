@@ -41,7 +41,7 @@ def _det(t, R=None):
 
 
 def test_lost_when_too_far_then_recovers_and_may_share_detections():
-    frame = make_sequence(num_frames=1)._frames[0]
+    frame = next(make_sequence(num_frames=1).frames())
     refs = tz.GraspGroup.from_parts(np.repeat(np.eye(3)[None], 2, 0), [[0, 0, 0.5], [0.02, 0, 0.5]], track_ids=[0, 1])
     tr = _tracker(max_cost=2.0)
     tr.reset(frame, _det([0, 0, 0.5]), refs)
@@ -53,7 +53,7 @@ def test_lost_when_too_far_then_recovers_and_may_share_detections():
 
 
 def test_flip_symmetric_distance():
-    frame = make_sequence(num_frames=1)._frames[0]
+    frame = next(make_sequence(num_frames=1).frames())
     refs = tz.GraspGroup.from_parts(np.eye(3)[None], [[0, 0, 0.5]], track_ids=[0])
     tr = _tracker(max_cost=1.0)
     tr.reset(frame, _det([0, 0, 0.5]), refs)
