@@ -1,8 +1,11 @@
 """ms per frame of contact_graspnet beside antipodal and graspnet, at 20000 points, M = 1024, on 1 and 2 threads.
 
-    python benchmarks/bench_contact_graspnet.py [--frames 5] [--threads 1 2] [--num-grasps 1024] [--markdown]
+    python benchmarks/bench_contact_graspnet.py [--frames 5] [--threads 1 2] [--num-grasps 1024]
+        [--backends torch onnx] [--markdown]
 
-Each detector runs its packaged defaults (``detector:NAME``) on the CPU with M = --num-grasps.
+Each detector runs its packaged defaults (``detector:NAME``) on the CPU with M = --num-grasps; a
+detector with a ``backend`` option runs once per ``--backends`` value (rows ``NAME[BACKEND]``; the
+default: its packaged backend only).
 Clouds are frames of the moving_synth quickstart split (generated on first use). For each thread
 count (torch's; open3d and BLAS as each detector sets them) every detector runs one warm-up frame,
 then the detectors take turns frame by frame, so that a shared machine's load falls on all of them
@@ -31,14 +34,22 @@ def _frames(n: int) -> list:
     return [f for _, f in zip(range(n), seq.frames())]
 
 
-def _detector(name: str, m: int):
+def _detectors(names: list[str], m: int, backends: list[str]) -> dict:
+    """``{row name: built detector}``: each of ``names`` at M = m on the CPU, once per backend where it has one."""
     from omegaconf import OmegaConf
 
     from tracking_zoo.config import build, load_file
 
-    block = load_file(f"detector:{name}").detector
-    over = {"num_grasps": m, **({"device": "cpu"} if "device" in block else {})}
-    return build("detector", OmegaConf.merge(block, over))
+    out = {}
+    for name in names:
+        block = load_file(f"detector:{name}").detector
+        over = {"num_grasps": m, **({"device": "cpu"} if "device" in block else {})}
+        if "backend" in block and backends:
+            for b in backends:
+                out[f"{name}[{b}]"] = build("detector", OmegaConf.merge(block, {**over, "backend": b}))
+        else:
+            out[name] = build("detector", OmegaConf.merge(block, over))
+    return out
 
 
 def main() -> None:
@@ -47,6 +58,7 @@ def main() -> None:
     ap.add_argument("--threads", type=int, nargs="+", default=[1, 2])
     ap.add_argument("--num-grasps", type=int, default=1024)
     ap.add_argument("--detectors", nargs="+", default=list(DETECTORS))
+    ap.add_argument("--backends", nargs="+", default=[], help="backends of the detectors that have the option")
     ap.add_argument("--markdown", action="store_true", help="also print the figures as one Markdown table")
     args = ap.parse_args()
     import torch
@@ -55,7 +67,7 @@ def main() -> None:
     results: dict[str, dict] = {}
     for threads in args.threads:
         torch.set_num_threads(threads)
-        dets = {name: _detector(name, args.num_grasps) for name in args.detectors}
+        dets = _detectors(args.detectors, args.num_grasps, args.backends)
         for det in dets.values():
             det.detect(frames[0])
         wall: dict[str, list[float]] = {n: [] for n in dets}
@@ -66,20 +78,21 @@ def main() -> None:
                 det.detect(f)
                 wall[name].append((time.perf_counter() - t) * 1000)
                 cpu[name].append((time.process_time() - c) * 1000)
-        base = np.median(wall[args.detectors[0]])
+        first = next(iter(dets))
+        base = np.median(wall[first])
         results[str(threads)] = {
             name: {"ms_median": round(float(np.median(wall[name])), 1), "cpu_ms_median": round(float(np.median(cpu[name])), 1),
-                   f"ratio_to_{args.detectors[0]}": round(float(np.median(wall[name]) / base), 2)}
+                   f"ratio_to_{first}": round(float(np.median(wall[name]) / base), 2)}
             for name in dets
         }
         print(f"threads {threads} (load average {os.getloadavg()[0]:.1f}):")
         for name, r in results[str(threads)].items():
             print(f"  {name:17s} {r['ms_median']:8.1f} ms wall  {r['cpu_ms_median']:8.1f} ms CPU  "
-                  f"x{r[f'ratio_to_{args.detectors[0]}']:.2f} of {args.detectors[0]}")
+                  f"x{r[f'ratio_to_{first}']:.2f} of {first}")
     print(json.dumps({"points": int(len(frames[0].points)), "num_grasps": args.num_grasps, "frames": len(frames),
                       "load_average": round(os.getloadavg()[0], 2), "threads": results}))
     if args.markdown:
-        print(markdown(results, args.detectors[0]))
+        print(markdown(results, first))
 
 
 def markdown(results: dict[str, dict], base: str) -> str:

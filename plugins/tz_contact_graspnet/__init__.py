@@ -41,6 +41,8 @@ class Config:
     weights / weights_sha256: a state-dict file instead of the package's ("" = the package's) and
     its expected sha256 ("" skips the check).
     seed: the subsampling's and the plane fit's seed. threads: torch CPU threads (0 = torch's default).
+    backend: "torch" (eager PyTorch, any device) or "onnx" (the network's dense part exported to ONNX
+    from the loaded weights and run by ONNX Runtime on the CPU; cached under $TRACKING_ZOO_DATA/onnx).
     """
 
     num_grasps: int = 1024
@@ -54,6 +56,7 @@ class Config:
     weights_sha256: str = WEIGHTS_SHA256
     seed: int = 0
     threads: int = 0
+    backend: str = "torch"
 
 
 class ContactGraspNetDetector(tz.Detector):

@@ -18,3 +18,4 @@ detector:
   weights_sha256: 1cbcfb532a4a7f5d2cb784cfb1ce5ee49b8952f293e40b4694769babf3f4545f
   seed: 0
   threads: 0              # torch CPU threads (0 = torch's default)
+  backend: torch          # torch | onnx (the network run by ONNX Runtime, CPU; exported once, cached in TRACKING_ZOO_DATA)

@@ -18,6 +18,7 @@ from .convert import from_network, to_graspnet
 from .model import NetOutput
 
 TABLE_FRAMES = ("fit", "camera_pose")
+BACKENDS = ("torch", "onnx")
 
 
 def check_config(cfg: Config) -> None:
@@ -32,6 +33,8 @@ def check_config(cfg: Config) -> None:
         raise ConfigError(f"detector.table_frame must be one of {', '.join(TABLE_FRAMES)}, got {cfg.table_frame!r}")
     if not 0.0 <= cfg.width_margin <= PANDA_MAX_WIDTH:
         raise ConfigError(f"detector.width_margin must be in [0, {PANDA_MAX_WIDTH}] m, got {cfg.width_margin}")
+    if cfg.backend not in BACKENDS:
+        raise ConfigError(f"detector.backend must be one of {', '.join(BACKENDS)}, got {cfg.backend!r}")
     if cfg.threads < 0:
         raise ConfigError(f"detector.threads must be >= 0 (0 = torch's default), got {cfg.threads}")
 
@@ -50,10 +53,18 @@ class ContactGraspNetRuntime:
     def __init__(self, cfg: Config) -> None:
         check_config(cfg)
         self.cfg = cfg
-        self.device = resolve_device(cfg.device, "detector.device")
+        # ONNX Runtime runs here on the CPU: "auto" means the CPU for it
+        self.device = resolve_device("cpu" if cfg.backend == "onnx" and cfg.device == "auto" else cfg.device,
+                                     "detector.device")
         if cfg.threads > 0:
             torch.set_num_threads(cfg.threads)
         self.net = weights_io.load(cfg.weights, cfg.weights_sha256 or None).to(self.device)
+        if cfg.backend == "onnx":
+            if self.device.type != "cpu":
+                raise ConfigError(f"detector.backend=onnx runs on the CPU; detector.device is {cfg.device!r}")
+            from .onnx_backend import OnnxNetwork
+
+            self.net = OnnxNetwork(self.net, weights_io.weights_digest(cfg.weights, cfg.weights_sha256), cfg.threads)
 
     @torch.no_grad()
     def forward(self, points: np.ndarray, sample: np.ndarray | None = None) -> NetOutput:

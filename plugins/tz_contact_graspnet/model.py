@@ -37,6 +37,8 @@ MAX_NEIGHBOURS = 64
 FPS_TREE_HEIGHT = 5
 #: Rows of centres whose distances to all points are held at once (bounds memory).
 CENTRE_CHUNK = 512
+#: Points per block of the CPU ball query (point order; see _first_pairs_kdtree).
+POINT_BLOCK = 2048
 #: State-dict prefixes of the checkpoint that no output depends on.
 UNUSED_PREFIXES = ("set_abstract_final.",)
 
@@ -132,18 +134,13 @@ class FeaturePropagation(nn.Module):
         self.k = k
         self.nn = mlp(channels)
 
-    def forward(self, feats: torch.Tensor, pos: torch.Tensor, skip_feats: torch.Tensor,
-                skip_pos: torch.Tensor) -> torch.Tensor:
-        """feats (m, C) at pos (m, 3); skip_feats (n, C') at skip_pos (n, 3) -> (n, C_out)."""
-        if pos.device.type == "cpu":
-            from scipy.spatial import cKDTree
-
-            dist, j = cKDTree(pos.double().numpy()).query(skip_pos.double().numpy(), k=self.k)
-            d2, j = torch.from_numpy(dist).square(), torch.from_numpy(j.astype(np.int64))
-        else:
-            d2, j = torch.cdist(skip_pos.double(), pos.double()).square().topk(self.k, dim=1, largest=False)
-        w = (1.0 / d2.clamp(min=1e-16)).to(feats.dtype)
-        x = (feats[j] * w[..., None]).sum(1) / w.sum(1, keepdim=True)
+    def forward(self, feats: torch.Tensor, skip_feats: torch.Tensor, nearest: torch.Tensor,
+                weights: torch.Tensor) -> torch.Tensor:
+        """feats (m, C) of the coarse points; skip_feats (n, C') of the fine ones; nearest (n, k) indices
+        of each fine point's k nearest coarse points and their weights (n, k) (:func:`interpolation`)
+        -> (n, C_out)."""
+        w = weights.to(feats.dtype)
+        x = (feats[nearest] * w[..., None]).sum(1) / w.sum(1, keepdim=True)
         h = torch.cat([x, skip_feats], 1)
         if self.training:
             return self.nn(h)
@@ -151,6 +148,19 @@ class FeaturePropagation(nn.Module):
         for wl, bl in layers:
             h = torch.relu_(torch.addmm(bl, h, wl.T))
         return h * a + c
+
+
+def interpolation(pos: torch.Tensor, query: torch.Tensor, k: int) -> tuple[torch.Tensor, torch.Tensor]:
+    """knn_interpolate's neighbours: for each query (n, 3), its k nearest of pos (m, 3) (n, k) int64 and
+    their inverse squared distances (n, k) float64 (a scipy k-d tree on the CPU)."""
+    if pos.device.type == "cpu":
+        from scipy.spatial import cKDTree
+
+        dist, j = cKDTree(pos.double().numpy()).query(query.double().numpy(), k=k)
+        d2, j = torch.from_numpy(dist).square(), torch.from_numpy(j.astype(np.int64))
+    else:
+        d2, j = torch.cdist(query.double(), pos.double()).square().topk(k, dim=1, largest=False)
+    return j, 1.0 / d2.clamp(min=1e-16)
 
 
 @dataclass
@@ -171,6 +181,25 @@ class NetOutput:
     sample: torch.Tensor
 
 
+@dataclass
+class Neighbourhoods:
+    """What the network reads of a cloud's geometry, found before it runs (numpy / scipy on the CPU).
+
+    centres[l] (n_l,) int64: level l's centres as indices into its source (the cloud for l = 0, else
+    level l - 1's centres); groups[l][s] (n_l, MAX_NEIGHBOURS + 1) int64: the neighbours of those
+    centres within radius s (:func:`ball_groups`); interp[f] ((n, k) int64, (n, k) float64): the
+    nearest coarse points of feature-propagation step f and their weights (:func:`interpolation`).
+    """
+
+    centres: list[torch.Tensor]
+    groups: list[list[torch.Tensor]]
+    interp: list[tuple[torch.Tensor, torch.Tensor]]
+
+    def flat(self) -> list[torch.Tensor]:
+        """Every tensor in one list (centres, then groups level by level, then the interpolations)."""
+        return [*self.centres, *(g for gs in self.groups for g in gs), *(t for pair in self.interp for t in pair)]
+
+
 def farthest_points(pos: torch.Tensor, n: int) -> torch.Tensor:
     """(n,) int64 indices of farthest-point samples of pos (N, 3) (fpsample, deterministic)."""
     import fpsample
@@ -188,18 +217,21 @@ def ball_groups(pos: torch.Tensor, centres: torch.Tensor, radii: list[float]) ->
 
     Row i holds the first MAX_NEIGHBOURS points in point order with |p - c_i| < r (float64
     distances), then source point i (PointNetConv's added self-loop); unused slots repeat that last
-    index (duplicates do not change a max). On the CPU the pairs come from a scipy k-d tree, on a
-    GPU from dense distance blocks.
+    index (duplicates do not change a max). On the CPU the pairs come from scipy k-d trees over
+    the points in blocks of point order (:func:`_first_pairs_kdtree`), on a GPU from dense
+    distance blocks.
     """
     m = len(centres)
-    if pos.device.type == "cpu":
-        rows, cols, dist = _pairs_kdtree(pos, centres, max(radii))
-    else:
-        rows, cols, dist = _pairs_dense(pos, centres, max(radii))
     out = []
+    if pos.device.type != "cpu":
+        dense = _pairs_dense(pos, centres, max(radii))
     for r in radii:
-        keep = dist < r
-        rr, cc = rows[keep], cols[keep]
+        if pos.device.type == "cpu":
+            rr, cc = _first_pairs_kdtree(pos, centres, r, MAX_NEIGHBOURS)
+        else:
+            rows, cols, dist = dense
+            keep = dist < r
+            rr, cc = rows[keep], cols[keep]
         counts = np.bincount(rr, minlength=m)
         rank = np.arange(len(rr)) - np.repeat(np.cumsum(counts) - counts, counts)
         sel = rank < MAX_NEIGHBOURS
@@ -209,15 +241,32 @@ def ball_groups(pos: torch.Tensor, centres: torch.Tensor, radii: list[float]) ->
     return out
 
 
-def _pairs_kdtree(pos: torch.Tensor, centres: torch.Tensor, r: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """All (centre, point) pairs within r: rows, cols (point order within each row), float64 distances."""
+def _first_pairs_kdtree(pos: torch.Tensor, centres: torch.Tensor, r: float, k: int) -> tuple[np.ndarray, np.ndarray]:
+    """(centre, point) pairs with float64 distance < r, sorted by centre, then point: for every centre at
+    least its first k in point order (all when it has fewer). The points are searched in blocks of
+    POINT_BLOCK in point order, and a centre leaves the search once it has k, so that a large radius
+    does not pay for every pair within it (the clouds are in random order: a block holds a fair share)."""
     from scipy.spatial import cKDTree
 
     P, C = pos.double().numpy(), centres.double().numpy()
-    pairs = cKDTree(C).sparse_distance_matrix(cKDTree(P), r, output_type="coo_matrix").tocsr()
-    pairs.sort_indices()  # zero distances (a centre and its own point) are kept as entries
-    rows = np.repeat(np.arange(len(C)), np.diff(pairs.indptr))
-    return rows, pairs.indices.astype(np.int64), pairs.data
+    counts = np.zeros(len(C), np.int64)
+    active = np.arange(len(C))
+    rows_all, cols_all = [], []
+    for start in range(0, len(P), POINT_BLOCK):
+        block = cKDTree(P[start : start + POINT_BLOCK])
+        pairs = cKDTree(C[active]).sparse_distance_matrix(block, r, output_type="coo_matrix").tocsr()
+        pairs.sort_indices()  # zero distances (a centre and its own point) are kept as entries
+        rows = np.repeat(active, np.diff(pairs.indptr))
+        keep = pairs.data < r
+        rows_all.append(rows[keep])
+        cols_all.append(pairs.indices[keep].astype(np.int64) + start)
+        counts += np.bincount(rows_all[-1], minlength=len(C))
+        active = np.nonzero(counts < k)[0]
+        if len(active) == 0:
+            break
+    rows, cols = np.concatenate(rows_all), np.concatenate(cols_all)
+    order = np.argsort(rows, kind="stable")  # blocks come in point order, and each block's columns are sorted
+    return rows[order], cols[order]
 
 
 def _pairs_dense(pos: torch.Tensor, centres: torch.Tensor, r: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -277,31 +326,62 @@ class ContactGraspNet(nn.Module):
             bs.append(w2 @ (a * conv1.bias + c) + conv2.bias)
         return torch.cat(Ws), torch.cat(bs)
 
-    def forward(self, pos: torch.Tensor, sample: torch.Tensor | None = None, num_samples: int | None = None) -> NetOutput:
-        """One cloud pos (N, 3) float32 in the table frame -> NetOutput at its first level's samples:
+    def neighbourhoods(self, pos: torch.Tensor, sample: torch.Tensor | None = None,
+                       num_samples: int | None = None) -> Neighbourhoods:
+        """The sampling and grouping of one cloud pos (N, 3) (table frame): the first level's centres are
         ``sample`` (given indices) or ``num_samples`` (default ``centers[0]``) farthest points; the
         coarser levels keep the config's ratios."""
         n0 = self.centers[0] if num_samples is None else int(num_samples)
-        idx0 = farthest_points(pos, n0) if sample is None else sample.to(pos.device)
-        feats, src, centres = None, pos, pos[idx0]
-        levels = []  # (features, positions) per level, finest first
+        idx = farthest_points(pos, n0) if sample is None else sample.to(pos.device)
+        src, centres, groups, level_pos = pos, [], [], []
         for level, scales in enumerate(self.set_abstract_msg):
             if level > 0:
                 ratio = self.centers[level] / self.centers[level - 1]
-                centres = src[farthest_points(src, int(round(len(src) * ratio)))]
-            groups = ball_groups(src, centres, [s.radius for s in scales])
-            feats = torch.cat([s(feats, src, centres, g) for s, g in zip(scales, groups)], 1)
-            levels.append((feats, centres))
-            src = centres
-        x, x_pos = levels[-1]
-        for fp, (skip, skip_pos) in zip(self.feat_prop, levels[::-1]):
-            x = fp(x, x_pos, skip, skip_pos)
-            x_pos = skip_pos
-        points = x_pos
+                idx = farthest_points(src, int(round(len(src) * ratio)))
+            c = src[idx]
+            centres.append(idx)
+            groups.append(ball_groups(src, c, [s.radius for s in scales]))
+            level_pos.append(c)
+            src = c
+        interp, coarse = [], level_pos[-1]
+        for fp, fine in zip(self.feat_prop, level_pos[::-1]):
+            interp.append(interpolation(coarse, fine, fp.k))
+            coarse = fine
+        return Neighbourhoods(centres, groups, interp)
+
+    def forward(self, pos: torch.Tensor, sample: torch.Tensor | None = None, num_samples: int | None = None) -> NetOutput:
+        """One cloud pos (N, 3) float32 in the table frame -> NetOutput at its first level's samples
+        (:meth:`neighbourhoods`, then :meth:`dense`)."""
+        nb = self.neighbourhoods(pos, sample, num_samples)
+        return self.output(*self.dense(pos, *nb.flat()), nb.centres[0])
+
+    def dense(self, pos: torch.Tensor, *flat: torch.Tensor) -> tuple[torch.Tensor, ...]:
+        """The network on a cloud pos (N, 3) and its :meth:`neighbourhoods` as ``Neighbourhoods.flat()``
+        -> (points (n, 3), logits (n,), baseline (n, 3), approach (n, 3), width (n,), features (n, 128)):
+        torch operations only, the part that is exported to ONNX (tz_contact_graspnet.onnx_backend)."""
+        levels = len(self.set_abstract_msg)
+        scales = [len(s) for s in self.set_abstract_msg]
+        centres, rest = flat[:levels], flat[levels:]
+        feats, src, out = None, pos, []  # (features, positions) per level, finest first
+        for level, level_scales in enumerate(self.set_abstract_msg):
+            groups, rest = rest[: scales[level]], rest[scales[level]:]
+            c = src[centres[level]]
+            feats = torch.cat([s(feats, src, c, g) for s, g in zip(level_scales, groups)], 1)
+            out.append((feats, c))
+            src = c
+        x = out[-1][0]
+        for i, (fp, (skip, _)) in enumerate(zip(self.feat_prop, out[::-1])):
+            x = fp(x, skip, rest[2 * i], rest[2 * i + 1])
+        points = out[0][1]
         W, b = _cached(self.multihead, self._heads)
-        out = torch.addmm(b, torch.cat([points, x], 1), W.T)  # (n, 1 + 3 + 3 + 1)
-        logits, z1, z2, w = torch.split(out, [int(h[3].out_channels) for h in self.multihead], dim=1)
+        heads = torch.addmm(b, torch.cat([points, x], 1), W.T)  # (n, 1 + 3 + 3 + 1)
+        logits, z1, z2, w = torch.split(heads, [int(h[3].out_channels) for h in self.multihead], dim=1)
         baseline = z1 / torch.linalg.norm(z1, dim=1, keepdim=True)
         approach = z2 - (baseline * z2).sum(1, keepdim=True) * baseline
         approach = approach / torch.linalg.norm(approach, dim=1, keepdim=True)
-        return NetOutput(points, logits[:, 0], baseline, approach, w[:, 0], x, idx0)
+        return points, logits[:, 0], baseline, approach, w[:, 0], x
+
+    @staticmethod
+    def output(points, logits, baseline, approach, width, features, sample) -> NetOutput:
+        """:meth:`dense`'s tensors and the first level's sample indices as a NetOutput."""
+        return NetOutput(points, logits, baseline, approach, width, features, sample)

@@ -43,6 +43,14 @@ def checked_file(path: Path, sha256: str | None) -> Path:
     return path
 
 
+def weights_digest(weights: str = "", sha256: str | None = WEIGHTS_SHA256) -> str:
+    """The sha256 of the weights file ``load(weights, sha256)`` reads: ``sha256`` when given (load checks
+    it), else the file's own."""
+    if sha256:
+        return sha256
+    return sha256_file(Path(weights).expanduser() if weights else package_dir() / WEIGHTS_FILE)
+
+
 def load(weights: str = "", sha256: str | None = WEIGHTS_SHA256):
     """The network with its weights loaded, in eval mode, on the CPU.
 

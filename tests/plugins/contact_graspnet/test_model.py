@@ -3,27 +3,36 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 import torch
 
-from tz_contact_graspnet.model import MAX_NEIGHBOURS, _pairs_dense, _pairs_kdtree, ball_groups
+from tz_contact_graspnet import model
+from tz_contact_graspnet.model import MAX_NEIGHBOURS, _first_pairs_kdtree, _pairs_dense, ball_groups
 
 
 def _cloud(n: int = 3000) -> torch.Tensor:
     return torch.from_numpy(np.random.default_rng(0).uniform(-0.1, 0.1, (n, 3)).astype(np.float32))
 
 
-def test_dense_and_kdtree_pairs_agree():
+@pytest.mark.parametrize("block", [256, 4096])  # several blocks of point order, and one
+def test_kdtree_pairs_are_each_centres_first_dense_pairs(monkeypatch, block):
+    monkeypatch.setattr(model, "POINT_BLOCK", block)
     pos = _cloud()
     centres = pos[:200]
-    a, b = _pairs_kdtree(pos, centres, 0.03), _pairs_dense(pos, centres, 0.03)
-    ka = np.lexsort((a[1], a[0]))
-    kb = np.lexsort((b[1], b[0]))
-    np.testing.assert_array_equal(a[0][ka], b[0][kb])
-    np.testing.assert_array_equal(a[1][ka], b[1][kb])
-    np.testing.assert_allclose(a[2][ka], b[2][kb], atol=1e-12)
+    rows, cols = _first_pairs_kdtree(pos, centres, 0.03, 16)
+    d_rows, d_cols, dist = _pairs_dense(pos, centres, 0.03)
+    keep = dist < 0.03
+    d_rows, d_cols = d_rows[keep], d_cols[keep]
+    for i in range(len(centres)):
+        want = np.sort(d_cols[d_rows == i])
+        got = cols[rows == i]
+        assert len(got) >= min(16, len(want))
+        np.testing.assert_array_equal(got, want[: len(got)])  # a prefix in point order
 
 
-def test_groups_are_the_first_in_point_order_plus_source_point_i():
+@pytest.mark.parametrize("block", [256, 4096])
+def test_groups_are_the_first_in_point_order_plus_source_point_i(monkeypatch, block):
+    monkeypatch.setattr(model, "POINT_BLOCK", block)
     pos = _cloud()
     centres = pos[1000:1100]
     (g,) = ball_groups(pos, centres, [0.04])
