@@ -37,11 +37,11 @@ def test_training_samples_put_the_current_crop_on_the_reference_crop(tmp_path):
     """make_sequence's labels: a reference crop lies on its current crop (in the true pose's frame)
     within a few mm, and 2 cm off it does not."""
     from scipy.spatial import cKDTree
-    from tz_moving_synth.objects_io import models_by_name
 
     from tz_gnn.geo_refine_train import make_sequence
+    from tz_gnn.stream_windows import training_dataset
 
-    n = make_sequence(0, GeoTrainConfig(), list(models_by_name("train").values()), tmp_path / "s.npz")
+    n = make_sequence(0, GeoTrainConfig(), training_dataset(), tmp_path / "s.npz")
     z = np.load(tmp_path / "s.npz")
     assert n > 50 and z["ref"].shape[0] == z["cur"].shape[0] == n
     on, off = [], []
