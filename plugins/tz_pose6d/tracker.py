@@ -29,7 +29,7 @@ def _cloud(points: np.ndarray, colors: np.ndarray | None = None, normals: np.nda
     return pcd
 
 
-def _rigid(T: np.ndarray) -> np.ndarray:
+def rigid_poses(T: np.ndarray) -> np.ndarray:
     """T (..., 4, 4) with its rotation projected back onto SO(3): composed registrations
     drift off orthonormality by ~1e-4 over a sequence, which GraspGroup refuses."""
     from scipy.spatial.transform import Rotation
@@ -248,7 +248,7 @@ class PoseTracking:
                 tr.prev_pose = tr.pose  # no velocity while lost
                 continue
             tr.lost = False
-            T = _rigid(T)
+            T = rigid_poses(T)
             tr.prev_pose, tr.pose = tr.pose, T
             if fit >= self.cfg.min_fitness:
                 self._maybe_add_keyframe(tr, scene, T)
@@ -258,4 +258,4 @@ class PoseTracking:
         if not rows:
             return tz.GraspGroup.empty()
         order = np.argsort(rows)
-        return self.targets[np.asarray(rows)[order]].with_poses(_rigid(np.asarray(poses)[order]))
+        return self.targets[np.asarray(rows)[order]].with_poses(rigid_poses(np.asarray(poses)[order]))

@@ -73,8 +73,16 @@ def test_broken_entry_point_is_reported_not_raised(monkeypatch):
 
 @pytest.mark.parametrize("value, expected", [("", set()), ("nearest", {"nearest"}), (" a , b ", {"a", "b"})])
 def test_plugin_selection_env(monkeypatch, value, expected):
+    # entry points that cannot load: the selected ones are tried (and fail), the others never
+    eps = [metadata.EntryPoint(name=n, value=f"tz_no_such_{n}", group="tracking_zoo") for n in ("nearest", "a", "b", "c")]
+    monkeypatch.setattr(registry.metadata, "entry_points", lambda group: eps)
     monkeypatch.setenv(registry.ENV_VAR, value)
-    assert registry._selected() == expected
+    registry.reset_for_tests()
+    try:
+        assert {f.entry_point.split(" ")[0] for f in registry.failed()} == expected
+    finally:
+        monkeypatch.undo()
+        registry.reset_for_tests()
 
 
 def test_selection_env_limits_entry_points(monkeypatch):

@@ -62,11 +62,11 @@ def test_bad_icp_option():
 def test_poses_are_reprojected_onto_rotations():
     import numpy as np
 
-    from tz_pose6d.tracker import _rigid
+    from tz_pose6d.tracker import rigid_poses
 
     T = np.eye(4)
     T[:3, :3] += 3e-4 * np.random.default_rng(0).random((3, 3))  # drift GraspGroup would refuse
-    R = _rigid(T)[:3, :3]
+    R = rigid_poses(T)[:3, :3]
     assert np.abs(R.T @ R - np.eye(3)).max() < 1e-12 and np.abs(R - T[:3, :3]).max() < 1e-3
 
 
