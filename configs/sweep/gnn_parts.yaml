@@ -2,8 +2,8 @@
 # (not a paper table):
 #   tz sweep configs/sweep/gnn_parts.yaml [detector.name=antipodal]
 # gnn: correspondence-voted motion, then ICP alignment of the target's reference neighbourhood
-# (align_dist), and ICP alone from the last estimate for targets the correspondences do not
-# support (align_rescue). gnn_no_align: the correspondences alone. align_only: no correspondence
+# (hybrid.align.dist), and ICP alone from the last estimate for targets the correspondences do not
+# support (hybrid.align.rescue). gnn_no_align: the correspondences alone. align_only: no correspondence
 # ever supports a target, so every output is the ICP from the last estimate (what the matches add
 # over that is gnn minus align_only).
 sweep: gnn_parts

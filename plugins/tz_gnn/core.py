@@ -1,4 +1,4 @@
-"""The part of the gnn runtime both pipelines share: the network, the reference side, the features, the memory.
+"""The part of the gnn runtime both pipelines share: the network, the reference side, the features, the follow step.
 
 At ``reset`` the reference side is computed once: the targets' grasp features and
 those of the reference frame's detections (the context), their parts without the
@@ -7,7 +7,7 @@ With the detector's features a target takes the seed feature of its anchor, the
 nearest reference detection (position and rotation), so the pick pipeline reads its pick as the anchor's
 counterpart (``anchor_poses``; the targets themselves otherwise).
 Every ``update`` drops detections approaching from below, brings the frame into
-the reference camera's frame (``camera_compensation``), encodes it and hands the
+the reference camera's frame (``inputs.camera_compensation``), encodes it and hands the
 rest to the pipeline's ``step`` (``pick.py``, ``hybrid.py``); the answer goes
 back to the frame's camera. The refinement both pipelines hand their poses to is one
 strategy object built with the tracker (``refiners.py``: none, the memory or the
@@ -255,7 +255,7 @@ class GnnCore(ABC):
             self.lost_for[k] = 0
 
     def _follow_scores(self, det: GraspGroup, feats) -> list:
-        """Follow: each target's reference side (itself + the reference context within ``follow_context``)
+        """Follow: each target's reference side (itself + the reference context within ``follow.context``)
         matched with its pose code placed at the target's ``estimate`` (``lost_for`` widens
         ``follow.radius``; ``follow`` the pipeline's FollowConfig) against the detections near it. Per target (context poses (R, 4, 4) placed at its estimate, detection indices (Mk,),
         the context's scores against them (R, Mk), the target's own scores (Mk,)), None where no
