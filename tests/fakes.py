@@ -25,6 +25,28 @@ class FakeDetector(tz.Detector):
         return tz.Detections(tz.GraspGroup.from_parts(R, t))
 
 
+class ScoredDetector(tz.Detector):
+    """``num_grasps`` grasps scoring 1.0 down to 0.0, seed features equal to their scores; each
+    rotation's first column scaled by 1 + ``off`` (max |R^T R - I| about 2 off: a network's
+    float32 round-off)."""
+
+    name = "scored_detector"
+
+    @dataclass
+    class Config:
+        num_grasps: int = 6
+        off: float = 0.0
+
+    def detect(self, frame: tz.Frame) -> tz.Detections:
+        n = self.cfg.num_grasps
+        scores = np.linspace(1.0, 0.0, n)
+        R = np.repeat(np.eye(3)[None], n, axis=0)
+        R[:, :, 0] *= 1 + self.cfg.off
+        t = np.arange(n)[:, None] * np.array([0.01, 0.0, 0.0]) + [0.0, 0.0, 0.5]
+        g = tz.GraspGroup.from_parts(R, t, scores=scores)
+        return tz.Detections(g, scores[:, None].astype(np.float32), np.ones(4, np.float32))
+
+
 class HoldTracker(tz.Tracker):
     """Outputs the targets unchanged in every frame."""
 

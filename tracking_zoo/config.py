@@ -164,8 +164,13 @@ def _is_name_override(item: str) -> bool:
 
 
 def _first_line(exc: BaseException) -> str:
-    lines = [line.strip() for line in str(exc).splitlines() if line.strip()]
-    return " ".join(lines[:3]) if lines else type(exc).__name__
+    """The message of ``exc`` on one line, without OmegaConf's ``full_key: ...`` trailer."""
+    lines = []
+    for line in str(exc).splitlines():
+        if line.strip().startswith(("full_key:", "object_type=", "reference_type=")):
+            break
+        lines.append(line.strip())
+    return " ".join(x for x in lines[:3] if x) or type(exc).__name__
 
 
 def _spaced_flow(value: str) -> str:
@@ -184,18 +189,14 @@ def _spaced_flow(value: str) -> str:
 
 
 def _parse_override(key: str, value: str, item: str) -> DictConfig:
-    """The one-key config of ``key=value``; the value is read as YAML, a ``{k:v}`` mapping without
-    spaces too. A ConfigError naming the key when it cannot be read."""
+    """The one-key config of ``key=value``; the value is read as YAML, a ``{k:v}`` mapping written
+    without spaces too. A ConfigError naming the key when it cannot be read."""
+    if value.lstrip().startswith(("{", "[{")):
+        value = _spaced_flow(value)  # else YAML reads {a:1} as {"a:1": null}
     try:
         return OmegaConf.from_dotlist([f"{key}={value}"])
     except Exception as exc:  # yaml's ScannerError, OmegaConf's errors, ...
-        error = exc
-    if value.lstrip().startswith("{"):
-        try:
-            return OmegaConf.from_dotlist([f"{key}={_spaced_flow(value)}"])
-        except Exception:
-            pass
-    raise ConfigError(f"override '{item}': cannot read the value of '{key}': {_first_line(error)}") from None
+        raise ConfigError(f"override '{item}': cannot read the value of '{key}': {_first_line(exc)}") from None
 
 
 def apply_overrides(cfg: DictConfig, overrides: list[str], origins: dict[str, str]) -> DictConfig:

@@ -150,3 +150,18 @@ def test_include_by_plugin_name_and_name_change_restart(tmp_path):
     assert cfg.tracker.name == "nearest" and "icp_dist" not in cfg.tracker and "max_cost" in cfg.tracker
     with pytest.raises(ConfigError, match="ships no defaults"):
         compose(write(tmp_path / "bad.yaml", "include: ['tracker:no_such_tracker']\n"))
+
+
+def test_dict_override_without_spaces_reads_as_a_mapping():
+    from tracking_zoo.paths import project_root
+
+    quickstart = project_root() / "configs" / "experiment" / "quickstart.yaml"
+    cfg = compose(quickstart, ["dataset.name=graspnet1b", "dataset.splits={seen:[100,100]}", "splits=[seen]"])
+    assert list(cfg.dataset.splits.seen) == [100, 100]  # was: internal error: ScannerError
+
+
+@pytest.mark.parametrize("override, key", [("seed={a:[1,2]", "'seed'"), ("experiment=${oc.env:TZ_TEST_UNSET_VARIABLE}", "'experiment'")])
+def test_errors_raised_under_omegaconf_name_the_key(experiment, override, key):
+    with pytest.raises(ConfigError, match=key) as exc:  # a yaml error, a resolver's KeyError
+        compose(experiment, [override])
+    assert "full_key" not in str(exc.value)

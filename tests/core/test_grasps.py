@@ -107,3 +107,22 @@ def test_sort_and_nms():
     assert list(g.sort_by_score().scores) == [0.9, 0.5, 0.1]
     kept = g.nms()
     assert list(kept.scores) == [0.9, 0.1]
+
+
+def test_repairing_rotations_projects_round_off_only():
+    from tracking_zoo.grasps import nearest_rotations, orthonormality_error, repairing_rotations
+
+    arr = random_group(3).array.copy()
+    R = arr[:, 4:13].reshape(-1, 3, 3).copy()
+    arr[0, 4:13] = (R[0] * (1 + np.array([1.5e-4, 0.0, -1e-4]))).reshape(9)  # ~3e-4 off, as float32 networks give
+    with pytest.raises(InputError, match="orthonormal"):
+        GraspGroup(arr)
+    with repairing_rotations():
+        g = GraspGroup(arr)
+    assert orthonormality_error(g.rotation_matrices).max() < 1e-12
+    np.testing.assert_allclose(g.rotation_matrices[0], R[0], atol=5e-4)
+    np.testing.assert_array_equal(g.array[1:], arr[1:])  # rows already orthonormal are kept bit for bit
+    np.testing.assert_allclose(nearest_rotations(R), R, atol=1e-12)
+    arr[0, 4:13] = np.arange(9)
+    with repairing_rotations(), pytest.raises(InputError, match="orthonormal"):
+        GraspGroup(arr)  # garbage is not round-off
