@@ -86,12 +86,14 @@ class Plugin(ABC):
         :param config:
             The composed experiment (a ``DictConfig``): its plugin block (``tracker:``,
             ``detector:``, ...) validated against ``Config`` and its ``train:`` block validated
-            against ``TrainConfig`` by ``tz train`` before this is called.
+            against ``TrainConfig`` by ``tz train`` before this is called. A direct caller (a
+            test) may pass a plain config, so an implementation reads its options through
+            :func:`tracking_zoo.config.validate_train_block`.
         :returns:
             The path of the checkpoint written, which the plugin's ``Config`` can name to load it.
 
         .. note::
-            Called by ``tz train <kind> FILE`` only (never by ``tz run``), on a class whose
+            Called by ``tz train <kind> FILE`` (never by ``tz run``), on a class whose
             ``TrainConfig`` is a dataclass; the registry refuses a class that sets ``TrainConfig``
             without overriding this method. Training data of another plugin's kind comes through
             the core: a dataset's :meth:`Dataset.training_sequence`, a detector built with
