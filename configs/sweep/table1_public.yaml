@@ -1,8 +1,11 @@
-# Table 1 on public detections (issue: trackers compared apart from detection): every tracker gets the
+# Table 1 on public detections (trackers compared apart from detection): every tracker gets the
 # oracle's detections (the dataset's annotated grasps as posed in each frame; it READS GROUND TRUTH,
 # plugins/tz_oracle). One override picks the noise level: detector.preset=clean (the default: dense
 # labels, small noise) or detector.preset=realistic (contact_graspnet's recall, false positives and
 # noise on val). Both protocols are reported (every summary carries the strict and published MGTA).
+# The paper's pipeline runs as in configs/sweep/table1.yaml (pose code placed at each target's last
+# output, never lost, the geometric refiner) but on the gnn's own encoder features and checkpoint
+# (checkpoints/gnn/gnn.pt): the oracle's detections carry no backbone features.
 #   tz sweep configs/sweep/table1_public.yaml [detector.preset=realistic] [eval.record=false]
 sweep: table1_public
 base: ../experiment/table1_public.yaml
@@ -10,6 +13,10 @@ variants:
   nearest: [tracker.name=nearest]
   pose6d: [tracker.name=pose6d]
   gnn: []                                    # the hybrid, gnn's default pipeline
-  paper_pick: [tracker.pipeline=pick]        # the paper's: each target's best-matching detection, refined
-  paper_pick_no_refine: [tracker.pipeline=pick, tracker.refine=false]
-  paper_pick_no_global_features: [tracker.pipeline=pick, tracker.global_features=false]
+  paper_pick: [tracker.pipeline=pick, tracker.pick.match_to=follow, tracker.pick.lost_threshold=-1.0e9,
+               tracker.refiner.kind=geometry]
+  paper_pick_no_refine: [tracker.pipeline=pick, tracker.pick.match_to=follow, tracker.pick.lost_threshold=-1.0e9,
+                         tracker.refine=false]
+  paper_pick_no_global_features: [tracker.pipeline=pick, tracker.pick.match_to=follow,
+                                  tracker.pick.lost_threshold=-1.0e9, tracker.refiner.kind=geometry,
+                                  tracker.global_features=false]

@@ -23,6 +23,7 @@ from typing import Any
 import numpy as np
 from omegaconf import DictConfig, OmegaConf
 
+from ..detector_output import DetectorOutput
 from ..errors import ConfigError, PluginError
 from ..frames import SequenceTruth
 from ..grasps import GraspGroup
@@ -69,10 +70,13 @@ def detector_call(detector, truth: SequenceTruth, j: int):
     """What the runner calls on frame j: ``detector.detect``, or for a detector that reads ground
     truth (class attribute ``reads_truth = True``: the ``oracle``'s public detections) its
     ``detect_from_truth(frame, truth.frames[j], truth.objects)``. This is the one path by which
-    truth reaches a detector; trackers get only the returned Detections."""
+    truth reaches a detector; trackers get only the returned Detections. The output gets the core's
+    treatment (:mod:`tracking_zoo.detector_output`) either way."""
     if not getattr(detector, "reads_truth", False):
         return detector.detect
-    return lambda frame: detector.detect_from_truth(frame, truth.frames[j], truth.objects)
+    from_truth = lambda frame: detector.detect_from_truth(frame, truth.frames[j], truth.objects)  # noqa: E731
+    core = detector.detect  # a DetectorOutput when the detector came from config.build
+    return DetectorOutput(from_truth, core.min_score) if isinstance(core, DetectorOutput) else from_truth
 
 
 class SequenceRun:

@@ -168,3 +168,20 @@ def test_rotation_noise_is_about_the_grasp_centre(tiny_split):
     for (*_, a), (*_, b) in zip(clean, turned):
         assert np.allclose(a.grasps.translations, b.grasps.translations)
         assert np.all(grasp_rotation_distance(a.grasps.rotation_matrices, b.grasps.rotation_matrices) > 0)
+
+
+def test_runner_path_gives_truth_and_the_core_treatment(tiny_split):
+    """A built oracle through the runner's truth path: detections with detector.min_score applied."""
+    from omegaconf import OmegaConf
+
+    from tracking_zoo.config import build
+    from tracking_zoo.eval.runner import detector_call
+
+    _, _, seqs, _ = tiny_split
+    truth = seqs[0].truth()
+    frame = next(iter(seqs[0].frames()))
+    block = {"name": "oracle", "annotation_points": 40, "annotation_views": 40, "noise_t": 0.0}
+    every = detector_call(build("detector", OmegaConf.create(block)), truth, 0)(frame).grasps
+    floor = detector_call(build("detector", OmegaConf.create(block | {"min_score": 0.85})), truth, 0)(frame).grasps
+    assert every.scores.min() < 0.85 <= floor.scores.min()
+    assert len(floor) == int((every.scores >= 0.85).sum())
