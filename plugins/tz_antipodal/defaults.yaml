@@ -3,6 +3,7 @@
 detector:
   name: antipodal
   num_grasps: 1024        # M: exactly M grasps, fewer only when fewer valid ones exist
+  min_score: 0.1          # grasps scoring below are not returned (0 keeps all); AP unchanged on val (research/studies/detector-min-score.md)
   voxel_size: 0.005       # working cloud (m)
   normal_radius: 0.015    # open3d normal estimation radius (m)
   num_seeds: 1500         # seeds per frame, off the table plane

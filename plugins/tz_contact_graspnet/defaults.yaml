@@ -4,6 +4,7 @@
 detector:
   name: contact_graspnet
   num_grasps: 1024        # M, best first (at most num_samples)
+  min_score: 0.02         # grasps scoring below are not returned (0 keeps all); AP unchanged on val (research/studies/detector-min-score.md)
   device: auto            # auto / cpu / cuda / cuda:N
   num_points: 20000       # a larger cloud is randomly subsampled to this many points
   num_samples: 2048       # farthest-point samples = grasp candidates (the package's)

@@ -3,6 +3,7 @@
 detector:
   name: graspnet
   num_grasps: 1024                             # M: seeds = grasps out
+  min_score: 0.01                              # drops the grasps scored -1 below (0 keeps all); AP unchanged on val (research/studies/detector-min-score.md)
   checkpoint: checkpoints/graspnet/graspnet.pt # repo-relative
   device: cpu
   num_points: 8000           # the cloud is randomly subsampled to this many points
