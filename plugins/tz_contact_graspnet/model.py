@@ -86,11 +86,8 @@ class GroupScale(nn.Module):
             h = torch.relu_(torch.addmm(b, h, w.T))
         h = h.view(m, k, -1)
         # the last BatchNorm is affine per channel: max_k(a h + c) = a max_k h + c, or a min_k h + c when a < 0
-        out = h.amax(1)
-        neg = torch.nonzero(a_last < 0).flatten()
-        if len(neg):
-            out[:, neg] = h.index_select(2, neg).amin(1)
-        return out * a_last + c_last
+        # (a min over all channels costs less than gathering the negative ones first)
+        return torch.where(a_last < 0, h.amin(1), h.amax(1)) * a_last + c_last
 
 
 def _cached(module: nn.Module, build):

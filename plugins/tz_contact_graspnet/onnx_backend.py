@@ -23,7 +23,7 @@ from tracking_zoo.progress import status
 from .model import ContactGraspNet, NetOutput
 
 #: Raised whenever ContactGraspNet.dense computes something else (old cached graphs are then ignored).
-GRAPH_VERSION = 1
+GRAPH_VERSION = 2
 OPSET = 17
 
 
@@ -78,6 +78,9 @@ def session(path: Path, threads: int):
     opts.intra_op_num_threads = threads
     opts.inter_op_num_threads = 1
     opts.graph_optimization_level = ort.GraphOptimizationLevel.ORT_ENABLE_ALL
+    # waiting threads sleep rather than spin, as the project sets OMP_WAIT_POLICY=PASSIVE for torch's pools:
+    # on a shared machine spinning threads take the cores the working ones need
+    opts.add_session_config_entry("session.intra_op.allow_spinning", "0")
     return ort.InferenceSession(str(path), opts, providers=["CPUExecutionProvider"])
 
 
