@@ -5,12 +5,12 @@
 
 Each detector runs its packaged defaults (``detector:NAME``) on the CPU with M = --num-grasps; a
 detector with a ``backend`` option runs once per ``--backends`` value (rows ``NAME[BACKEND]``; the
-default: its packaged backend only).
-Clouds are frames of the moving_synth quickstart split (generated on first use). For each thread
-count (torch's; open3d and BLAS as each detector sets them) every detector runs one warm-up frame,
-then the detectors take turns frame by frame, so that a shared machine's load falls on all of them
-alike. Prints wall and CPU (process) ms per frame (median), each detector's wall time as a ratio
-to antipodal's in the same run, the load average, and one JSON line; with ``--markdown`` also
+default: its packaged backend only). Clouds are frames of the moving_synth quickstart split
+(generated on first use). For each thread count (torch's, and each detector's ``threads`` option;
+open3d and BLAS as each detector sets them) every detector runs one warm-up frame, then the
+detectors take turns frame by frame, so that a shared machine's load falls on all of them alike.
+Prints wall and CPU (process) ms per frame (median), each detector's wall time as a ratio to the
+first row's (antipodal's) in the same run, the load average, and one JSON line; with ``--markdown`` also
 one Markdown table of the same figures (a row per thread count and detector).
 """
 
@@ -34,8 +34,9 @@ def _frames(n: int) -> list:
     return [f for _, f in zip(range(n), seq.frames())]
 
 
-def _detectors(names: list[str], m: int, backends: list[str]) -> dict:
-    """``{row name: built detector}``: each of ``names`` at M = m on the CPU, once per backend where it has one."""
+def _detectors(names: list[str], m: int, backends: list[str], threads: int) -> dict:
+    """``{row name: built detector}``: each of ``names`` at M = m on the CPU with its ``threads`` option (where
+    it has one) set to ``threads``, once per backend where it has the option."""
     from omegaconf import OmegaConf
 
     from tracking_zoo.config import build, load_file
@@ -43,7 +44,8 @@ def _detectors(names: list[str], m: int, backends: list[str]) -> dict:
     out = {}
     for name in names:
         block = load_file(f"detector:{name}").detector
-        over = {"num_grasps": m, **({"device": "cpu"} if "device" in block else {})}
+        over = {"num_grasps": m, **({"device": "cpu"} if "device" in block else {}),
+                **({"threads": threads} if "threads" in block else {})}
         if "backend" in block and backends:
             for b in backends:
                 out[f"{name}[{b}]"] = build("detector", OmegaConf.merge(block, {**over, "backend": b}))
@@ -67,7 +69,7 @@ def main() -> None:
     results: dict[str, dict] = {}
     for threads in args.threads:
         torch.set_num_threads(threads)
-        dets = _detectors(args.detectors, args.num_grasps, args.backends)
+        dets = _detectors(args.detectors, args.num_grasps, args.backends, threads)
         for det in dets.values():
             det.detect(frames[0])
         wall: dict[str, list[float]] = {n: [] for n in dets}

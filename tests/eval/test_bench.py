@@ -32,6 +32,7 @@ def test_bench_rows_cover_every_m_and_thread_count_with_nearest_as_baseline(expe
     }
     for r in rows:
         assert r.frames == 4 and r.detector == "fake_oracle"
+        assert r.cloud == "benchmark" and r.device == "cpu" and r.points > 0
         stages = (r.data_ms, r.detect_ms, r.track_ms, r.evaluate_ms)
         assert all(ms >= 0 for ms in stages)
         assert r.loop_fps == pytest.approx(1000.0 / sum(stages))
@@ -54,6 +55,23 @@ def test_tz_bench_command_prints_the_table_and_writes_json(experiment, tmp_path,
     assert "| fake_oracle | fake_hold | 8 | 1 |" in printed and "| fake_oracle | nearest | 8 | 1 |" in printed
     rows = json.loads(out.read_text())
     assert [r["tracker"] for r in rows] == [BASELINE, "fake_hold"]
+
+
+def test_the_full_resolution_cloud_needs_a_dataset_with_its_options(experiment):
+    from tracking_zoo.errors import ConfigError
+
+    with pytest.raises(ConfigError, match="full-resolution"):
+        run_bench(str(experiment), ["detector.name=fake_oracle", "tracker.name=fake_hold"], [8], [1], frames=3,
+                  log=lambda _: None, clouds=("full",))
+
+
+def test_full_resolution_overrides_give_moving_synth_a_640_x_480_uncropped_cloud():
+    from tracking_zoo.config import compose
+    from tracking_zoo.eval.bench import full_resolution
+
+    over = full_resolution("configs/experiment/quickstart.yaml", [])
+    ds = compose("configs/experiment/quickstart.yaml", over).dataset
+    assert (ds.width, ds.height) == (640, 480) and ds.num_points == 640 * 480
 
 
 def test_tz_bench_refuses_bad_options(experiment):

@@ -20,7 +20,8 @@ def add_parser(sub) -> argparse.ArgumentParser:
                     "the experiment's split) for every registered detector and tracker, or only those named by "
                     "detector.name= / tracker.name=, at each M and thread count. nearest runs in every bench as "
                     "the baseline; each row gives its loop rate and track time as ratios to nearest's in the same "
-                    "run. With --soak N: N frames per detector + tracker pair on a looping sequence, sampling RSS "
+                    "run. --clouds full adds full-resolution camera clouds; with CUDA present every plugin with a "
+                    "device option is measured on it too. With --soak N: N frames per detector + tracker pair on a looping sequence, sampling RSS "
                     "and time per frame every --every frames. See docs/reliability.md.",
     )
     sp.add_argument("overrides", nargs="*", help="experiment keys, key=value (detector.name=..., tracker.name=...)")
@@ -29,6 +30,9 @@ def add_parser(sub) -> argparse.ArgumentParser:
     sp.add_argument("--frames", type=int, default=12, help="frames per measurement (default 12)")
     sp.add_argument("--ms", type=int, nargs="+", default=[512, 1024, 2048], help="values of M (default 512 1024 2048)")
     sp.add_argument("--threads", type=int, nargs="+", default=[1, 2], help="thread counts (default 1 2)")
+    sp.add_argument("--clouds", nargs="+", default=["benchmark"], choices=["benchmark", "full"],
+                    help="benchmark: the experiment's frames (default); full: the same scenes as full-resolution "
+                         "640 x 480 camera clouds (about 300 k points)")
     sp.add_argument("--json", default=None, help="also write the rows (or soak samples) to this JSON file")
     sp.add_argument("--soak", type=int, default=0, metavar="N", help="soak: N frames per detector + tracker pair")
     sp.add_argument("--every", type=int, default=500, help="soak: sample RSS and time per frame every this many frames")
@@ -62,7 +66,8 @@ def run(args: argparse.Namespace) -> int:
     else:
         from ..eval.bench import as_dicts, run_bench, table
 
-        rows = run_bench(config, list(args.overrides), args.ms, args.threads, args.frames, args.split, log=status)
+        rows = run_bench(config, list(args.overrides), args.ms, args.threads, args.frames, args.split, log=status,
+                         clouds=tuple(args.clouds))
         print(table(rows))
         doc = as_dicts(rows)
     if args.json:

@@ -21,6 +21,13 @@ times do not.
 
 Thread counts are set for torch, the BLAS pools (threadpoolctl), open3d, and
 every plugin ``Config`` field named ``threads`` or ``num_threads``.
+
+Clouds (``clouds``): ``benchmark``, the experiment's own frames, and ``full``, the same
+split rendered as a full-resolution 640 x 480 camera cloud (:data:`FULL_RESOLUTION`: every
+pixel the ray caster hits, about 300 k points, what a real depth camera gives); each row
+names its cloud and the frames' point count. Devices: every plugin with a ``device`` option
+runs on the CPU, and, when torch sees CUDA, once more on ``cuda`` (nothing in the CPU path
+needs it).
 """
 
 from __future__ import annotations
@@ -46,6 +53,20 @@ from .metrics import SequenceEvaluator
 
 BASELINE = "nearest"
 THREAD_FIELDS = ("threads", "num_threads")
+CLOUDS = ("benchmark", "full")
+#: Dataset settings of the ``full`` cloud: a 640 x 480 image, no workspace crop, no subsampling
+#: (moving_synth's keys; a dataset without them cannot give that cloud).
+FULL_RESOLUTION = {"height": 480, "num_points": 307200, "workspace_xy": 3.0, "workspace_z": 3.0}
+
+
+def full_resolution(config: str, overrides: list[str]) -> list[str]:
+    """The overrides that make the experiment's dataset give full-resolution camera clouds."""
+    block = compose(config, overrides).dataset
+    missing = [k for k in FULL_RESOLUTION if k not in block]
+    if missing:
+        raise ConfigError(f"tz bench: dataset '{block.name}' has no {', '.join(missing)} option(s), so it cannot give "
+                          f"the full-resolution cloud; use --clouds benchmark")
+    return [f"dataset.{k}={v}" for k, v in FULL_RESOLUTION.items()]
 
 
 @dataclass
@@ -57,6 +78,9 @@ class BenchRow:
     num_grasps: int
     threads: int
     frames: int
+    cloud: str
+    points: int
+    device: str
     data_ms: float
     detect_ms: float
     track_ms: float
@@ -89,10 +113,13 @@ def thread_limits(n: int) -> Iterator[None]:
             torch.set_num_threads(before)
 
 
-def plugin_block(cfg: DictConfig, kind: str, threads: int, **values) -> DictConfig:
-    """``cfg``'s ``kind`` block with ``values`` set and every thread field set to ``threads``."""
+def plugin_block(cfg: DictConfig, kind: str, threads: int, device: str | None = None, **values) -> DictConfig:
+    """``cfg``'s ``kind`` block with ``values`` set, every thread field set to ``threads`` and, when the
+    plugin has a ``device`` option and ``device`` is given, that option set to it."""
     block = OmegaConf.to_container(cfg[kind])
     block.update(values)
+    if device is not None and "device" in block:
+        block["device"] = device
     for key in THREAD_FIELDS:
         if key in block:
             block[key] = threads
@@ -161,9 +188,30 @@ def plugin_names(cfg: DictConfig, overrides: list[str], kind: str) -> list[str]:
     return list(available(kind))
 
 
+def devices() -> list[str]:
+    """The devices a bench measures: the CPU, and CUDA when torch sees it."""
+    try:
+        import torch
+    except ImportError:
+        return ["cpu"]
+    return ["cpu", "cuda"] if torch.cuda.is_available() else ["cpu"]
+
+
 def run_bench(config: str, overrides: list[str], num_grasps: list[int], threads: list[int], frames: int = 12,
-              split: str | None = None, log=print) -> list[BenchRow]:
-    """Measure every (detector, tracker, M, threads); returns the rows (``log`` gets one line per row)."""
+              split: str | None = None, log=print, clouds: tuple[str, ...] = ("benchmark",)) -> list[BenchRow]:
+    """Measure every (cloud, device, detector, tracker, M, threads); returns the rows (``log`` gets one
+    line per row). ``clouds``: names from :data:`CLOUDS`."""
+    for c in clouds:
+        if c not in CLOUDS:
+            raise ConfigError(f"tz bench: unknown cloud {c!r}; one of {', '.join(CLOUDS)}")
+    rows: list[BenchRow] = []
+    for cloud in clouds:
+        over = overrides + (full_resolution(config, overrides) if cloud == "full" else [])
+        rows += _bench_cloud(config, over, cloud, num_grasps, threads, frames, split, log)
+    return rows
+
+
+def _bench_cloud(config, overrides, cloud, num_grasps, threads, frames, split, log) -> list[BenchRow]:
     base = compose(config, overrides)
     split = split or (list(base.get("splits") or []) or [None])[0]
     if split is None:
@@ -173,39 +221,44 @@ def run_bench(config: str, overrides: list[str], num_grasps: list[int], threads:
     if BASELINE not in trackers:
         trackers = [BASELINE] + trackers
     fr, truth, refs, data_ms = bench_frames(base, split, frames)
+    points = len(fr[0].points)
     rows: list[BenchRow] = []
-    for det_name in detectors:
-        for m in num_grasps:
-            for n in threads:
-                cfg = compose(config, overrides + [f"detector.name={det_name}", f"detector.num_grasps={m}"])
-                with thread_limits(n):
-                    detector = build("detector", plugin_block(cfg, "detector", n))
-                    dets, det_ms = _detect_all(detector, fr)
-                    del detector
-                    group: list[BenchRow] = []
-                    for trk_name in trackers:
-                        tcfg = compose(config, overrides + [f"tracker.name={trk_name}"])
-                        tracker = build("tracker", plugin_block(tcfg, "tracker", n))
-                        trk_ms, ev_ms = _track_all(tracker, fr, dets, truth, refs)
-                        total = data_ms + det_ms + trk_ms + ev_ms
-                        row = BenchRow(det_name, trk_name, m, n, len(fr), data_ms, det_ms, trk_ms, ev_ms, 1e3 / total)
-                        group.append(row)
-                        log(format_row(row))
-                base_row = next(r for r in group if r.tracker == BASELINE)
-                for r in group:
-                    r.fps_vs_nearest = r.loop_fps / base_row.loop_fps
-                    r.track_vs_nearest = r.track_ms / base_row.track_ms if base_row.track_ms > 0 else float("nan")
-                rows.extend(group)
+    for device in devices():
+        for det_name in detectors:
+            for m in num_grasps:
+                for n in threads:
+                    cfg = compose(config, overrides + [f"detector.name={det_name}", f"detector.num_grasps={m}"])
+                    with thread_limits(n):
+                        detector = build("detector", plugin_block(cfg, "detector", n, device))
+                        dets, det_ms = _detect_all(detector, fr)
+                        del detector
+                        group: list[BenchRow] = []
+                        for trk_name in trackers:
+                            tcfg = compose(config, overrides + [f"tracker.name={trk_name}"])
+                            tracker = build("tracker", plugin_block(tcfg, "tracker", n, device))
+                            trk_ms, ev_ms = _track_all(tracker, fr, dets, truth, refs)
+                            total = data_ms + det_ms + trk_ms + ev_ms
+                            row = BenchRow(det_name, trk_name, m, n, len(fr), cloud, points, device, data_ms, det_ms,
+                                           trk_ms, ev_ms, 1e3 / total)
+                            group.append(row)
+                            log(format_row(row))
+                    base_row = next(r for r in group if r.tracker == BASELINE)
+                    for r in group:
+                        r.fps_vs_nearest = r.loop_fps / base_row.loop_fps
+                        r.track_vs_nearest = r.track_ms / base_row.track_ms if base_row.track_ms > 0 else float("nan")
+                    rows.extend(group)
     return rows
 
 
 def format_row(r: BenchRow) -> str:
     """One log line of a row."""
-    return (f"{r.detector} + {r.tracker}, M={r.num_grasps}, {r.threads} thread(s): data {r.data_ms:.1f} / detect "
+    return (f"{r.detector} + {r.tracker}, M={r.num_grasps}, {r.threads} thread(s), {r.cloud} cloud ({r.points} points), "
+            f"{r.device}: data {r.data_ms:.1f} / detect "
             f"{r.detect_ms:.1f} / track {r.track_ms:.1f} / evaluate {r.evaluate_ms:.1f} ms, {r.loop_fps:.1f} frames/s")
 
 
-COLUMNS = ("detector", "tracker", "M", "threads", "data ms", "detect ms", "track ms", "evaluate ms", "loop fps",
+COLUMNS = ("cloud", "device", "detector", "tracker", "M", "threads", "data ms", "detect ms", "track ms", "evaluate ms",
+           "loop fps",
            "fps / nearest", "track ms / nearest")
 
 
@@ -213,7 +266,8 @@ def table(rows: list[BenchRow]) -> str:
     """The rows as a markdown table, with the load average (the machine may be shared)."""
     lines = ["| " + " | ".join(COLUMNS) + " |", "|" + "---|" * len(COLUMNS)]
     for r in rows:
-        cells = [r.detector, r.tracker, str(r.num_grasps), str(r.threads), f"{r.data_ms:.1f}", f"{r.detect_ms:.1f}",
+        cells = [f"{r.cloud} ({r.points // 1000} k)", r.device, r.detector, r.tracker, str(r.num_grasps), str(r.threads),
+                 f"{r.data_ms:.1f}", f"{r.detect_ms:.1f}",
                  f"{r.track_ms:.1f}", f"{r.evaluate_ms:.1f}", f"{r.loop_fps:.1f}", f"{r.fps_vs_nearest:.2f}",
                  f"{r.track_vs_nearest:.1f}"]
         lines.append("| " + " | ".join(cells) + " |")
