@@ -5,6 +5,7 @@ from __future__ import annotations
 import csv
 import json
 import sys
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -85,6 +86,107 @@ def test_bad_cloud_in_the_sequence_names_the_file(tmp_path, monkeypatch, capsys,
     rc, _, err = run_tz(capsys, "track", str(seq), "--targets", str(tmp_path / "grasps.npy"),
                         "detector.name=fake_detector", "tracker.name=fake_hold")
     assert rc == 2 and "001.npy" in err and "shape" in err
+
+
+class SpoilingTracker(HoldTracker):
+    """The hold tracker, which also overwrites the cloud file ``spoil`` with junk at frame ``at``
+    (a file changed during a run, after the check before the first frame)."""
+
+    name = "fake_spoiler"
+
+    @dataclass
+    class Config:
+        spoil: str = ""
+        at: int = 2
+
+    def update(self, frame, detections):
+        if frame.index == self.cfg.at:
+            Path(self.cfg.spoil).write_bytes(b"junk")
+        return self.targets
+
+
+@pytest.fixture
+def spoiler(register_plugin):
+    register_plugin(make_plugin_module("tests-track-spoiler", register_detectors=[FakeDetector],
+                                       register_trackers=[HoldTracker, SpoilingTracker]))
+
+
+FAKES = ["detector.name=fake_detector", "tracker.name=fake_hold"]
+
+
+def _with_bad_files(tmp_path):
+    """A 6-frame folder whose frames 3 (a .ply open3d cannot parse) and 4 (no points) are bad."""
+    seq, grasps = _folder(tmp_path, frames=6)
+    (seq / "003.npy").unlink()
+    (seq / "003.ply").write_text("not a ply header\n")
+    np.save(seq / "004.npy", np.zeros((0, 3), np.float32))
+    return seq
+
+
+def test_every_file_is_checked_before_the_first_frame(tmp_path, monkeypatch, capfd, fakes):
+    monkeypatch.chdir(tmp_path)
+    seq = _with_bad_files(tmp_path)
+    rc = main(["-q", "track", str(seq), "--targets", str(tmp_path / "grasps.npy"), *FAKES])
+    out, err = capfd.readouterr()
+    assert rc == 2 and "2 of 6 cloud files cannot be used" in err and "003.ply" in err and "004.npy" in err
+    assert "--skip-bad-frames" in err and not (tmp_path / "runs").exists()
+    # open3d's own messages reach the terminal only inside the one-paragraph error
+    assert out == "" and [line.split(":")[0] for line in err.strip().splitlines()] == ["tz track"]
+
+
+def test_skip_bad_frames_records_them(tmp_path, monkeypatch, capsys, fakes):
+    monkeypatch.chdir(tmp_path)
+    seq = _with_bad_files(tmp_path)
+    rc, out, err = run_tz(capsys, "track", str(seq), "--targets", str(tmp_path / "grasps.npy"), *FAKES, "--skip-bad-frames")
+    assert rc == 0, err
+    folder = Path(out.strip().splitlines()[-1])
+    with np.load(folder / "tracked.npz") as z:
+        assert z["frame_index"].tolist() == [0, 1, 2, 5] and z["frame_file"].tolist() == ["000.npy", "001.npy", "002.npy", "005.npy"]
+        assert z["skipped_index"].tolist() == [3, 4] and z["skipped_file"].tolist() == ["003.ply", "004.npy"]
+        assert "no points" in z["skipped_reason"][1]
+        np.testing.assert_allclose(z["frame_timestamp"], [0.0, 0.1, 0.2, 0.5])  # timestamps.txt still lines up
+    assert sorted(load_tracked(folder / "tracked.npz")) == [0, 1, 2, 5]
+    log = (folder / "log.txt").read_text()
+    assert "skipped frame 3 (003.ply)" in log and "skipped frame 4 (004.npy)" in log
+    assert json.loads((folder / "summary.json").read_text())["skipped"] == ["003.ply", "004.npy"]
+
+
+def test_the_first_frame_cannot_be_skipped(tmp_path, monkeypatch, capsys, fakes):
+    monkeypatch.chdir(tmp_path)
+    seq, _ = _folder(tmp_path)
+    np.save(seq / "000.npy", np.full((10, 3), np.nan))
+    rc, _, err = run_tz(capsys, "track", str(seq), "--targets", str(tmp_path / "grasps.npy"), *FAKES, "--skip-bad-frames")
+    assert rc == 2 and "first cloud file" in err and "000.npy" in err and not (tmp_path / "runs").exists()
+
+
+@pytest.mark.parametrize("skip", [False, True])
+def test_a_frame_spoilt_mid_run(tmp_path, monkeypatch, capsys, spoiler, skip):
+    monkeypatch.chdir(tmp_path)
+    seq, _ = _folder(tmp_path, frames=6)
+    argv = ["track", str(seq), "--targets", str(tmp_path / "grasps.npy"), "detector.name=fake_detector",
+            "tracker.name=fake_spoiler", f"tracker.spoil={seq / '003.npy'}"] + (["--skip-bad-frames"] if skip else [])
+    rc, out, err = run_tz(capsys, *argv)
+    folder = Path(out.strip().splitlines()[-1])  # printed last on stdout either way
+    assert folder.parent == tmp_path / "runs" / "track"
+    kept = [0, 1, 2, 4, 5] if skip else [0, 1, 2]
+    with np.load(folder / "tracked.npz") as z:
+        assert z["frame_index"].tolist() == kept
+    assert [int(r["frame"]) for r in csv.DictReader(open(folder / "latency.csv"))] == kept
+    log = (folder / "log.txt").read_text()
+    if skip:
+        assert rc == 0 and "skipped frame 3 (003.npy)" in log and (folder / "summary.json").is_file()
+    else:
+        assert rc == 2 and "003.npy" in err and str(folder) in err and "the 3 frames before it written" in err
+        assert "stopped at frame file 3" in log and not (folder / "summary.json").exists()
+
+
+def test_targets_take_one_file_and_refuse_a_range_past_the_end(tmp_path, monkeypatch, capsys, fakes):
+    monkeypatch.chdir(tmp_path)
+    seq, grasps = _folder(tmp_path)  # grasps.npy holds 5 rows
+    rc, _, err = run_tz(capsys, "track", str(seq), "--targets", str(tmp_path / "grasps.npy"), str(tmp_path / "grasps.npy"), *FAKES)
+    assert rc == 2 and "--targets takes one grasp file" in err
+    rc, _, err = run_tz(capsys, "track", str(seq), "--targets", f"{tmp_path / 'grasps.npy'}:3:9", *FAKES)
+    assert rc == 2 and "rows 3:9 out of range" in err and not (tmp_path / "runs").exists()  # was: cut to rows 3, 4
 
 
 SPLIT = "dataset.splits.quickstart"

@@ -36,3 +36,30 @@ def test_import_is_light():
     code = "import sys, tracking_zoo, tracking_zoo.registry; print(sorted(m for m in ('torch', 'open3d', 'sapien', 'trimesh', 'rerun') if m in sys.modules))"
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "[]"
+
+
+def _parsers(parser, path=()):
+    """(command path, parser) of every parser of tz: the top level, each command, each command's actions."""
+    import argparse
+
+    yield path, parser
+    for action in parser._actions:
+        if isinstance(action, argparse._SubParsersAction):
+            for name, sub in action.choices.items():
+                yield from _parsers(sub, (*path, name))
+
+
+def test_global_options_on_every_command_and_action():
+    from tracking_zoo.cli import build_parser
+
+    leaves = dict(_parsers(build_parser()))
+    assert ("plugin", "new") in leaves and ("data", "generate") in leaves and ("track",) in leaves
+    for path, parser in leaves.items():
+        assert {"--quiet", "-q", "--debug"} <= set(parser._option_string_actions), path
+
+
+def test_plugin_new_takes_quiet_after_its_arguments(tmp_path, capsys):
+    folder = tmp_path / "tz-h1"
+    assert main(["plugin", "new", "tracker", "h1_probe", "--dir", str(folder), "--quiet"]) == 0  # was: unrecognized
+    assert capsys.readouterr().out.strip().splitlines()[-1] == str(folder)
+    assert main(["plugin", "new", "detector", "h1_probe", "--dir", str(tmp_path / "b"), "--debug", "-q"]) == 0

@@ -116,3 +116,20 @@ def test_nonfinite_rows_dropped_on_request_and_extent_limit_is_an_option():
     with pytest.raises(DataError, match="spans .* more than 10 m"):
         make_cloud(wide)
     assert len(make_cloud(wide, max_extent=50).points) == 100
+
+
+def test_organised_cloud_gives_its_intrinsics_and_drops_its_holes(tmp_path):
+    from tracking_zoo.live.clouds import estimate_intrinsics
+
+    w, h, f = 40, 30, 50.0
+    v, u = np.mgrid[0:h, 0:w].astype(np.float64)
+    z = 0.5 + 0.001 * u
+    grid = np.stack([(u - 19.5) * z / f, (v - 14.5) * z / 45.0, z], axis=-1)
+    grid[0, :] = 0.0  # no depth
+    grid[1, :3] = np.nan
+    np.testing.assert_allclose(estimate_intrinsics(grid), [[f, 0, 19.5], [0, 45.0, 14.5], [0, 0, 1]], atol=1e-9)
+    np.save(tmp_path / "o.npy", grid)
+    cloud = read_cloud(tmp_path / "o.npy")
+    assert cloud.intrinsics_source == "estimated" and cloud.image_size == (w, h)
+    assert len(cloud.points) == w * h - w - 3
+    assert estimate_intrinsics(np.random.default_rng(0).uniform(0.1, 1, (30, 40, 3))) is None  # not a pinhole grid

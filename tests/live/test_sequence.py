@@ -83,3 +83,9 @@ def test_bad_folders(tmp_path):
     np.save(tmp_path / "camera_poses.npy", np.eye(4)[None].repeat(2, 0))
     with pytest.raises(DataError, match=r"expected shape \(1, 4, 4\)"):
         list(read_frames(tmp_path))
+
+
+@pytest.mark.parametrize("spec", ["8:12", "12:", "-2:4"])
+def test_a_range_past_the_end_is_refused_like_a_row(spec):
+    with pytest.raises(InputError, match="out of range"):
+        parse_rows(spec, 10, "t")
