@@ -26,7 +26,7 @@ def test_changed_val_set_rebaselines_the_shipped_weights(tmp_path: Path, monkeyp
 
     monkeypatch.setattr(T, "validate", fake_validate)
     state = {"step": 40, "best_ap": 0.5, "best_step": 20, "bad_vals": 5, "val": [], "val_set": ["val_0000:0"]}
-    T._rebaseline(state, shipped, None, tc, torch.device("cpu"), ["val_0000:0", "val_0001:0"])
+    T.rebaseline(state, shipped, None, tc, torch.device("cpu"), ["val_0000:0", "val_0001:0"])
     # the shipped weights were measured, not the current ones
     assert all(torch.equal(a, b) for a, b in zip(seen["weights"], shipped_net.parameters()))
     assert state["best_ap"] == 0.07 and state["bad_vals"] == 0
