@@ -17,9 +17,13 @@ test: setup
 clean-runs:
 	rm -rf runs
 
-# Regenerate every table in README.md, plugins/*/README.md and docs/ from the command named beside
-# it (scripts/tables.py; the commands take what they take: the executor sweep and the soak are an
-# hour or more each on 2 cores, the whole run several hours).
-.PHONY: tables
+# Regenerate every table in docs/results.md, README.md, plugins/*/README.md and research/ from the
+# command named beside it (scripts/tables.py; the commands take what they take: the executor sweep
+# and the soak are an hour or more each on 2 cores, the whole run several hours). tables-check
+# checks the markers and runs nothing.
+.PHONY: tables tables-check
 tables:
 	@.venv/bin/python scripts/tables.py
+
+tables-check:
+	@.venv/bin/python scripts/tables.py --check

@@ -77,3 +77,40 @@ def test_edits_made_while_the_commands_ran_are_kept(tmp_path):
     path.write_text(f"Before.\n\n<!-- table: sed -i s/^Before/Edited/ {path}; echo '| 2 |' -->\n| 1 |\n<!-- /table -->\n")
     assert tables.main([str(path)]) == 0
     assert path.read_text().startswith("Edited.\n") and "\n| 2 |\n" in path.read_text()
+
+
+def test_a_numbered_marker_takes_that_table_alone(tmp_path):
+    path = tmp_path / "README.md"
+    two = "printf 'caption\\n| a |\\n|---|\\n| 1 |\\nbetween\\n| b |\\n|---|\\n| 2 |\\n'"
+    path.write_text(f"<!-- table 2: {two} -->\n| old |\n<!-- /table -->\n\n<!-- table: {two} -->\nx\n<!-- /table -->\n")
+    assert tables.main([str(path)]) == 0
+    first, second = path.read_text().split("\n\n", 1)
+    assert first == f"<!-- table 2: {two} -->\n| b |\n|---|\n| 2 |\n<!-- /table -->"
+    assert second.split(" -->\n", 1)[1] == "| a |\n|---|\n| 1 |\n\n| b |\n|---|\n| 2 |\n<!-- /table -->\n"
+    assert tables.commands(path.read_text()) == [two, two]
+
+
+def test_a_numbered_marker_past_the_tables_changes_nothing(tmp_path):
+    path = tmp_path / "README.md"
+    doc = "<!-- table 3: printf '| a |\\n' -->\n| old |\n<!-- /table -->\n"
+    path.write_text(doc)
+    assert tables.main([str(path)]) == 1
+    assert path.read_text() == doc
+
+
+def test_check_finds_unclosed_and_empty_markers_without_running_anything(tmp_path, capsys):
+    good, bad = tmp_path / "good.md", tmp_path / "bad.md"
+    good.write_text(DOC.replace("SWEEP", "exit 9").replace("stale", "| stale |"))
+    bad.write_text("Intro.\n\n<!-- table: exit 9 -->\nno table\n<!-- /table -->\n\n<!-- table 1: exit 8 -->\n| a |\n")
+    assert tables.main(["--check", str(good)]) == 0
+    assert "2 tables in 1 files" in capsys.readouterr().out
+    assert tables.main(["--check", str(good), str(bad)]) == 1
+    err = capsys.readouterr().err.splitlines()
+    assert err == [f"{bad}: line 7: no '<!-- /table -->' after '<!-- table 1: exit 8 -->'",
+                   f"{bad}: line 3: no table under '<!-- table: exit 9 -->'"]
+
+
+def test_the_projects_own_markers_are_well_formed():
+    assert tables.main(["--check"]) == 0
+    results = project_root() / "docs" / "results.md"
+    assert len(tables.commands(results.read_text())) >= 10  # every result table, each beside its command
