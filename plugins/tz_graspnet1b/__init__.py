@@ -5,7 +5,7 @@ Sheet
 Layout read
     ``scenes/scene_XXXX/{kinect,realsense}/{rgb,depth,label}/NNNN.png``, ``meta/NNNN.mat``
     (``poses`` (3, 4, n), ``cls_indexes`` (1, n), ``intrinsic_matrix``, ``factor_depth``),
-    ``annotations/NNNN.xml``, ``camK.npy``, ``camera_poses.npy`` (256, 4, 4),
+    ``annotations/NNNN.xml``, ``camK.npy``, ``camera_poses.npy`` (256, 4, 4; fewer do when they reach the last view read),
     ``cam0_wrt_table.npy``; ``models/XXX/`` meshes; ``grasp_label/XXX_labels.npz``
     (``points``, ``offsets`` = angle, depth, width, ``scores`` = friction coefficient);
     ``collision_label/scene_XXXX/collision_labels.npz`` (``arr_i`` per object, in the order of
@@ -14,9 +14,12 @@ Sequences
     ``layout: published`` (the default, as the published results are scored): 17 sequences per scene
     and camera, views ``1 + 15k`` to ``7 + 15k`` for k = 0..16 (``sequences_per_scene`` caps k);
     ``layout: scenes``: one sequence per scene, ``frames`` views (every ``stride``-th, from ``start``).
-    Scenes 100-129 are ``seen``, 130-159 ``similar``, 160-189 ``novel``.
+    Scenes 100-129 are ``seen``, 130-159 ``similar``, 160-189 ``novel``. A partial copy gives the
+    scenes present, with one DataWarning naming those missing.
 Ground truth
-    Object poses from the meta files, per-point ids from the label images, 10 reference grasps
+    Object ids are the label index, GraspNet's 0-based model id + 1 (``cls_indexes``, the label
+    images' values), in the truths and in every 17-column row. Object poses from the meta files,
+    per-point ids from the label images, 10 reference grasps
     chosen in the first view from the dense labels and their presence per view (docs/definitions.md's
     rule, applied to the recorded depth since no noise-free render exists).
     ``references: published`` (the default): the published recipe as far as labels stand in for

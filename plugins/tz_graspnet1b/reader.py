@@ -3,15 +3,16 @@
 from __future__ import annotations
 
 import functools
+import warnings
 from collections.abc import Iterator
 from pathlib import Path
 
 import numpy as np
 
-from tracking_zoo.errors import ConfigError, DataError
+from tracking_zoo.errors import ConfigError, DataError, DataWarning
 from tracking_zoo.frames import Frame, FrameTruth, ObjectInfo, SequenceTruth
 from tracking_zoo.geometry import invert_pose, make_pose
-from tracking_zoo.grasps import GraspGroup
+from tracking_zoo.grasps import GraspGroup, nearest_rotations
 from tracking_zoo.paths import resolve_path
 
 NUM_VIEWS = 256
@@ -66,13 +67,42 @@ def sequence_views(cfg) -> list[list[int]]:
     return [[cfg.start + cfg.stride * i for i in range(cfg.frames)]]
 
 
+def _ranges(ids: list[int]) -> str:
+    """``100-103, 107`` for [100, 101, 102, 103, 107]."""
+    out, start = [], None
+    for k, i in enumerate(ids):
+        if start is None:
+            start = i
+        if k + 1 == len(ids) or ids[k + 1] != i + 1:
+            out.append(f"{start}" if start == i else f"{start}-{i}")
+            start = None
+    return ", ".join(out)
+
+
+def present_scenes(cfg, split: str) -> list[int]:
+    """The scene ids of a split whose camera folder is in the copy; a DataWarning names those
+    missing (a partial download), a DataError when none is there."""
+    root = data_root(cfg)
+    ids = scene_ids(cfg, split)
+    present = [s for s in ids if camera_folder(root, s, cfg.camera).is_dir()]
+    missing = [s for s in ids if s not in present]
+    if not present:
+        raise DataError(f"graspnet1b split '{split}': none of its scenes ({_ranges(ids)}) has a folder "
+                        f"{root / 'scenes'}/scene_XXXX/{cfg.camera}")
+    if missing:
+        warnings.warn(f"graspnet1b split '{split}': {len(missing)} of its {len(ids)} scenes are not in {root / 'scenes'} "
+                      f"(scenes {_ranges(missing)}); reading the {len(present)} present", DataWarning, stacklevel=2)
+    return present
+
+
 def check_split(cfg, split: str) -> Path:
-    """Check every scene folder of a split and the first view of each sequence; return the root."""
+    """Check every present scene folder of a split (:func:`present_scenes`) and the first view of
+    each sequence; return the root."""
     if cfg.camera not in ("realsense", "kinect"):
         raise ConfigError(f"dataset.camera must be 'realsense' or 'kinect', got '{cfg.camera}'")
     root = data_root(cfg)
     firsts = [views[0] for views in sequence_views(cfg)]
-    for scene in scene_ids(cfg, split):
+    for scene in present_scenes(cfg, split):
         folder = camera_folder(root, scene, cfg.camera)
         for name in ("camK.npy", "camera_poses.npy", "cam0_wrt_table.npy"):
             if not (folder / name).is_file():
@@ -89,8 +119,11 @@ def split_sequences(cfg, split: str) -> list[GraspNetSequence]:
     """The split's sequences: per scene, one per entry of :func:`sequence_views`."""
     root = check_split(cfg, split)
     layouts = sequence_views(cfg)
+    with warnings.catch_warnings():  # check_split has named the missing scenes
+        warnings.simplefilter("ignore", DataWarning)
+        scenes = present_scenes(cfg, split)
     return [GraspNetSequence(cfg, root, scene, split, views if cfg.layout == "published" else None)
-            for scene in scene_ids(cfg, split) for views in layouts]
+            for scene in scenes for views in layouts]
 
 
 def published_references(cands: GraspGroup, near: np.ndarray, num: int) -> np.ndarray:
@@ -135,6 +168,19 @@ def read_npy(path: Path, shape: tuple[int, ...]) -> np.ndarray:
         raise DataError(f"{path}: cannot read ({type(exc).__name__}: {exc})") from None
     if a.shape != shape:
         raise DataError(f"{path}: shape {a.shape}, expected {shape}")
+    return a.astype(np.float64)
+
+
+def read_poses(path: Path, needed: int) -> np.ndarray:
+    """``camera_poses.npy``: (n, 4, 4) float64 with n >= ``needed`` (a partial copy may hold fewer
+    than the full NUM_VIEWS views)."""
+    try:
+        a = np.load(path, allow_pickle=False)
+    except Exception as exc:
+        raise DataError(f"{path}: cannot read ({type(exc).__name__}: {exc})") from None
+    if a.ndim != 3 or a.shape[1:] != (4, 4) or len(a) < needed:
+        raise DataError(f"{path}: shape {a.shape}, expected (n, 4, 4) with n >= {needed} (one pose per view, "
+                        f"up to the last view read)")
     return a.astype(np.float64)
 
 
@@ -282,7 +328,7 @@ class GraspNetSequence:
 
     def _camera_poses(self) -> np.ndarray:
         if "cams" not in self._cache:
-            poses = read_npy(self.folder / "camera_poses.npy", (NUM_VIEWS, 4, 4))
+            poses = read_poses(self.folder / "camera_poses.npy", max(self.views) + 1)
             align = read_npy(self.folder / "cam0_wrt_table.npy", (4, 4))
             self._cache["cams"] = np.einsum("ij,njk->nik", align, poses)  # table-from-camera per view
         return self._cache["cams"]
@@ -445,11 +491,7 @@ class GraspNetSequence:
 
 
 def _orthonormal(T: np.ndarray) -> np.ndarray:
-    """Re-orthonormalise the rotation part of poses (..., 4, 4) stored in float32 (SVD)."""
+    """Poses (..., 4, 4) stored in float32 with their rotations projected onto the nearest rotations."""
     T = np.array(T, dtype=np.float64)
-    U, _, Vt = np.linalg.svd(T[..., :3, :3])
-    R = U @ Vt
-    det = np.linalg.det(R)
-    U[..., :, 2] *= np.sign(det)[..., None]
-    T[..., :3, :3] = U @ Vt
+    T[..., :3, :3] = nearest_rotations(T[..., :3, :3].reshape(-1, 3, 3)).reshape(T[..., :3, :3].shape)
     return T

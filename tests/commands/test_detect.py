@@ -154,3 +154,56 @@ def test_bad_option(tmp_path, monkeypatch, capsys):
     np.save(tmp_path / "c.npy", np.zeros((10, 3)))
     rc, _, err = run_tz(capsys, "detect", str(tmp_path / "c.npy"), "detector.num_grasp=5")
     assert rc == 2 and "Did you mean 'detector.num_grasps'" in err
+
+
+@pytest.fixture
+def scored(register_plugin):
+    from fakes import ScoredDetector, make_plugin_module
+
+    register_plugin(make_plugin_module("tests-detect-scored", register_detectors=[ScoredDetector]))
+
+
+def _png_shape(path: Path) -> tuple[int, int]:
+    import matplotlib.image
+
+    return matplotlib.image.imread(path).shape[:2]
+
+
+def _organised(width=64, height=48, f=60.0) -> np.ndarray:
+    """(H, W, 3) points of a pinhole camera (fx = fy = f, principal point at the image centre) looking at
+    a tilted plane, with a hole (no depth) in one corner."""
+    v, u = np.mgrid[0:height, 0:width].astype(np.float64)
+    z = 0.6 + 0.002 * v
+    grid = np.stack([(u - width / 2) * z / f, (v - height / 2) * z / f, z], axis=-1)
+    grid[:5, :5] = np.nan
+    return grid
+
+
+def test_kept_grasps_are_printed_and_the_cloud_own_camera_draws_the_picture(tmp_path, monkeypatch, capsys, scored):
+    monkeypatch.chdir(tmp_path)
+    np.save(tmp_path / "organised.npy", _organised())
+    rc, out, err = main(["detect", str(tmp_path / "organised.npy"), "detector.name=scored_detector",
+                         "detector.min_score=0.5"]), *capsys.readouterr()
+    assert rc == 0, err
+    assert "6 grasps" in err and "kept 3 scoring at least detector.min_score = 0.5" in err
+    folder = Path(out.strip().splitlines()[-1])
+    summary = json.loads((folder / "summary.json").read_text())
+    assert summary["detected"] == 6 and summary["grasps"] == 3 and summary["intrinsics"] == "estimated"
+    assert len(GraspGroup.from_npy(folder / "grasps.npy")) == 3
+    h, w = _png_shape(folder / "grasps.png")
+    assert abs(w / h - 64 / 48) < 0.03  # the camera's 4:3 image, not the 16:9 stand-in
+
+
+def test_intrinsics_option(tmp_path, monkeypatch, capsys, scored):
+    monkeypatch.chdir(tmp_path)
+    flat = _organised().reshape(-1, 3)
+    np.save(tmp_path / "flat.npy", flat[np.isfinite(flat).all(axis=1)])  # unorganised: no intrinsics of its own
+    rc, out, err = run_tz(capsys, "detect", str(tmp_path / "flat.npy"), "detector.name=scored_detector",
+                          "--intrinsics", "60,60,32,24,64,64")
+    assert rc == 0, err
+    folder = Path(out.strip().splitlines()[-1])
+    assert json.loads((folder / "summary.json").read_text())["intrinsics"] == "option"
+    h, w = _png_shape(folder / "grasps.png")
+    assert abs(w / h - 1.0) < 0.03
+    rc, _, err = run_tz(capsys, "detect", str(tmp_path / "flat.npy"), "--intrinsics", "60,60")
+    assert rc == 2 and "--intrinsics" in err and "4 or 6 numbers" in err

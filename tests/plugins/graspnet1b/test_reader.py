@@ -226,3 +226,31 @@ def test_published_layout_needs_its_views(fixture_root):
 
     with pytest.raises(ConfigError, match="dataset.layout"):
         _dataset(fixture_root, layout="paper").prepare("seen")
+
+
+def test_a_partial_copy_reads_the_scenes_present(fixture_root, tmp_path):
+    import shutil
+
+    from tz_graspnet1b import Config, GraspNet1BDataset
+
+    from tracking_zoo.errors import DataWarning
+
+    ds = GraspNet1BDataset(Config(root=str(fixture_root), layout="scenes", references="labels", frames=VIEWS,
+                                  num_references=3, num_points=500, splits={"seen": [98, 101]}))
+    with pytest.warns(DataWarning, match=r"3 of its 4 scenes are not in .*scenes 98-99, 101"):
+        assert ds.prepare("seen") == fixture_root
+        assert [s.name for s in ds.sequences("seen")] == ["scene_0100_realsense"]
+    none = GraspNet1BDataset(Config(root=str(fixture_root), splits={"seen": [120, 121]}))
+    with pytest.raises(DataError, match="none of its scenes"):
+        none.prepare("seen")
+    # camera_poses.npy may hold fewer than 256 poses, as long as it reaches the last view read
+    root = tmp_path / "short"
+    shutil.copytree(fixture_root, root)
+    poses = root / "scenes" / "scene_0100" / "realsense" / "camera_poses.npy"
+    np.save(poses, np.load(poses)[:VIEWS])
+    (seq,) = _dataset(root).sequences("seen")
+    assert len(list(seq.frames())) == VIEWS
+    np.save(poses, np.load(poses)[: VIEWS - 1])
+    (seq,) = _dataset(root).sequences("seen")
+    with pytest.raises(DataError, match=rf"camera_poses.npy: shape \({VIEWS - 1}, 4, 4\), expected \(n, 4, 4\) with n >= {VIEWS}"):
+        list(seq.frames())
