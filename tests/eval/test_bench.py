@@ -57,6 +57,14 @@ def test_tz_bench_command_prints_the_table_and_writes_json(experiment, tmp_path,
     assert [r["tracker"] for r in rows] == [BASELINE, "fake_hold"]
 
 
+def test_an_unnamed_detector_set_leaves_out_those_that_read_ground_truth():
+    from tracking_zoo.eval.bench import plugin_names
+
+    names = plugin_names(None, [], "detector")
+    assert "antipodal" in names and "oracle" not in names  # the oracle detects from ground truth
+    assert plugin_names(None, ["detector.name=oracle"], "detector") == ["oracle"]  # named: as asked
+
+
 def test_the_full_resolution_cloud_needs_a_dataset_with_its_options(experiment):
     from tracking_zoo.errors import ConfigError
 

@@ -23,9 +23,9 @@ Thread counts are set for torch, the BLAS pools (threadpoolctl), open3d, and
 every plugin ``Config`` field named ``threads`` or ``num_threads``.
 
 Clouds (``clouds``): ``benchmark``, the experiment's own frames, and ``full``, the same
-split rendered as a full-resolution 640 x 480 camera cloud (:data:`FULL_RESOLUTION`: every
-pixel the ray caster hits, about 300 k points, what a real depth camera gives); each row
-names its cloud and the frames' point count. Devices: every plugin with a ``device`` option
+split rendered as a full-resolution 640 x 480 camera cloud (:data:`FULL_RESOLUTION`: one point
+per pixel, 307 200, what a real depth camera gives; moving_synth fills the pixels without a
+return with repeats of others); each row names its cloud and the frames' point count. Devices: every plugin with a ``device`` option
 runs on the CPU, and, when torch sees CUDA, once more on ``cuda`` (nothing in the CPU path
 needs it).
 """
@@ -47,7 +47,7 @@ from ..errors import ConfigError, DataError
 from ..frames import Frame, SequenceTruth
 from ..grasps import GraspGroup
 from ..interfaces import Detections
-from ..registry import available
+from ..registry import available, get
 from ..timing import timed
 from .metrics import SequenceEvaluator
 
@@ -180,12 +180,13 @@ def _track_all(tracker, frames, dets, truth, refs) -> tuple[float, float]:
 
 
 def plugin_names(cfg: DictConfig, overrides: list[str], kind: str) -> list[str]:
-    """The ``kind`` plugins a bench covers: the one ``<kind>.name=`` names, else every registered one."""
+    """The ``kind`` plugins a bench covers: the one ``<kind>.name=`` names, else every registered one
+    that runs on a bare cloud (not a detector that ``reads_truth``, such as the oracle)."""
     for item in overrides:
         key, _, value = item.partition("=")
         if key.strip() == f"{kind}.name":
             return [value.strip()]
-    return list(available(kind))
+    return [n for n in available(kind) if not getattr(get(kind, n), "reads_truth", False)]
 
 
 def devices() -> list[str]:
