@@ -36,7 +36,16 @@ def cloud() -> np.ndarray:
     return np.load(package_dir() / "scenes" / "002330.npz")["arr_0"][0].astype(np.float32)
 
 
-@pytest.fixture
+@pytest.fixture(scope="module")
+def data_root(tmp_path_factory):
+    """One private TRACKING_ZOO_DATA for the module (the graph is exported once into it)."""
+    root = tmp_path_factory.mktemp("tz-data")
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setenv("TRACKING_ZOO_DATA", str(root))
+        yield root
+
+
+@pytest.fixture(scope="module")
 def runtimes(data_root):
     return {b: ContactGraspNetRuntime(Config(num_grasps=512, device="cpu", backend=b, table_frame="camera_pose"))
             for b in ("torch", "onnx")}
