@@ -169,7 +169,7 @@ def main() -> None:
     ap.add_argument("--times", default="", help=argparse.SUPPRESS)
     ap.add_argument("--child", action="store_true", help=argparse.SUPPRESS)
     ap.add_argument("overrides", nargs="*", help="plugin keys, key=value")
-    args = ap.parse_args()
+    args = ap.parse_intermixed_args()
     if args.child:
         child(args)
         return
