@@ -143,7 +143,7 @@ def test_skip_bad_frames_records_them(tmp_path, monkeypatch, capsys, fakes):
     with np.load(folder / "tracked.npz") as z:
         assert z["frame_index"].tolist() == [0, 1, 2, 5] and z["frame_file"].tolist() == ["000.npy", "001.npy", "002.npy", "005.npy"]
         assert z["skipped_index"].tolist() == [3, 4] and z["skipped_file"].tolist() == ["003.ply", "004.npy"]
-        assert "no points" in z["skipped_reason"][1]
+        assert "no points" in z["skipped_reason"][0] and "empty" in z["skipped_reason"][1]
         np.testing.assert_allclose(z["frame_timestamp"], [0.0, 0.1, 0.2, 0.5])  # timestamps.txt still lines up
     assert sorted(load_tracked(folder / "tracked.npz")) == [0, 1, 2, 5]
     log = (folder / "log.txt").read_text()

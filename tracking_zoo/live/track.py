@@ -30,6 +30,8 @@ from .session import LiveTracker
 from .tracked import LATENCY_COLUMNS, TrackLog
 
 LATENCY = "latency.csv"
+#: Bad files named one by one in the error before a run (the rest are counted).
+MAX_NAMED = 5
 
 
 def _stats(values: list[float]) -> dict:
@@ -51,7 +53,7 @@ def check_bad_frames(folder: str | Path, cfg: DictConfig, skip_bad_frames: bool)
     opts = options(cfg)
     bad = check_frames(folder, opts.max_extent, opts.drop_nonfinite)
     count = len(frame_files(folder))
-    lines = "; ".join(b.reason for b in bad)
+    lines = "; ".join(b.reason for b in bad[:MAX_NAMED]) + (f"; and {len(bad) - MAX_NAMED} more" if len(bad) > MAX_NAMED else "")
     if bad and not skip_bad_frames:
         raise DataError(f"{len(bad)} of {count} cloud files cannot be used: {lines}. "
                         f"Fix or remove them, or pass --skip-bad-frames to track without them")
