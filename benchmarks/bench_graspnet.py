@@ -22,6 +22,7 @@ import numpy as np
 
 
 def _clouds(n: int) -> list[np.ndarray]:
+    """n clouds (20000, 3): the quickstart split's first frames, or :func:`synthetic_cloud` without them."""
     try:
         from tracking_zoo import registry
 
@@ -32,10 +33,15 @@ def _clouds(n: int) -> list[np.ndarray]:
             return out
     except Exception:  # noqa: BLE001 - fall back to a synthetic cloud
         pass
+    return [synthetic_cloud()] * n
+
+
+def synthetic_cloud() -> np.ndarray:
+    """A table plane and five blobs (20000, 3) float32 in the camera frame, seeded."""
     rng = np.random.default_rng(0)
     table = np.c_[rng.uniform(-0.3, 0.3, (14000, 2)), 0.6 + rng.normal(0, 0.002, 14000)]
     objs = np.concatenate([rng.normal([x, y, 0.55], 0.025, (1200, 3)) for x, y in rng.uniform(-0.2, 0.2, (5, 2))])
-    return [np.concatenate([table, objs]).astype(np.float32)] * n
+    return np.concatenate([table, objs]).astype(np.float32)
 
 
 def main() -> None:
@@ -49,7 +55,7 @@ def main() -> None:
     args = ap.parse_args()
     from omegaconf import OmegaConf
 
-    from tracking_zoo.config import load_file
+    from tracking_zoo.config import build, load_file
 
     block = load_file("detector:graspnet").detector
     block = OmegaConf.to_container(OmegaConf.merge(block, OmegaConf.from_dotlist(args.overrides)))
@@ -57,7 +63,6 @@ def main() -> None:
     import torch
 
     import tracking_zoo as tz
-    from tz_graspnet import Config, GraspNetDetector
 
     torch.set_num_threads(args.threads)
     clouds = _clouds(args.frames)
@@ -66,7 +71,7 @@ def main() -> None:
         kw = {**block, "num_grasps": m, "device": args.device}
         if args.checkpoint:
             kw["checkpoint"] = args.checkpoint
-        det = GraspNetDetector(Config(**kw))
+        det = build("detector", OmegaConf.create({"name": "graspnet", **kw}))
         frames = [tz.Frame(p, np.zeros_like(p), 0.0, np.eye(3), np.eye(4), index=i) for i, p in enumerate(clouds)]
         det.detect(frames[0])
         times, cpu = [], []
@@ -75,7 +80,7 @@ def main() -> None:
             d = det.detect(f)
             times.append((time.perf_counter() - t) * 1000)
             cpu.append((time.process_time() - c) * 1000)
-        assert len(d.grasps) == m
+        assert 0 < len(d.grasps) <= m  # M, less the grasps below detector.min_score
         results[m] = {"ms_median": round(float(np.median(times)), 1), "ms_mean": round(float(np.mean(times)), 1),
                       "cpu_ms_median": round(float(np.median(cpu)), 1)}
         print(f"M={m:5d}  {results[m]['ms_median']:8.1f} ms/frame wall, {results[m]['cpu_ms_median']:8.1f} ms CPU "
