@@ -253,6 +253,10 @@ def validate_block(kind: str, block: DictConfig | Mapping, schema_cls: type, ori
         where = _origin(origins, full)
         msg = str(exc).splitlines()[0]
         if "not in" in msg or "Key '" in msg and "not" in msg:
+            moved = getattr(schema_cls, "moved_key_message", None)
+            moved = moved(rel) if callable(moved) else None
+            if moved:
+                raise ConfigError(f"unknown key '{full}' (from {where}): {moved}.") from None
             parts = rel.split(".")
             candidates = _schema_keys(schema, parts[:-1])
             best = closest(parts[-1], candidates)

@@ -50,8 +50,8 @@ class GeoTrainConfig:
     width: int = 64  # the per-point descriptors
     max_error_cm: float = 5.0  # the refinement loss's gate (train.refine_gate) and the errors corrected
     max_error_deg: float = 60.0
-    align_radius: float = 0.06  # m; as tracker.align_radius, the reference crop
-    align_voxel: float = 0.005  # m; as tracker.align_voxel
+    align_radius: float = 0.06  # m; as tracker.inputs.neighbourhood_radius, the reference crop
+    align_voxel: float = 0.005  # m; as tracker.inputs.neighbourhood_voxel
     iterations: int = 3  # corrections reported at val (after 1 and after this many)
     val_every: int = 1000
     seed: int = 0

@@ -247,6 +247,8 @@ class TrackerConfig:
     model: ModelConfig = field(default_factory=ModelConfig)
 
     moved_keys: ClassVar[Dict[str, str]] = MOVED_KEYS
+    #: Read by the core's config check (tracking_zoo.config.validate_block) for an unknown key.
+    moved_key_message: ClassVar[Any] = staticmethod(moved_key_message)
 
     def __post_init__(self) -> None:
         check_choices(self, "tracker")

@@ -78,13 +78,17 @@ def test_choices_are_checked_from_python_and_from_configs():
 
 def test_an_option_of_the_old_flat_block_names_its_new_key():
     """Options given the flat way (before tracker.hybrid / pick / refiner / inputs) are refused with the key
-    they moved to; a removed one with why."""
+    they moved to; a removed one with why, from Python and from the command line alike."""
+    from tracking_zoo.config import compose
+
     with pytest.raises(ConfigError, match=r"tracker\.align_dist is now tracker\.hybrid\.align\.dist"):
         TrackerConfig().with_options({"align_dist": 0.0})
     with pytest.raises(ConfigError, match=r"tracker\.follow_radius is now tracker\.hybrid\.follow\.radius \(pick\.follow"):
         TrackerConfig().with_options({"follow_radius": 0.1})
     with pytest.raises(ConfigError, match=r"geo_iterations was removed: .*gnn-geometric-refiner"):
         TrackerConfig().with_options({"geo_iterations": 2})
+    with pytest.raises(ConfigError, match=r"from the command line\): tracker\.align_dist is now tracker\.hybrid\.align\.dist"):
+        compose(project_root() / "configs/experiment/quickstart.yaml", ["tracker.name=gnn", "tracker.align_dist=0"])
     schema, absent = OmegaConf.structured(TrackerConfig), object()
     for new in MOVED_KEYS.values():  # every key named is an option of the nested block
         assert OmegaConf.select(schema, new, default=absent) is not absent, new
