@@ -6,4 +6,4 @@ experiment: executor
 mode: executor
 seed: 0
 # Deeper fingers (3 cm, within graspnet's 1-4 cm depths) hold the Panda's grasps better than the 2 cm default.
-detector: {name: antipodal, num_grasps: 1024, depth: 0.03}
+detector: {name: antipodal, num_grasps: 1024, depth: 0.03, min_score: 0}  # as measured: every grasp

@@ -6,7 +6,7 @@ experiment: quickstart
 mode: tracking
 seed: 0
 splits: [quickstart]
-detector: {num_grasps: 1024}
+detector: {num_grasps: 1024, min_score: 0}  # trackers compared on all M detections (the floor is for users' clouds)
 eval:
   record: true
   record_sequences: 2

@@ -7,7 +7,7 @@ experiment: table1
 mode: tracking
 seed: 0
 splits: [seen, similar, novel]
-detector: {num_grasps: 1024}
+detector: {num_grasps: 1024, min_score: 0}  # trackers compared on all M detections (the floor is for users' clouds)
 eval:
   record: true
   record_sequences: 1

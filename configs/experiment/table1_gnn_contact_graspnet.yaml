@@ -7,7 +7,7 @@ experiment: table1_gnn_contact_graspnet
 mode: tracking
 seed: 0
 splits: [seen, similar, novel]
-detector: {num_grasps: 1024, threads: 1}
+detector: {num_grasps: 1024, threads: 1, min_score: 0}  # trackers compared on all M detections
 eval:
   record: true
   record_sequences: 1

@@ -8,7 +8,7 @@ include: [gnn.yaml, ../tracker/gnn_contact_graspnet.yaml]
 train:
   out: checkpoints/gnn_contact_graspnet/gnn.pt
   work_dir: runs/train_gnn_contact_graspnet
-  detector: {name: contact_graspnet, num_grasps: 1024, threads: 1}
+  detector: {name: contact_graspnet, num_grasps: 1024, threads: 1, min_score: 0}  # trained on all M detections
   sequences: 48           # the fixed set; contact_graspnet costs about 1.3 s of one core a frame
   val_windows: 40
   max_hours: 1.0

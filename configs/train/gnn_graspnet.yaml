@@ -8,7 +8,7 @@ include: [gnn.yaml, ../tracker/gnn_graspnet.yaml]
 train:
   out: checkpoints/gnn_graspnet/gnn.pt
   work_dir: runs/train_gnn_graspnet
-  detector: {name: graspnet, num_grasps: 1024}
+  detector: {name: graspnet, num_grasps: 1024, min_score: 0}  # trained on all M detections
   sequences: 96           # the fixed set (about 70 MB each in memory while training)
   val_windows: 40
   max_hours: 1.5

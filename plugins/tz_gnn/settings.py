@@ -289,7 +289,7 @@ class TrainConfig:
     stream_frames: int = 40  # moving_synth: frames per generated sequence (the benchmark's length); gaps reach it
     # moving_synth: the detector whose grasps (and, for tracker.model.detector_feature_dim > 0, seed and
     # global features) make the windows; its outputs are cached per sequence (feature_cache)
-    detector: Dict[str, Any] = field(default_factory=lambda: {"name": "antipodal", "num_grasps": 1024})
+    detector: Dict[str, Any] = field(default_factory=lambda: {"name": "antipodal", "num_grasps": 1024, "min_score": 0})
     feature_cache: bool = True  # keep each unaugmented sequence's detections under $TRACKING_ZOO_DATA/gnn_features
     # moving_synth: > 0 draws every window from a fixed set of this many sequences, each generated and
     # detected once (fill the cache first: python -m tz_gnn.prefill), so a step costs the network alone;
