@@ -213,7 +213,14 @@ class Dataset(Plugin):
     ``prepare(split)`` finds or builds the split's data and returns its folder;
     ``sequences(split)`` returns the split's sequences (lazily loaded). A dataset that can make
     training data overrides ``training_sequence`` and ``training_key``.
+
+    ``exported_object_id_offset``: subtracted from the object id of the 17-column rows the core
+    writes (``outputs.npz``), where the dataset's own ids (0: table and background) differ from its
+    public convention by a constant: ``graspnet1b`` sets 1, so exports carry graspnetAPI's
+    0-based model ids.
     """
+
+    exported_object_id_offset: ClassVar[int] = 0
 
     @abstractmethod
     def splits(self) -> list[str]:

@@ -67,6 +67,9 @@ class GraspNet1BDataset(tz.Dataset):
 
     name = "graspnet1b"
     Config = Config
+    # In memory a row's object id is the label index (model id + 1, 0 the table); exports carry
+    # graspnetAPI's 0-based model id, as its loadGrasp writes it.
+    exported_object_id_offset = 1
 
     def splits(self) -> list[str]:
         """Configured split names."""

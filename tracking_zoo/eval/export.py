@@ -6,6 +6,10 @@ sequence by index into the ``sequence_*`` arrays. ``truth_set_*`` holds, for
 every truth row present under the strict protocol, the poses equivalent to it
 under its object's symmetry (one pose for an asymmetric object), which the
 strict protocol's distance takes the minimum over.
+
+The rows' object id (column 16) is the dataset's own id less its
+``exported_object_id_offset`` (:class:`tracking_zoo.interfaces.Dataset`), so a
+GraspNet-1Billion export carries graspnetAPI's 0-based model ids.
 """
 
 from __future__ import annotations
@@ -20,13 +24,15 @@ from ..grasps import GraspGroup
 from .published import published_presence
 
 FILE_NAME = "outputs.npz"
-FORMAT_VERSION = 1
+FORMAT_VERSION = 2  # 2: object ids less the dataset's offset, recorded in object_id_offset
+OBJECT_ID_COLUMN = 16
 
 
 class OutputsExport:
     """Collects the outputs and truths of a run's sequences; :meth:`write` saves them."""
 
-    def __init__(self) -> None:
+    def __init__(self, object_id_offset: int = 0) -> None:
+        self.object_id_offset = int(object_id_offset)
         self._seqs: list[tuple[str, str, int, int]] = []
         self._out: list[tuple[int, int, np.ndarray, np.ndarray]] = []
         self._truth: list[tuple[int, int, np.ndarray, np.ndarray, np.ndarray, np.ndarray]] = []
@@ -47,6 +53,7 @@ class OutputsExport:
         o, t, s = self._out, self._truth, self._sets
         return {
             "format_version": np.array(FORMAT_VERSION, np.int64),
+            "object_id_offset": np.array(self.object_id_offset, np.int64),
             "sequence_split": np.array([x[0] for x in self._seqs], dtype=str),
             "sequence_name": np.array([x[1] for x in self._seqs], dtype=str),
             "sequence_frames": np.array([x[2] for x in self._seqs], np.int64),
@@ -54,16 +61,22 @@ class OutputsExport:
             "output_sequence": cat([np.full(len(x[2]), x[0]) for x in o], np.int64, ()),
             "output_frame": cat([np.full(len(x[2]), x[1]) for x in o], np.int64, ()),
             "output_track_id": cat([x[2] for x in o], np.int64, ()),
-            "output_grasp": cat([x[3] for x in o], np.float64, (17,)),
+            "output_grasp": self._exported_ids(cat([x[3] for x in o], np.float64, (17,))),
             "truth_sequence": cat([np.full(len(x[2]), x[0]) for x in t], np.int64, ()),
             "truth_frame": cat([np.full(len(x[2]), x[1]) for x in t], np.int64, ()),
             "truth_target": cat([x[2] for x in t], np.int64, ()),
-            "truth_grasp": cat([x[3] for x in t], np.float64, (17,)),
+            "truth_grasp": self._exported_ids(cat([x[3] for x in t], np.float64, (17,))),
             "truth_present": cat([x[4] for x in t], bool, ()),
             "truth_has_pose": cat([x[5] for x in t], bool, ()),
             "truth_set_row": cat([x[0] for x in s], np.int64, ()),
             "truth_set_pose": cat([x[1] for x in s], np.float64, (4, 4)),
         }
+
+    def _exported_ids(self, rows: np.ndarray) -> np.ndarray:
+        """(N, 17) rows with the object id column less the dataset's offset."""
+        if self.object_id_offset:
+            rows[:, OBJECT_ID_COLUMN] -= self.object_id_offset
+        return rows
 
     def write(self, folder: str | Path) -> Path:
         """Write ``outputs.npz`` into ``folder`` atomically; returns its path."""

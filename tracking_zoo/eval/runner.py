@@ -194,17 +194,17 @@ def run_tracking(cfg: DictConfig, run_dir) -> dict:
 
     ecfg = eval_settings(cfg)
     check_protocol(ecfg.protocol)
-    export = None
-    if ecfg.export:
-        from .export import OutputsExport
-
-        export = OutputsExport()
     for key in ("dataset", "detector", "tracker"):
         if key not in cfg:
             raise ConfigError(f"a tracking experiment needs a '{key}' block (experiment '{cfg.experiment}')")
     if not cfg.splits:
         raise ConfigError(f"experiment '{cfg.experiment}' names no splits (set 'splits: [...]')")
     dataset = build("dataset", cfg.dataset)
+    export = None
+    if ecfg.export:
+        from .export import OutputsExport
+
+        export = OutputsExport(object_id_offset=dataset.exported_object_id_offset)
     tracker = build("tracker", cfg.tracker)
     detector_box: list = []
 

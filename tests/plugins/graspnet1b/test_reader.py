@@ -254,3 +254,29 @@ def test_a_partial_copy_reads_the_scenes_present(fixture_root, tmp_path):
     (seq,) = _dataset(root).sequences("seen")
     with pytest.raises(DataError, match=rf"camera_poses.npy: shape \({VIEWS - 1}, 4, 4\), expected \(n, 4, 4\) with n >= {VIEWS}"):
         list(seq.frames())
+
+
+def test_exported_rows_carry_graspnetapi_model_ids(fixture_root, tmp_path):
+    """In memory a row's object id is the label index (model id + 1); outputs.npz carries the 0-based
+    model id, as graspnetAPI's loadGrasp writes it."""
+    from tracking_zoo.config import compose
+    from tracking_zoo.experiment import execute
+    from tracking_zoo.runs import RunDir
+
+    (tmp_path / "gn.yaml").write_text(f"""
+experiment: graspnet1b_export
+mode: tracking
+splits: [seen]
+dataset: {{name: graspnet1b, root: '{fixture_root}', layout: scenes, references: labels, frames: {VIEWS},
+          num_references: 3, num_points: 2000, splits: {{seen: [{SCENE}, {SCENE}]}}}}
+detector: {{name: antipodal, num_grasps: 64}}
+tracker: {{name: nearest}}
+eval: {{bootstrap_samples: 10, record: false, export: true, detection_cache: false}}
+""")
+    run = RunDir.create("graspnet1b_export", path=tmp_path / "run")
+    execute(compose(tmp_path / "gn.yaml", []), run)
+    z = np.load(run.path / "outputs.npz")
+    assert int(z["object_id_offset"]) == 1
+    refs = z["output_grasp"][z["output_frame"] == 0]
+    assert sorted(refs[:, 16].astype(int)) == OBJ_IDS  # the references' label indexes were 1, 2, 3
+    assert set(z["truth_grasp"][:, 16].astype(int)) == set(OBJ_IDS)
