@@ -37,7 +37,7 @@ MAX_NEIGHBOURS = 64
 FPS_TREE_HEIGHT = 5
 #: Rows of centres whose distances to all points are held at once (bounds memory).
 CENTRE_CHUNK = 512
-#: Points per block of the CPU ball query (point order; see _first_pairs_kdtree).
+#: Points per block of the CPU ball query (point order; see first_pairs_kdtree).
 POINT_BLOCK = 2048
 #: State-dict prefixes of the checkpoint that no output depends on.
 UNUSED_PREFIXES = ("set_abstract_final.",)
@@ -215,16 +215,16 @@ def ball_groups(pos: torch.Tensor, centres: torch.Tensor, radii: list[float]) ->
     Row i holds the first MAX_NEIGHBOURS points in point order with |p - c_i| < r (float64
     distances), then source point i (PointNetConv's added self-loop); unused slots repeat that last
     index (duplicates do not change a max). On the CPU the pairs come from scipy k-d trees over
-    the points in blocks of point order (:func:`_first_pairs_kdtree`), on a GPU from dense
+    the points in blocks of point order (:func:`first_pairs_kdtree`), on a GPU from dense
     distance blocks.
     """
     m = len(centres)
     out = []
     if pos.device.type != "cpu":
-        dense = _pairs_dense(pos, centres, max(radii))
+        dense = pairs_dense(pos, centres, max(radii))
     for r in radii:
         if pos.device.type == "cpu":
-            rr, cc = _first_pairs_kdtree(pos, centres, r, MAX_NEIGHBOURS)
+            rr, cc = first_pairs_kdtree(pos, centres, r, MAX_NEIGHBOURS)
         else:
             rows, cols, dist = dense
             keep = dist < r
@@ -238,7 +238,7 @@ def ball_groups(pos: torch.Tensor, centres: torch.Tensor, radii: list[float]) ->
     return out
 
 
-def _first_pairs_kdtree(pos: torch.Tensor, centres: torch.Tensor, r: float, k: int) -> tuple[np.ndarray, np.ndarray]:
+def first_pairs_kdtree(pos: torch.Tensor, centres: torch.Tensor, r: float, k: int) -> tuple[np.ndarray, np.ndarray]:
     """(centre, point) pairs with float64 distance < r, sorted by centre, then point: for every centre at
     least its first k in point order (all when it has fewer). The points are searched in blocks of
     POINT_BLOCK in point order, and a centre leaves the search once it has k, so that a large radius
@@ -266,8 +266,8 @@ def _first_pairs_kdtree(pos: torch.Tensor, centres: torch.Tensor, r: float, k: i
     return rows[order], cols[order]
 
 
-def _pairs_dense(pos: torch.Tensor, centres: torch.Tensor, r: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """:func:`_pairs_kdtree` from dense distance blocks (any device; the GPU path)."""
+def pairs_dense(pos: torch.Tensor, centres: torch.Tensor, r: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """:func:`first_pairs_kdtree`'s pairs, all of them, from dense distance blocks (any device; the GPU path)."""
     rows_all, cols_all, d_all = [], [], []
     pos64 = pos.double()
     for s in range(0, len(centres), CENTRE_CHUNK):

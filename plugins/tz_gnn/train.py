@@ -99,7 +99,7 @@ def _jitter(R, t, rng, dist=0.004, angle=np.deg2rad(4)):
     return R @ dR, t + rng.normal(size=t.shape) * dist / np.sqrt(3)
 
 
-def _misplace(R, t, obj, dist, angle, rng):
+def misplace(R, t, obj, dist, angle, rng):
     """Grasps (R (N,3,3), t (N,3)) moved by one random rigid error per object (obj (N,)): a rotation
     of about ``angle`` rad about the object's grasps' centroid and a shift of about ``dist`` m,
     what a follow estimate that is slightly off does to them."""
@@ -142,7 +142,7 @@ def make_batch(frames, mcfg: ModelConfig, tcfg: TrainConfig, rng: np.random.Gene
         move_R.append(mR)
         move_t.append(mt)
         if tcfg.follow_noise_t > 0 or tcfg.follow_noise_deg > 0:
-            pR, pt = _misplace(mR, mt, A_obj, tcfg.follow_noise_t, np.deg2rad(tcfg.follow_noise_deg), rng)
+            pR, pt = misplace(mR, mt, A_obj, tcfg.follow_noise_t, np.deg2rad(tcfg.follow_noise_deg), rng)
             place_R.append(pR)
             place_t.append(pt)
         dt, dR = pairwise_grasp_distance(mt, mR, f.grasp_t, f.grasp_R)

@@ -15,7 +15,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import TYPE_CHECKING, ClassVar
+from typing import TYPE_CHECKING, Any, ClassVar
 
 import tracking_zoo as tz
 
@@ -138,6 +138,11 @@ class GraspNetDetector(tz.Detector):
     def detect(self, frame: tz.Frame) -> tz.Detections:
         """Grasps for one frame, best first, with per-grasp seed features and the global feature."""
         return self._runtime.detect(frame)
+
+    @property
+    def device(self) -> Any:
+        """The torch device the network runs on (``detector.device``, ``auto`` resolved)."""
+        return self._runtime.device
 
     @classmethod
     def train(cls, config: DictConfig) -> Path:

@@ -45,7 +45,7 @@ def rules() -> list[tuple[str, str, str]]:
     return [
         # contact_graspnet
         ("tz_contact_graspnet/model.py", _fn("farthest_points"), SAMPLING),
-        ("tz_contact_graspnet/model.py", _fn("ball_groups", "_first_pairs_kdtree", "_pairs_dense", "interpolation", "neighbourhoods"), GROUPING),
+        ("tz_contact_graspnet/model.py", _fn("ball_groups", "first_pairs_kdtree", "pairs_dense", "interpolation", "neighbourhoods"), GROUPING),
         ("tz_contact_graspnet/onnx_backend.py", r"", NETWORK),
         ("tz_contact_graspnet/model.py", r"", NETWORK),
         ("tz_contact_graspnet/convert.py", r"", "decoding (to the graspnet layout)"),

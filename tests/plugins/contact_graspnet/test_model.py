@@ -7,7 +7,7 @@ import pytest
 import torch
 
 from tz_contact_graspnet import model
-from tz_contact_graspnet.model import MAX_NEIGHBOURS, _first_pairs_kdtree, _pairs_dense, ball_groups
+from tz_contact_graspnet.model import MAX_NEIGHBOURS, first_pairs_kdtree, pairs_dense, ball_groups
 
 
 def _cloud(n: int = 3000) -> torch.Tensor:
@@ -19,8 +19,8 @@ def test_kdtree_pairs_are_each_centres_first_dense_pairs(monkeypatch, block):
     monkeypatch.setattr(model, "POINT_BLOCK", block)
     pos = _cloud()
     centres = pos[:200]
-    rows, cols = _first_pairs_kdtree(pos, centres, 0.03, 16)
-    d_rows, d_cols, dist = _pairs_dense(pos, centres, 0.03)
+    rows, cols = first_pairs_kdtree(pos, centres, 0.03, 16)
+    d_rows, d_cols, dist = pairs_dense(pos, centres, 0.03)
     keep = dist < 0.03
     d_rows, d_cols = d_rows[keep], d_cols[keep]
     for i in range(len(centres)):

@@ -54,13 +54,13 @@ def test_follow_training_places_the_reference_side_with_one_rigid_error_per_obje
 
     from tz_gnn.model import GnnNet
     from tz_gnn.settings import TrainConfig
-    from tz_gnn.train import _misplace, forward_window, make_batch
+    from tz_gnn.train import misplace, forward_window, make_batch
 
     rng = np.random.default_rng(3)
     t = rng.normal(size=(12, 3)) * 0.05
     R = np.stack([np.eye(3)] * 12)
     obj = np.repeat([1, 2, 3], 4)
-    R2, t2 = _misplace(R, t, obj, 0.02, np.deg2rad(15), rng)
+    R2, t2 = misplace(R, t, obj, 0.02, np.deg2rad(15), rng)
     for o in (1, 2, 3):  # rigid within an object: pairwise distances kept
         s = obj == o
         d0 = np.linalg.norm(t[s][:, None] - t[s][None], axis=-1)

@@ -65,7 +65,7 @@ def test_device_auto_runs_and_a_bad_device_is_named() -> None:
     import torch
 
     det = GraspNetDetector(Config(num_grasps=64, num_points=2000, sa1_npoint=256, device="auto"))
-    assert det._runtime.device.type == ("cuda" if torch.cuda.is_available() else "cpu")
+    assert det.device.type == ("cuda" if torch.cuda.is_available() else "cpu")
     assert len(det.detect(_frame()).grasps) == 64
     with pytest.raises(ConfigError, match="detector.device"):
         GraspNetDetector(Config(num_grasps=64, device="gpu"))
