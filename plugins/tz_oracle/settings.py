@@ -3,15 +3,12 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, fields
-from pathlib import Path
 from typing import Optional
 
 from tracking_zoo.errors import ConfigError
 
-#: The preset file: the values each preset gives the options left null, with where they come from.
-PRESETS_FILE = Path(__file__).with_name("presets.yaml")
 #: The options a preset sets.
-PRESET_KEYS = ("per_object", "recall", "false_positives", "noise_t", "noise_deg")
+PRESET_KEYS = ("per_object", "recall", "false_positives", "table_share", "noise_t", "noise_deg")
 
 
 @dataclass
@@ -19,11 +16,14 @@ class OracleConfig:
     """The ``detector:`` block of the oracle (name: oracle). Null options take the preset's value."""
 
     num_grasps: int = 1024  # M: at most this many grasps per frame (a random subset when more)
-    preset: str = "clean"  # clean | realistic (plugins/tz_oracle/presets.yaml)
+    preset: str = "clean"  # clean | realistic (a section of ``presets``)
+    # the presets' values (repo-relative or absolute); a file the block names, so its contents are part
+    # of the detection cache's key and a changed preset is never served old detections
+    presets: str = "plugins/tz_oracle/presets.yaml"
     per_object: Optional[int] = None  # density: grasps drawn per object among its visible labels (0 = all)
     recall: Optional[float] = None  # share of the drawn grasps kept (each dropped at random with 1 - recall)
     false_positives: Optional[float] = None  # share of the output that is false (other objects' labels, the table)
-    table_share: float = 0.5  # of the false positives, the share placed on the table
+    table_share: Optional[float] = None  # of the false positives, the share placed on the table
     noise_t: Optional[float] = None  # RMS translation error added to every grasp (m)
     noise_deg: Optional[float] = None  # RMS rotation error added to every grasp (deg)
     visible_dist: float = 0.005  # a contact is visible within this distance of an observed point of its object (m)
@@ -33,16 +33,26 @@ class OracleConfig:
     seed: int = 0
 
 
-def load_presets() -> dict[str, dict]:
-    """{preset name: {option: value}} from presets.yaml."""
+def load_presets(path: str) -> dict[str, dict]:
+    """{preset name: {option: value}} from the presets file ``path``; ConfigError when it cannot be read."""
     from omegaconf import OmegaConf
 
-    return OmegaConf.to_container(OmegaConf.load(PRESETS_FILE), resolve=True)
+    from tracking_zoo.paths import resolve_path
+
+    file = resolve_path(path)
+    try:
+        presets = OmegaConf.to_container(OmegaConf.load(file), resolve=True)
+    except (OSError, ValueError) as exc:
+        raise ConfigError(f"detector.presets={path}: cannot read {file} ({exc})") from None
+    bad = [name for name, values in (presets or {}).items() if not isinstance(values, dict) or set(PRESET_KEYS) - set(values)]
+    if not presets or bad:
+        raise ConfigError(f"detector.presets={path}: every preset must set {', '.join(PRESET_KEYS)} ({', '.join(bad) or 'none given'})")
+    return presets
 
 
 def resolve(cfg: OracleConfig) -> OracleConfig:
     """``cfg`` with its null options filled from its preset; ConfigError for unknown presets or bad values."""
-    presets = load_presets()
+    presets = load_presets(cfg.presets)
     if cfg.preset not in presets:
         raise ConfigError(f"detector.preset={cfg.preset!r}: choose one of {', '.join(map(repr, presets))}")
     values = {f.name: getattr(cfg, f.name) for f in fields(cfg)}

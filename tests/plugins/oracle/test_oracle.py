@@ -185,3 +185,21 @@ def test_runner_path_gives_truth_and_the_core_treatment(tiny_split):
     floor = detector_call(build("detector", OmegaConf.create(block | {"min_score": 0.85})), truth, 0)(frame).grasps
     assert every.scores.min() < 0.85 <= floor.scores.min()
     assert len(floor) == int((every.scores >= 0.85).sum())
+
+
+def test_changed_presets_are_never_served_old_cached_detections(tmp_path):
+    """The presets file is named by the detector block, so its contents key the detection cache."""
+    from tracking_zoo.eval.detection_cache import DetectionCache
+    from tz_oracle.settings import PRESET_KEYS
+
+    presets = tmp_path / "presets.yaml"
+    values = "\n".join(f"  {k}: {1 if k in ('per_object', 'recall') else 0}" for k in PRESET_KEYS)
+    presets.write_text(f"clean:\n{values}\n")
+    block = {"name": "oracle", "preset": "clean", "presets": str(presets)}
+    before = DetectionCache(block, {"name": "moving_synth"}, "val", root=tmp_path).key
+    assert OracleDetector(OracleConfig(presets=str(presets))).resolved.per_object == 1
+    presets.write_text(f"clean:\n{values.replace('per_object: 1', 'per_object: 2')}\n")
+    assert DetectionCache(block, {"name": "moving_synth"}, "val", root=tmp_path).key != before
+    presets.write_text("clean: {recall: 1.0}\n")
+    with pytest.raises(ConfigError, match="every preset must set"):
+        OracleDetector(OracleConfig(presets=str(presets)))
