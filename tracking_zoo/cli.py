@@ -97,15 +97,15 @@ def _command_modules() -> dict:
 def cmd_plugins(args: argparse.Namespace) -> int:
     from . import registry
 
-    doc = registry.describe()
     if args.json:
-        print(json.dumps(doc, indent=2))
+        print(json.dumps(registry.describe(), indent=2))
         return 0
+    doc = registry.describe(descriptions=True)
     width = max([len(item["name"]) for kind in registry.KINDS for item in doc[kind]] + [14])
     for kind in registry.KINDS:
         print(f"{kind}s:")
         for item in doc[kind]:
-            print(f"  {item['name']:<{width}} {item['distribution']} {item['version']}")
+            print(f"  {item['name']:<{width}} {item['distribution']} {item['version']}  {item['description']}".rstrip())
         if not doc[kind]:
             print("  (none)")
     if doc["failed"]:

@@ -2,7 +2,8 @@
 
 :class:`Frame` carries no ground truth at all. :class:`FrameTruth` and
 :class:`SequenceTruth` are separate types, handed by the harness to metrics and
-training code only; no tracker or detector method receives them.
+training code only, and to a detector that declares ``reads_truth`` (the ``oracle``'s public
+detections, through ``tracking_zoo.eval.runner.detector_call``); no tracker method receives them.
 Frames and units: :mod:`tracking_zoo.conventions`.
 """
 

@@ -40,6 +40,12 @@ class PluginInfo:
     distribution: str
     version: str
 
+    @property
+    def description(self) -> str:
+        """The first line of the plugin class's docstring ("" without one)."""
+        doc = (self.cls.__doc__ or "").strip()
+        return doc.splitlines()[0].strip() if doc else ""
+
 
 @dataclass(frozen=True)
 class FailedPlugin:
@@ -164,12 +170,15 @@ def get(kind: str, name: str) -> type:
     raise UnknownPluginError(msg)
 
 
-def describe() -> dict[str, list[dict[str, str]]]:
-    """The ``tz plugins --json`` document."""
+def describe(descriptions: bool = False) -> dict[str, list[dict[str, str]]]:
+    """The ``tz plugins --json`` document; with ``descriptions`` each plugin also has its
+    ``description`` (its class docstring's first line), which the plain listing prints."""
     out: dict[str, list[dict[str, str]]] = {}
     for kind in KINDS:
         out[kind] = [
-            {"name": p.name, "distribution": p.distribution, "version": p.version} for p in available(kind).values()
+            {"name": p.name, "distribution": p.distribution, "version": p.version}
+            | ({"description": p.description} if descriptions else {})
+            for p in available(kind).values()
         ]
     out["failed"] = [dataclasses.asdict(f) for f in failed()]
     return out

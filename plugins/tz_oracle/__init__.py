@@ -27,7 +27,9 @@ from .settings import OracleConfig, resolve
 
 
 class OracleDetector(tz.Detector):
-    """Public detections from ground truth (reads it: ``reads_truth``); see the module docstring."""
+    """Public detections, READS GROUND TRUTH: the dataset's labels as posed in each frame (``reads_truth``).
+
+    See the module docstring."""
 
     name: ClassVar[str] = "oracle"
     Config: ClassVar[type] = OracleConfig

@@ -98,3 +98,14 @@ def test_selection_env_limits_entry_points(monkeypatch):
     finally:
         monkeypatch.undo()
         registry.reset_for_tests()
+
+
+def test_each_plugin_describes_itself_and_the_oracle_says_it_reads_ground_truth():
+    """`tz plugins` (and its JSON) give each plugin's one-line description, its class docstring's first line."""
+    registry.reset_for_tests()
+    doc = registry.describe(descriptions=True)
+    for kind in registry.KINDS:
+        for item in doc[kind]:
+            assert item["description"], item["name"]
+    (oracle,) = [d for d in doc["detector"] if d["name"] == "oracle"]
+    assert "READS GROUND TRUTH" in oracle["description"]
