@@ -266,6 +266,7 @@ def detections_for(cfg, dataset, split: str, seqs) -> dict:
     """{sequence name: [Detections per frame]} from the detection cache, computed and stored when missing."""
     from tracking_zoo.config import build
     from tracking_zoo.eval.detection_cache import DetectionCache
+    from tracking_zoo.eval.runner import detector_call
 
     data_dir = dataset.prepare(split)
     cache = DetectionCache.for_split(cfg.detector, cfg.dataset, split, data_dir)
@@ -274,10 +275,11 @@ def detections_for(cfg, dataset, split: str, seqs) -> dict:
         hit = cache.load(seq.name, seq.num_frames)
         if hit is None:
             detector = detector or build("detector", cfg.detector)
+            truth = seq.truth() if getattr(detector, "reads_truth", False) else None  # the oracle's public detections
             dets, ms = [], []
-            for f in seq.frames():
+            for j, f in enumerate(seq.frames()):
                 t0 = time.perf_counter()
-                dets.append(detector.detect(f))
+                dets.append(detector_call(detector, truth, j)(f))
                 ms.append(1e3 * (time.perf_counter() - t0))
             cache.save(seq.name, dets, ms)
             hit = (dets, ms)
