@@ -17,6 +17,7 @@ import pytest
 
 from tracking_zoo import registry
 from tracking_zoo.config import compose, packaged_defaults
+from tracking_zoo.errors import InputError
 from tracking_zoo.grasps import GraspGroup
 from tracking_zoo.interfaces import Detections
 from tracking_zoo.paths import project_root
@@ -68,6 +69,13 @@ def test_packaged_defaults_compose(info):
 @pytest.mark.parametrize("info", _plugins("detector"), ids=_id)
 def test_detector_returns_at_most_m_grasps_best_first(info):
     det = info.cls(info.cls.Config(**{"num_grasps": 32}))
+    if getattr(det, "reads_truth", False):
+        # a detector made from ground truth (public detections) has no bare-cloud output: it must say so
+        # clearly, and offer the runner's truth path (tracking_zoo.eval.runner.detector_call)
+        assert callable(getattr(det, "detect_from_truth", None)), "reads_truth needs detect_from_truth(frame, truth, objects)"
+        with pytest.raises(InputError, match="ground truth"):
+            det.detect(box_frame())
+        return
     out = det.detect(box_frame())
     assert isinstance(out, Detections) and isinstance(out.grasps, GraspGroup)
     assert len(out.grasps) <= 32
