@@ -233,7 +233,8 @@ def test_same_tracked_grasps_as_tz_run(tmp_path, monkeypatch, capsys, exported, 
                           "eval.detection_cache=false", "eval.bootstrap_samples=10")
     assert rc == 0, err
     run = Path(out.strip().splitlines()[-1])
-    rc, out, err = run_tz(capsys, "track", str(clouds), "--targets", str(references), *tracker)
+    # the quickstart experiment keeps every detection (detector.min_score: 0); tz track gets the same detector
+    rc, out, err = run_tz(capsys, "track", str(clouds), "--targets", str(references), *tracker, "detector.min_score=0")
     assert rc == 0, err
     track = Path(out.strip().splitlines()[-1])
     with np.load(run / "outputs.npz") as a, np.load(track / "tracked.npz") as b:
