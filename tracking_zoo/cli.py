@@ -22,6 +22,7 @@ from .errors import ConfigError, DataWarning, TrackingZooError
 
 EXIT_USAGE = 2
 EXIT_INTERNAL = 1
+EXIT_BROKEN_PIPE = 141  # 128 + SIGPIPE, what a shell reports for a reader that closed early
 
 
 def _common(parser: argparse.ArgumentParser) -> None:
@@ -198,6 +199,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:
         print(f"tz {args.command}: interrupted", file=sys.stderr)
         return 130
+    except BrokenPipeError:  # the reader went away (`tz plugins --json | head`): stop quietly, as Unix tools do
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())  # so the exit-time flush cannot fail again
+        return EXIT_BROKEN_PIPE
     except Exception as exc:  # a bug, not bad input
         if debug:
             traceback.print_exc()

@@ -1,4 +1,5 @@
 import json
+import os
 import subprocess
 import sys
 
@@ -63,3 +64,13 @@ def test_plugin_new_takes_quiet_after_its_arguments(tmp_path, capsys):
     assert main(["plugin", "new", "tracker", "h1_probe", "--dir", str(folder), "--quiet"]) == 0  # was: unrecognized
     assert capsys.readouterr().out.strip().splitlines()[-1] == str(folder)
     assert main(["plugin", "new", "detector", "h1_probe", "--dir", str(tmp_path / "b"), "--debug", "-q"]) == 0
+
+
+def test_reader_that_closes_early_is_no_internal_error():
+    read_end, write_end = os.pipe()
+    os.close(read_end)  # the reader is gone before tz writes, as in `tz plugins --json | head -c0`
+    out = subprocess.run([sys.executable, "-m", "tracking_zoo.cli", "plugins", "--json"], stdout=write_end,
+                         stderr=subprocess.PIPE, text=True)
+    os.close(write_end)
+    assert out.returncode == 141
+    assert "internal error" not in out.stderr and "Traceback" not in out.stderr
