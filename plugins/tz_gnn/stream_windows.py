@@ -6,7 +6,10 @@ library's ``train`` set (never a benchmark object) by the dataset's training str
 (:meth:`tracking_zoo.interfaces.Dataset.training_sequence`), optionally with the paper's
 augmentation (``train.augment``, :mod:`tz_gnn.stream_augment`), and the detector's grasps on each observed
 cloud (``train.detector``, antipodal by default): the data the tracker meets at
-test time. A grasp's object is the one the object-switch rule of docs/definitions.md gives
+test time. A detector that reads ground truth (``reads_truth``: the ``oracle``'s public
+detections, the dataset's labels as posed in each frame) is called as the runner calls it
+(:func:`tracking_zoo.eval.runner.detector_call`), with the window's truth (:func:`window_truth`);
+the network still sees only its detections. A grasp's object is the one the object-switch rule of docs/definitions.md gives
 (the majority object among the observed points in its closing region; 0 = none,
 never labelled). Ground truth (object poses, point ids) is used only for labels
 and refinement targets.
@@ -30,6 +33,8 @@ import dataclasses
 
 import numpy as np
 
+from tracking_zoo.frames import FrameTruth, ObjectInfo, SequenceTruth
+from tracking_zoo.grasps import GraspGroup
 from tracking_zoo.interfaces import Dataset, TrainingSequence, TrainingStream
 
 from .stream_augment import WindowSettings, make_window
@@ -50,6 +55,35 @@ def training_dataset(name: str = "moving_synth") -> Dataset:
     from tracking_zoo.config import build
 
     return build("dataset", OmegaConf.create({"name": name}))
+
+
+def reads_truth(detector: dict) -> bool:
+    """Whether the detector a ``train.detector`` block names reads ground truth (its class's ``reads_truth``)."""
+    from tracking_zoo import registry
+
+    return bool(getattr(registry.get("detector", str(detector.get("name", ""))), "reads_truth", False))
+
+
+def detector_description(detector: dict) -> str:
+    """How a manifest names the detector of a ``train.detector`` block: its name, and for one that reads
+    ground truth (the oracle) that it does."""
+    name = str(detector.get("name", "antipodal"))
+    if not reads_truth(detector):
+        return name
+    preset = f", preset {detector['preset']}" if detector.get("preset") else ""
+    return f"{name} (READS GROUND TRUTH: the dataset's annotated grasps as posed in each frame{preset})"
+
+
+def window_truth(w: dict, object_names: list[str], objects: dict[str, ObjectInfo]) -> SequenceTruth:
+    """The ground truth of a window ``w`` (:func:`tz_gnn.stream_augment.make_window`) as the runner hands it
+    to a detector that reads it: per frame the objects' ids, camera-from-object poses and the observed
+    points' object ids (no targets), and the objects ({id: ObjectInfo}); ``object_names`` in the order of
+    the sequence's object ids, ``objects`` {name: ObjectInfo} of the stream's object set."""
+    k = np.nonzero(w["object_ids"] > 0)[0]
+    ids = w["object_ids"][k]
+    frames = [FrameTruth(ids, w["object_poses"][i, k], w["point_object_ids"][i], GraspGroup.empty(), np.zeros(0, bool))
+              for i in range(len(w["points"]))]
+    return SequenceTruth(frames, {int(o): objects[n] for o, n in zip(ids, object_names)})
 
 
 def feature_cache(detector: dict, stream_doc: dict):
@@ -91,6 +125,7 @@ class StreamWindows:
         self.stream = TrainingStream(objects=s.objects, frames=s.frames, seed=s.seed)
         self._queue: list[list[SynthFrame]] = []
         self._detector = None
+        self._infos: dict[str, ObjectInfo] = {}  # the object set's, for a detector that reads ground truth
         self.detector_block = dict(detector or {"name": "antipodal", "num_grasps": detector_grasps})
         doc = {"stream": dataclasses.asdict(dataclasses.replace(s, window=s.frames)), **self.dataset.training_key(self.stream)}
         self.cache = feature_cache(self.detector_block, doc) if cache and augment <= 0 else None
@@ -126,7 +161,7 @@ class StreamWindows:
         if hit is not None:
             dets = hit[0]
         else:
-            dets = [self._detect(f) for f in self._observed(w, seq)]
+            dets = self._detections(w, seq)
             if self.cache is not None:
                 self.cache.save(name, dets, [0.0] * len(dets))
         if self.pool > 0 and keep:
@@ -148,7 +183,7 @@ class StreamWindows:
             windows = []
             for start in range(0, s.frames - L + 1, max(1, L - 1)):
                 w = make_window(seq, start, s, rng)
-                windows.append(self._frames(w, [self._detect(f) for f in self._observed(w, seq)], rng))
+                windows.append(self._frames(w, self._detections(w, seq), rng))
         else:
             w, dets = self._sequence(index, rng)
             whole = self._frames(w, dets, rng)
@@ -190,10 +225,22 @@ class StreamWindows:
                                   poses, w["camera_poses"][i], seeds, d.global_feature))
         return out
 
-    def _detect(self, frame):
+    def _detections(self, w: dict, seq: TrainingSequence) -> list:
+        """The detector's Detections on every frame of a window ``w`` of ``seq``, each called as the runner
+        calls it (``detector_call``: with the window's truth for a detector that reads it)."""
+        from tracking_zoo.eval.runner import detector_call
+
         if self._detector is None:
-            from tracking_zoo.config import build
             from omegaconf import OmegaConf
 
+            from tracking_zoo.config import build
+
             self._detector = build("detector", OmegaConf.create(self.detector_block))
-        return self._detector.detect(frame)
+        truth = None
+        if getattr(self._detector, "reads_truth", False):
+            if not self._infos:
+                from tracking_zoo.objects.library import load_object_set
+
+                self._infos = {m.name: m.info() for m in load_object_set(self.settings.objects)}
+            truth = window_truth(w, seq.truth.object_names, self._infos)
+        return [detector_call(self._detector, truth, i)(f) for i, f in enumerate(self._observed(w, seq))]

@@ -459,6 +459,10 @@ def _add_phase(run: _Run) -> None:
     """A new entry in ``phases`` when this run's data differ from the last phase's."""
     tcfg = run.tcfg
     phase: dict[str, Any] = {"data": tcfg.data}
+    if tcfg.data == "moving_synth":  # the detector whose grasps make the windows (the oracle's read ground truth)
+        from .stream_windows import detector_description
+
+        phase["detector"] = detector_description(dict(tcfg.detector))
     if tcfg.follow_noise_t > 0 or tcfg.follow_noise_deg > 0:  # follow-style windows are a phase of their own
         phase.update(follow_noise_t=tcfg.follow_noise_t, follow_noise_deg=tcfg.follow_noise_deg)
     if tcfg.rollout:
@@ -600,6 +604,15 @@ def _save(run: _Run, final_val: dict | None) -> None:
         save_checkpoint(run.out_path, payload, _manifest(run, final_val))
 
 
+def _data_source(tcfg: TrainConfig) -> str:
+    """The manifest's description of ``train.data`` (and its detector, saying when it reads ground truth)."""
+    if tcfg.data != "moving_synth":
+        return DATA_DESCRIPTIONS[tcfg.data]
+    from .stream_windows import detector_description
+
+    return DATA_DESCRIPTIONS[tcfg.data].format(detector=detector_description(dict(tcfg.detector)))
+
+
 def _manifest(run: _Run, final_val: dict) -> dict:
     """The checkpoint's manifest: configs, data and phases, steps, stretches, losses and val figures."""
     from tracking_zoo.runs import git_commit
@@ -609,7 +622,7 @@ def _manifest(run: _Run, final_val: dict) -> dict:
     tcfg, recent = run.tcfg, run.history[-50:]
     return {
         "config": {"model": asdict(run.mcfg), "train": asdict(tcfg)},
-        "data": {"source": DATA_DESCRIPTIONS[tcfg.data].format(detector=tcfg.detector.get("name", "antipodal")),
+        "data": {"source": _data_source(tcfg),
                  "sequences": tcfg.sequences or "a new one each time", "phases": run.phases,
                  "format_version": data_format_version(tcfg.data)},
         "git_commit": git_commit(),
