@@ -34,6 +34,7 @@ class ManiSkillExecutor(tz.Executor):
         objects_per_multi_scene: int = 3
         max_speed_mps: float = 0.10
         max_yaw_rate_dps: float = 45.0
+        crossing_speed_mps: float = 0.05  # multi-object scenes: two look-alikes pass each other on the tray at up to this speed (0: still on it)
         motion: str = "physics"  # physics (objects under gravity on a moving tray) | held (driven, gravity off)
         tray_friction: float = 0.6  # physics: friction coefficient of the tray's surface
         tick_s: float = 0.1

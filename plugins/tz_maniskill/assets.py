@@ -31,7 +31,9 @@ class SimObject:
 
     name: unique in the set; visual: path of a mesh with vertex colours; collisions: convex
     part files; visual_parts / part_colors: the surface split by quantised texture colour (one
-    render material each); color: (3,) mean RGB in [0, 1]; height: (m) resting height.
+    render material each); color: (3,) mean RGB in [0, 1]; height: (m) resting height;
+    half_extent_xy, radius_xy: (m) the largest |x| or |y| and the largest horizontal distance of
+    a vertex from the object's origin.
     """
 
     name: str
@@ -42,6 +44,7 @@ class SimObject:
     color: tuple[float, float, float]
     height: float
     half_extent_xy: float
+    radius_xy: float
 
 
 @dataclass(frozen=True, eq=False)
@@ -173,6 +176,7 @@ def prepare(model, coacd_threshold: float = 0.05, root: Path | None = None) -> S
         color=tuple(float(c) for c in colors.mean(axis=0)),
         height=float(hi[2] - lo[2]),
         half_extent_xy=float(np.max(np.abs(np.asarray(mesh.vertices)[:, :2]))),
+        radius_xy=float(np.max(np.linalg.norm(np.asarray(mesh.vertices)[:, :2], axis=1))),
     )
 
 

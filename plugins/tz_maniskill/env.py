@@ -6,14 +6,20 @@ The scene (which objects, their convex parts and visual meshes, see :mod:`.asset
 ``env.unwrapped.scene_objects`` and resetting with ``options={"reconfigure": True}``.
 
 **Randomizations.** Each reset takes ``options = {"motion": TrayMotion.to_dict(), "offsets":
-[[dx, dy, dyaw], ...]}``: the objects' places on a virtual tray and the tray's smooth planar
-motion (see :mod:`.motion`; the caller samples it from its seed).
+[[dx, dy, dyaw], ...], "crossing": Crossing.to_dict()}``: the objects' places on a virtual tray,
+the tray's smooth planar motion and (optional) the objects' own motion on it, look-alikes
+passing each other (see :mod:`.motion`; the caller samples them from its seed).
 
 **Motion** (``motion_mode``). ``physics`` (the default): the objects are dynamic rigid bodies
 under gravity standing on a kinematic tray, a thin box larger than the workspace crop (0.9 m against 0.6 m) that
 every physics sub-step moves to the trajectory's next pose (a kinematic target, so its contacts
 see its velocity). Only friction carries the objects: they slip when the tray jerks, roll when
-round, turn with it, and are lifted off it by the gripper while it moves on. ``held``: no tray;
+round, turn with it, and are lifted off it by the gripper while it moves on. Objects that cross
+on the tray (``crossing``) are pushed along their lanes besides: every sub-step commands their
+horizontal velocity and yaw rate (feed-forward plus a proportional correction; gravity and the
+vertical left to the physics), gliding on the tray without friction, until the gripper holds one,
+lifts it or tips it; from then on it has its friction back and moves by friction and contact
+alone, as the others do. ``held``: no tray;
 while driven, every physics sub-step commands the objects' velocities (feed-forward along the
 trajectory plus a proportional correction; gravity off and the height held at the resting
 height, so the table's friction does not fight the commanded velocity). :meth:`release` stops
@@ -37,7 +43,7 @@ from scipy.spatial.transform import Rotation
 
 from tracking_zoo.geometry import make_pose
 
-from .motion import TrayMotion
+from .motion import Crossing, TrayMotion
 
 ENV_ID = "TZMovingGrasp-v1"
 ROBOT_BASE = (-0.615, 0.0, 0.0)
@@ -51,6 +57,9 @@ TRAY_THICKNESS = 0.01
 #: Start pose of the arm: the hand straight down 0.4 m above the table centre, where the loop's
 #: ready pose is (ManiSkill's rest pose holds the hand at 0.17 m, inside a tall object).
 START_QPOS = (0.0, 0.15, 0.0, -1.7, 0.0, 1.85, np.pi / 4, 0.04, 0.04)
+#: ``physics``: a crossing object stops being pushed once it is this high above its rest (m) or tipped this far (deg).
+FREED_RISE_M = 0.01
+FREED_TILT_DEG = 20.0
 
 
 @register_env(ENV_ID, max_episode_steps=1_000_000)
@@ -72,6 +81,8 @@ class MovingGraspEnv(BaseEnv):
         self.object_friction = float(object_friction)
         self.objects: list = []
         self.motion: TrayMotion | None = None
+        self.crossing: Crossing | None = None
+        self.pushed = np.zeros(0, dtype=bool)  # physics: crossing objects still pushed along their lanes
         self.offsets = np.zeros((0, 3))
         self.rest_z = np.zeros(0)
         self.sim_time = 0.0
@@ -86,6 +97,7 @@ class MovingGraspEnv(BaseEnv):
         self.table_scene = TableSceneBuilder(self, robot_init_qpos_noise=0.0)
         self.table_scene.build()
         material = sapien.physx.PhysxMaterial(self.object_friction, self.object_friction, 0.0)
+        self.materials = (material, sapien.physx.PhysxMaterial(0.0, 0.0, 0.0))  # (own, gliding while pushed)
         self.tray = None
         if self.motion_mode == "physics":
             half = [TRAY_SIZE / 2, TRAY_SIZE / 2, TRAY_THICKNESS / 2]
@@ -116,6 +128,9 @@ class MovingGraspEnv(BaseEnv):
         n = len(self.objects)
         self.motion = TrayMotion.from_dict(options["motion"]) if "motion" in options else None
         self.offsets = np.asarray(options.get("offsets", np.zeros((n, 3))), dtype=np.float64).reshape(n, 3)
+        self.crossing = Crossing.from_dict(options["crossing"]) if options.get("crossing") else None
+        if self.crossing is not None and len(self.crossing.amp) != n:
+            raise ValueError(f"crossing: {len(self.crossing.amp)} objects for a scene of {n}")
         # Object frames sit on their base: the support's top (table or tray) plus 1 mm.
         self.rest_z = np.full(n, self.support_top() + 1e-3)
         self.sim_time = 0.0
@@ -130,11 +145,24 @@ class MovingGraspEnv(BaseEnv):
             for body in actor._bodies:
                 body.disable_gravity = not physics
         self.driving = self.motion is not None and not physics
+        moving = self.crossing.moving() if self.crossing is not None and self.motion is not None else np.zeros(n, dtype=bool)
+        self.pushed = moving & physics
+        for i in range(n):
+            self._set_gliding(i, bool(self.pushed[i]))
 
     def _reference(self, i: int) -> tuple[np.ndarray, np.ndarray]:
+        """(world x, y, yaw, world vx, vy, yaw rate) where the scene's motion carries object ``i`` now."""
         if self.motion is None:
             return np.array([0.0, 0.0, 0.0]), np.zeros(3)
-        return self.motion.object_pose(self.sim_time, self.offsets[i]), self.motion.object_velocity(self.sim_time, self.offsets[i])
+        t, off = self.sim_time, self.offsets[i]
+        if self.crossing is None:
+            return self.motion.object_pose(t, off), self.motion.object_velocity(t, off)
+        off = off + self.crossing.shift(t)[i]
+        yaw = self.motion.pose(t)[2]
+        c, s = np.cos(yaw), np.sin(yaw)
+        dx, dy, _ = self.crossing.rate(t)[i]
+        v = self.motion.object_velocity(t, off) + np.array([c * dx - s * dy, s * dx + c * dy, 0.0])
+        return self.motion.object_pose(t, off), v
 
     def support_top(self) -> float:
         """Height (m, world) of the surface the objects stand on: the tray's top, or the table's."""
@@ -149,21 +177,48 @@ class MovingGraspEnv(BaseEnv):
         if self.tray is not None:
             # Where the tray is at the end of this sub-step; physx gives it the velocity to get there.
             self.tray._bodies[0].set_kinematic_target(self._tray_pose(self.sim_time + 1.0 / self.sim_freq))
+            for i in np.nonzero(self.pushed)[0]:
+                self._drive(int(i), hold_height=False)
             return
         if not self.driving:
             return
-        for i, actor in enumerate(self.objects):
-            ref, vref = self._reference(i)
-            p = actor.pose.p[0].numpy()
-            yaw = _quat_yaw(actor.pose.q[0].numpy())
-            v = vref[:2] + KP_POS * (ref[:2] - p[:2])
-            vz = KP_POS * (self.rest_z[i] - p[2])
-            wz = vref[2] + KP_YAW * _wrap(ref[2] - yaw)
-            actor.set_linear_velocity(torch.tensor([[v[0], v[1], vz]], dtype=torch.float32))
-            actor.set_angular_velocity(torch.tensor([[0.0, 0.0, wz]], dtype=torch.float32))
+        for i in range(len(self.objects)):
+            self._drive(i, hold_height=True)
+
+    def _drive(self, i: int, hold_height: bool) -> None:
+        """Command object ``i``'s velocity towards its reference: horizontally and about the vertical;
+        ``hold_height``: its height too, at rest and level (``held``), else the physics keeps them."""
+        actor = self.objects[i]
+        ref, vref = self._reference(i)
+        p = actor.pose.p[0].numpy()
+        yaw = _quat_yaw(actor.pose.q[0].numpy())
+        v = vref[:2] + KP_POS * (ref[:2] - p[:2])
+        wz = vref[2] + KP_YAW * _wrap(ref[2] - yaw)
+        if hold_height:
+            vz, wxy = KP_POS * (self.rest_z[i] - p[2]), (0.0, 0.0)
+        else:
+            vz = float(actor.linear_velocity[0, 2])
+            wxy = tuple(float(w) for w in actor.angular_velocity[0, :2])
+        actor.set_linear_velocity(torch.tensor([[v[0], v[1], vz]], dtype=torch.float32))
+        actor.set_angular_velocity(torch.tensor([[wxy[0], wxy[1], wz]], dtype=torch.float32))
 
     def _after_simulation_step(self) -> None:
         self.sim_time += 1.0 / self.sim_freq
+
+    def _set_gliding(self, i: int, gliding: bool) -> None:
+        """Object ``i``'s friction: none while it is pushed (so the drive alone moves it, with no
+        drag from the tray to tip it or hold it back), its own once it moves by contact."""
+        for shape in self.objects[i]._bodies[0].collision_shapes:
+            shape.set_physical_material(self.materials[1 if gliding else 0])
+
+    def _after_control_step(self) -> None:
+        # A crossing object the gripper holds, has lifted or has tipped moves by contact alone from then on.
+        for i in np.nonzero(self.pushed)[0]:
+            pose = self.object_poses()[i]
+            if (pose[2, 3] - self.rest_z[i] > FREED_RISE_M or pose[2, 2] < np.cos(np.deg2rad(FREED_TILT_DEG))
+                    or self.is_grasping(int(i))):
+                self.pushed[i] = False
+                self._set_gliding(int(i), False)
 
     def release(self) -> None:
         """``held`` mode: stop driving the objects and give them gravity (called when the gripper
@@ -195,11 +250,19 @@ class MovingGraspEnv(BaseEnv):
 
         return np.stack([sapien_pose_to_matrix(a.pose.p[0].numpy(), a.pose.q[0].numpy()) for a in self.objects]) if self.objects else np.zeros((0, 4, 4))
 
-    def support_pose(self) -> np.ndarray:
+    def object_velocities(self) -> np.ndarray:
+        """(K, 3) world linear velocities (m/s) of the scene's objects."""
+        return np.stack([a.linear_velocity[0].numpy() for a in self.objects]) if self.objects else np.zeros((0, 3))
+
+    def support_pose(self, i: int | None = None) -> np.ndarray:
         """(4, 4) world pose of what carries the objects now: the tray (``physics``) or the virtual
-        tray the driven objects follow (``held``; identity when nothing moves)."""
+        tray the driven objects follow (``held``; identity when nothing moves); with ``i``, of what
+        carries object ``i``: the tray moved on by the object's crossing, where its lane has taken it."""
         x, y, yaw = self.motion.pose(self.sim_time) if self.motion is not None else (0.0, 0.0, 0.0)
-        return make_pose(Rotation.from_euler("z", yaw).as_matrix(), np.array([x, y, self.support_top()]))
+        pose = make_pose(Rotation.from_euler("z", yaw).as_matrix(), np.array([x, y, self.support_top()]))
+        if i is not None and self.crossing is not None:
+            pose[:3, 3] += pose[:3, :3] @ self.crossing.shift(self.sim_time)[i]
+        return pose
 
     def object_seg_ids(self) -> list[int]:
         """Segmentation id of each object, in ``scene_objects`` order."""

@@ -98,6 +98,7 @@ class Follow:
         if not self.command(goal, now):
             return False
         new, latency, rejected = self.perceive(ob, now)
+        p.judge.watch()
         if new is not None and ob is not None:
             if p.cfg.centre_reach_m > 0:
                 new = p.eyes.centred(new, ob)

@@ -37,6 +37,7 @@ def approach(p: EpisodeParts, tracked: GraspGroup, tracked_t: float, follow: np.
     pre-grasp and hover height."""
     cfg, st, env, arm = p.cfg, p.stats, p.env, p.arm
     st.slide_track_m = p.judge.slide(p.judge.start_on_support, p.judge.target)
+    p.judge.motion_error(follow)
     at_approach = p.judge.on_support(p.judge.target)
     goal = p.reach.grasp_tcp(tracked, ready_cam)[1]
     goal[:3, 3] += follow * (env.sim_time - tracked_t)
@@ -68,7 +69,7 @@ def close_and_lift(p: EpisodeParts, goal: np.ndarray, at_approach: np.ndarray | 
     """Close the gripper on the TCP pose ``goal`` (4, 4; following a moving support) and lift;
     returns every object's height (K,) before the lift."""
     cfg, st, env, arm = p.cfg, p.stats, p.env, p.arm
-    at_close = p.judge.at_close(goal, depth, at_approach)
+    at_close = p.judge.at_close(goal, depth, width, at_approach)
     env.release()  # held mode: the objects stop when the gripper closes
     arm.gripper_open = -1.0
     if p.support_moves:

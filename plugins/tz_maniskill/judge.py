@@ -3,17 +3,31 @@ measurements only, never shown to the detector or the tracker."""
 
 from __future__ import annotations
 
+from functools import lru_cache
 from typing import Any
 
 import numpy as np
 
-from tracking_zoo.geometry import invert_pose
+from tracking_zoo.geometry import grasp_rotation_distance, invert_pose
 from tracking_zoo.gripper import closing_region_mask
 from tracking_zoo.grasps import GraspGroup
 
 from . import frames
 from .observation import Observation
 from .stats import EpisodeStats
+
+#: Points sampled on each object's collision shape to tell which object a grasp closes on.
+SURFACE_POINTS = 3000
+
+
+@lru_cache(maxsize=64)
+def surface_points(parts: tuple[str, ...]) -> np.ndarray:
+    """(SURFACE_POINTS, 3) points on the convex parts (mesh files ``parts``) of an object, its frame (seeded)."""
+    import trimesh
+
+    mesh = trimesh.util.concatenate([trimesh.load(f, force="mesh") for f in parts])
+    pts, _ = trimesh.sample.sample_surface(mesh, SURFACE_POINTS, seed=0)
+    return np.asarray(pts, dtype=np.float64)
 
 
 class Judge:
@@ -26,6 +40,7 @@ class Judge:
     def __init__(self, env: Any, names: list[str], stats: EpisodeStats) -> None:
         self.env, self.names, self.stats = env, names, stats
         self.obj_ids = env.object_seg_ids()
+        self.shapes = [tuple(o["collisions"]) for o in getattr(env, "scene_objects", [])]
         self.target = -1
         self.start_on_support: np.ndarray | None = None
         self.target_in_object: np.ndarray | None = None
@@ -42,7 +57,7 @@ class Judge:
         """(4, 4) pose of object ``i`` in the frame of its support, None for no object."""
         if i < 0:
             return None
-        return invert_pose(self.env.support_pose()) @ self.env.object_poses()[i]
+        return invert_pose(self.env.support_pose(i)) @ self.env.object_poses()[i]
 
     def slide(self, before: np.ndarray | None, i: int) -> float:
         """Distance (m) object ``i`` moved on its support since pose ``before`` (nan: none)."""
@@ -66,10 +81,40 @@ class Judge:
             self.stats.object_switches += 1
         self.on_target = under == self.target
 
-    def at_close(self, goal: np.ndarray, depth: float, at_approach: np.ndarray | None) -> np.ndarray | None:
-        """As the fingers start closing on the TCP pose ``goal`` (4, 4): the stats' slide during the
-        approach, tilt and grasp errors of the target; returns its pose on the support."""
+    def object_closed_on(self, grasp_world: np.ndarray, width: float, depth: float) -> int:
+        """Index of the object with most surface points (its mesh at its true pose now) between the
+        fingers of the grasp ``grasp_world`` (4, 4, world) of ``width`` and ``depth``; -1 for none."""
+        g = GraspGroup.from_parts(grasp_world[None, :3, :3], grasp_world[None, :3, 3], widths=width, depths=depth)
+        poses = self.env.object_poses()
+        counts = []
+        for pose, parts in zip(poses, self.shapes):
+            pts = surface_points(parts) @ pose[:3, :3].T + pose[:3, 3]
+            counts.append(int(closing_region_mask(pts, g)[0].sum()))
+        return int(np.argmax(counts)) if counts and max(counts) > 0 else -1
+
+    def watch(self) -> None:
+        """Note, into the stats, how near (centre to centre, m) another object has come to the target."""
+        if self.target < 0 or len(self.obj_ids) < 2:
+            return
+        xy = self.env.object_poses()[:, :2, 3]
+        d = np.delete(np.linalg.norm(xy - xy[self.target], axis=1), self.target)
+        self.stats.neighbour_min_m = float(np.nanmin([self.stats.neighbour_min_m, d.min()]))
+
+    def motion_error(self, velocity: np.ndarray) -> None:
+        """As the approach starts: how far (m/s, horizontal) the estimated motion ``velocity`` (3,) is from the target's."""
+        if self.target >= 0:
+            true = self.env.object_velocities()[self.target]
+            self.stats.vel_err_mps = float(np.linalg.norm(np.asarray(velocity)[:2] - true[:2]))
+
+    def at_close(self, goal: np.ndarray, depth: float, width: float, at_approach: np.ndarray | None) -> np.ndarray | None:
+        """As the fingers start closing on the TCP pose ``goal`` (4, 4) of a grasp ``width`` wide and
+        ``depth`` deep: which object they close on (``on_target_at_close``, ``object_at_close``), the
+        stats' slide during the approach, tilt and grasp errors of the target; returns its pose on the support."""
         st, i = self.stats, self.target
+        self.watch()
+        under = self.object_closed_on(frames.tcp_to_grasp(goal, depth), width, depth)
+        st.object_at_close = f"{self.names[under]}#{under}" if under >= 0 else "none"
+        st.on_target_at_close = bool(i >= 0 and under == i)
         now = self.on_support(i)
         st.slide_approach_m = self.slide(at_approach, i)
         if now is not None and self.start_on_support is not None:
@@ -78,6 +123,7 @@ class Judge:
             truth = self.env.object_poses()[i] @ self.target_in_object
             e = truth[:3, :3].T @ (frames.tcp_to_grasp(goal, depth)[:3, 3] - truth[:3, 3])
             st.grasp_err_approach_m, st.grasp_err_closing_m, st.grasp_err_side_m = (float(v) for v in e)
+            st.grasp_err_rot_deg = float(np.rad2deg(grasp_rotation_distance(frames.tcp_to_grasp(goal, depth)[:3, :3], truth[:3, :3])))
         return now
 
     def heights(self) -> np.ndarray:

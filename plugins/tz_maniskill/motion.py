@@ -111,3 +111,87 @@ def sample_motion(
         float(yaw_omega),
         float(rng.uniform(-np.pi, np.pi)),
     )
+
+
+@dataclass(frozen=True)
+class Crossing:
+    """Look-alike objects passing each other on the tray (the ``crossing`` of multi-object scenes).
+
+    Object k's tray-frame offset (dx, dy) moves along ``direction[k]`` (unit (2,)) by
+    ``amp[k] * sin(omega * t + phase)`` from its base offset; ``amp[k]`` = 0 keeps it still on the tray.
+    Two objects on neighbouring lanes with opposite directions are side by side, as close as
+    their lanes allow, whenever ``sin(omega * t + phase)`` = 0.
+    """
+
+    direction: tuple[tuple[float, float], ...]
+    amp: tuple[float, ...]
+    omega: float
+    phase: float
+
+    def shift(self, t: float) -> np.ndarray:
+        """(K, 3) each object's tray-frame displacement (dx, dy, 0) from its base offset at time t (s)."""
+        d = np.asarray(self.direction, dtype=np.float64) * (np.asarray(self.amp) * np.sin(self.omega * t + self.phase))[:, None]
+        return np.concatenate([d, np.zeros((len(d), 1))], axis=1)
+
+    def rate(self, t: float) -> np.ndarray:
+        """(K, 3) the time derivative of :meth:`shift` (m/s in the tray frame)."""
+        d = np.asarray(self.direction, dtype=np.float64) * (np.asarray(self.amp) * self.omega * np.cos(self.omega * t + self.phase))[:, None]
+        return np.concatenate([d, np.zeros((len(d), 1))], axis=1)
+
+    def moving(self) -> np.ndarray:
+        """(K,) bool: which objects move on the tray."""
+        return np.asarray(self.amp) > 0
+
+    def peak_speed(self) -> float:
+        """The largest speed (m/s) of an object relative to the tray."""
+        return float(np.max(np.asarray(self.amp) * self.omega, initial=0.0))
+
+    def to_dict(self) -> dict:
+        """JSON-ready form (for env options)."""
+        return {"direction": [list(d) for d in self.direction], "amp": list(self.amp), "omega": self.omega, "phase": self.phase}
+
+    @classmethod
+    def from_dict(cls, d: dict) -> Crossing:
+        """Inverse of :meth:`to_dict`."""
+        return cls(tuple(tuple(float(x) for x in v) for v in d["direction"]), tuple(float(a) for a in d["amp"]),
+                   float(d["omega"]), float(d["phase"]))
+
+
+def crossing_layout(rng: np.random.Generator, radii: np.ndarray, speed: float, amp: float = 0.06,
+                    gap_range: tuple[float, float] = (0.005, 0.015),
+                    first_meeting_s: tuple[float, float] = (1.0, 3.0)) -> tuple[np.ndarray, Crossing]:
+    """Base offsets (K, 3) and the :class:`Crossing` of K >= 2 objects of bounding radii ``radii`` (K,) m.
+
+    The objects stand side by side on parallel lanes through the tray centre, ``gap_range`` (m)
+    apart at their closest (bounding circles, so they never touch whatever their yaw). Objects 0
+    and 1 run along their lanes in opposite directions, ``amp`` (m) either way at up to ``speed``
+    (m/s), so they meet side by side first between ``first_meeting_s`` and again every half period;
+    the others stand on further lanes beside object 0, at the crossing point, so object 0 passes
+    between two look-alikes.
+    """
+    radii = np.asarray(radii, dtype=np.float64)
+    k = len(radii)
+    a = float(rng.uniform(-np.pi, np.pi))
+    u, n = np.array([np.cos(a), np.sin(a)]), np.array([-np.sin(a), np.cos(a)])
+    gaps = rng.uniform(*gap_range, size=k)
+    # lane positions along n: object 1, object 0, then 2, 3, ... beside object 0
+    order = [1, 0] + list(range(2, k))
+    lanes = np.zeros(k)
+    for j in range(1, k):
+        prev, cur = order[j - 1], order[j]
+        lanes[cur] = lanes[prev] + radii[prev] + radii[cur] + gaps[cur]
+    lanes -= 0.5 * (lanes[0] + lanes[1])
+    base = np.zeros((k, 3))
+    base[:, :2] = lanes[:, None] * n[None]
+    base[:, 2] = rng.uniform(-np.pi, np.pi, k)
+    omega = speed / amp if speed > 0 else 0.0
+    t_meet = float(rng.uniform(*first_meeting_s))
+    phase = float(-omega * t_meet)
+    amps = np.zeros(k)
+    if omega > 0:
+        amps[:2] = amp
+    dirs = np.zeros((k, 2))
+    dirs[0], dirs[1] = u, -u
+    dirs[2:] = u
+    cross = Crossing(tuple(tuple(float(x) for x in d) for d in dirs), tuple(float(x) for x in amps), float(omega), phase)
+    return base, cross

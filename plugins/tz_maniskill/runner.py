@@ -50,7 +50,7 @@ def run_episodes(cfg: Any, detector: Any, tracker: Any, run_dir: Path, seed: int
     """All episodes of the run; per-episode recordings under ``run_dir/recordings/``."""
     from . import assets
     from .loop import Episode
-    from .motion import sample_motion
+    from .motion import crossing_layout, sample_motion
     from .pictures import EpisodeStrip
     from .recording import EpisodeRecorder
 
@@ -82,10 +82,20 @@ def run_episodes(cfg: Any, detector: Any, tracker: Any, run_dir: Path, seed: int
         current = scene.name
         s = episode_seed(seed, scene.name, e)
         rng = np.random.default_rng(s)
-        offsets = tray_offsets(len(specs), rng)
-        max_offset = float(np.max(np.linalg.norm(offsets[:, :2], axis=1)) + max(o["half_extent_xy"] for o in specs))
-        motion = sample_motion(rng, tuple(cfg.workspace_centre), cfg.max_speed_mps, np.deg2rad(cfg.max_yaw_rate_dps), max_offset)
-        env.reset(seed=s, options=dict(motion=motion.to_dict(), offsets=offsets.tolist(), reconfigure=reconfigure))
+        options = dict(reconfigure=reconfigure)
+        tray_speed = cfg.max_speed_mps
+        if scene.kind == "multi" and cfg.crossing_speed_mps > 0:
+            # Look-alikes pass each other on the tray; the tray's own motion gets the rest of the speed limit.
+            offsets, crossing = crossing_layout(rng, np.array([o["radius_xy"] for o in specs]), cfg.crossing_speed_mps)
+            reach = np.linalg.norm(offsets[:, :2], axis=1) + np.asarray(crossing.amp)
+            options["crossing"] = crossing.to_dict()
+            tray_speed = max(0.0, cfg.max_speed_mps - crossing.peak_speed())
+        else:
+            offsets = tray_offsets(len(specs), rng)
+            reach = np.linalg.norm(offsets[:, :2], axis=1)
+        max_offset = float(np.max(reach) + max(o["half_extent_xy"] for o in specs))
+        motion = sample_motion(rng, tuple(cfg.workspace_centre), tray_speed, np.deg2rad(cfg.max_yaw_rate_dps), max_offset)
+        env.reset(seed=s, options=dict(options, motion=motion.to_dict(), offsets=offsets.tolist()))
         rec_path = run_dir / "recordings" / f"episode_{n:03d}.rrd" if cfg.record else None
         recorder = EpisodeRecorder(rec_path, f"episode_{n:03d}", cfg.record_image_every)
         names = [models[i].name for i in scene.objects]

@@ -42,6 +42,17 @@ class EpisodeStats:
     grasp_err_approach_m: float = float("nan")
     grasp_err_closing_m: float = float("nan")
     grasp_err_side_m: float = float("nan")
+    grasp_err_rot_deg: float = float("nan")  # and the angle between them (deg), flip-symmetric
+    # Judge only: the estimated motion the approach follows against the target's true velocity (m/s, horizontal).
+    vel_err_mps: float = float("nan")
+    # Judge only: whether the fingers closed on the target object (the commanded grasp against the
+    # objects' shapes at their true poses; None: they never closed) and on which ("name#k", k its place in the
+    # scene; "none": on nothing).
+    on_target_at_close: bool | None = None
+    object_at_close: str = ""
+    # Judge only: the nearest another object's centre came to the target's (m) from the target's
+    # choice until the fingers closed (nan: a single object).
+    neighbour_min_m: float = float("nan")
     aborts: int = 0  # approaches called off (TCP too far from the grasp to close) and re-aligned
     latency_ms: list = field(default_factory=list)  # simulated time each perception's command acted
     cpu_ms: list = field(default_factory=list)  # process CPU time of each detect + track (wall / CPU: the machine's load)

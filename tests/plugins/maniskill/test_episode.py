@@ -59,21 +59,25 @@ def test_one_real_episode_under_physics_lifts_the_object_10_cm(tmp_path, data_ro
     assert (run.path / "recording.rrd").is_file()
 
 
-@pytest.mark.slow
-@pytest.mark.parametrize("regrasp_after_s", [1.0, 0.0])
-def test_a_target_out_of_reach_is_replaced_by_a_reachable_detection(tmp_path, data_root, topdown_detector,
-                                                                     tilting_tracker, regrasp_after_s):
-    cfg = validate(OmegaConf.create({
-        "experiment": "executor_regrasp", "mode": "executor", "seed": 0,
-        "detector": {"name": "topdown_test"}, "tracker": {"name": "tilting_test"},
-        "executor": {"name": "maniskill", "episodes": 1, "scenes": "single", "episode_limit": 1, "objects": "seen",
-                     "tick_mode": "fixed", "max_tracking_s": 4.0, "record": False, "pictures": False,
-                     "regrasp_after_s": regrasp_after_s},
-    }), {})
+def one_episode(tmp_path, detector: str, tracker: str, **executor) -> dict:
+    """episodes.csv's row of one fixed-tick episode (no recording, no pictures) on the first scene of
+    ``executor["scenes"]`` (default: single)."""
+    options = {"name": "maniskill", "episodes": 1, "scenes": "single", "episode_limit": 1, "objects": "seen",
+               "tick_mode": "fixed", "record": False, "pictures": False, **executor}
+    cfg = validate(OmegaConf.create({"experiment": "executor_test", "mode": "executor", "seed": 0,
+                                     "detector": {"name": detector}, "tracker": {"name": tracker}, "executor": options}), {})
     run = RunDir(tmp_path / "run")
     execute(cfg, run)
     with open(run.path / "episodes.csv") as fh:
         (row,) = list(csv.DictReader(fh))
+    return row
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("regrasp_after_s", [1.0, 0.0])
+def test_a_target_out_of_reach_is_replaced_by_a_reachable_detection(tmp_path, data_root, topdown_detector,
+                                                                     tilting_tracker, regrasp_after_s):
+    row = one_episode(tmp_path, "topdown_test", "tilting_test", max_tracking_s=4.0, regrasp_after_s=regrasp_after_s)
     if regrasp_after_s > 0:
         # every tracked grasp is tipped out of reach, so the executor keeps taking reachable detections
         assert int(row["regrasps"]) >= 2 and row["reason"] != "out_of_reach", row
@@ -84,16 +88,7 @@ def test_a_target_out_of_reach_is_replaced_by_a_reachable_detection(tmp_path, da
 @pytest.mark.slow
 def test_a_frame_whose_grasps_fail_validation_is_recorded_and_the_episode_goes_on(tmp_path, data_root,
                                                                                   rejected_output_detector):
-    cfg = validate(OmegaConf.create({
-        "experiment": "executor_rejected", "mode": "executor", "seed": 0,
-        "detector": {"name": "rejected_output_test"}, "tracker": {"name": "nearest"},
-        "executor": {"name": "maniskill", "episodes": 1, "scenes": "single", "episode_limit": 1, "objects": "seen",
-                     "tick_mode": "fixed", "record": False, "pictures": False},
-    }), {})
-    run = RunDir(tmp_path / "run")
-    execute(cfg, run)
-    with open(run.path / "episodes.csv") as fh:
-        (row,) = list(csv.DictReader(fh))
+    row = one_episode(tmp_path, "rejected_output_test", "nearest")
     assert not row["reason"].startswith("plugin_error"), row
     assert int(row["rejected_frames"]) >= 2, row
     assert row["rejected"].startswith("detector: grasp "), row
@@ -160,3 +155,65 @@ def test_objects_under_physics_ride_the_tray_by_friction_alone(data_root):
         assert np.allclose(u.object_poses()[:, 2, 3], TRAY_THICKNESS, atol=2e-3)  # standing on it
     finally:
         env.close()
+
+
+@pytest.mark.slow
+def test_crossing_objects_under_physics_pass_each_other_and_the_judge_tells_them_apart(data_root):
+    from tz_maniskill import ManiSkillExecutor, assets
+    from tz_maniskill.judge import Judge
+    from tz_maniskill.motion import crossing_layout, sample_motion
+    from tz_maniskill.runner import make_env
+    from tz_maniskill.stats import EpisodeStats
+    from tracking_zoo.geometry import make_pose
+
+    obj = assets.prepare(assets.primitive_models()[2])  # a 5 cm cube
+    specs = [dict(obj.__dict__, name=f"cube#{k}") for k in range(3)]
+    env = make_env(ManiSkillExecutor.Config(motion="physics"), specs, render=False)
+    try:
+        rng = np.random.default_rng(2)
+        base, cross = crossing_layout(rng, np.full(3, obj.radius_xy), 0.05, first_meeting_s=(1.0, 1.2))
+        m = sample_motion(rng, (0.0, 0.0), 0.05, np.deg2rad(45), 0.15)
+        env.reset(seed=2, options=dict(motion=m.to_dict(), offsets=base.tolist(), crossing=cross.to_dict()))
+        u = env.unwrapped
+        assert list(u.pushed) == [True, True, False]
+        errs, gaps = [], []
+        for _ in range(50):  # 2.5 s: past the first meeting
+            u.advance(None, 1)
+            xy = u.object_poses()[:, :2, 3]
+            errs.append(max(np.linalg.norm(xy[i] - u.support_pose(i)[:2, :2] @ base[i, :2] - u.support_pose(i)[:2, 3])
+                            for i in range(3)))
+            gaps.append(np.linalg.norm(xy[0] - xy[1]))
+        assert max(errs) < 0.005  # each on its lane, where the crossing carries it
+        assert min(gaps) < 2 * obj.radius_xy + 0.016  # passed side by side
+        assert (u.object_poses()[:, 2, 3] > 0.005).all()  # still standing on the tray
+        # Which cube a top-down grasp closes on, from the cubes' shapes at their true poses.
+        stats = EpisodeStats()
+        judge = Judge(u, ["cube"] * 3, stats)
+        R = np.stack([[0.0, 0.0, -1.0], [1.0, 0.0, 0.0], [0.0, -1.0, 0.0]], axis=1)  # approach down, close along x
+        for k in range(3):
+            centre = u.object_poses()[k, :3, 3] + np.array([0.0, 0.0, 0.035])
+            assert judge.object_closed_on(make_pose(R, centre), 0.08, 0.03) == k
+        assert judge.object_closed_on(make_pose(R, np.array([0.3, 0.3, 0.05])), 0.08, 0.03) == -1
+        # A lifted crossing cube is pushed no more.
+        from mani_skill.utils.structs.pose import Pose
+        import torch
+
+        u.objects[0].set_pose(Pose.create_from_pq(torch.tensor([[0.0, 0.3, 0.2]])))
+        u.advance(None, 1)
+        assert list(u.pushed) == [False, True, False]
+    finally:
+        env.close()
+
+
+@pytest.mark.slow
+def test_a_multi_object_episode_records_which_object_the_fingers_closed_on(tmp_path, data_root, topdown_detector):
+    row = one_episode(tmp_path, "topdown_test", "nearest", scenes="multi")
+    assert row["kind"] == "multi" and row["reason"] in REASONS, row
+    # the look-alikes came within a hand's width of the target while it was tracked
+    assert float(row["neighbour_min_m"]) < 0.12, row
+    if row["reason"] in {"success", "grasp_failed", "wrong_object"}:
+        assert row["on_target_at_close"] in {"True", "False"} and row["object_at_close"], row
+        assert row["reason"] != "success" or row["on_target_at_close"] == "True", row
+        assert row["reason"] != "wrong_object" or row["on_target_at_close"] == "False", row
+    else:
+        assert row["on_target_at_close"] == "" and row["object_at_close"] == "", row

@@ -36,3 +36,27 @@ def test_static_and_round_trip():
     np.testing.assert_allclose(m.pose(5.0)[:2], [0.1, 0.2])
     m2 = sample_motion(np.random.default_rng(1), (0.0, 0.0), 0.1, 0.5, 0.1)
     assert TrayMotion.from_dict(m2.to_dict()) == m2
+
+
+def test_crossing_look_alikes_pass_side_by_side_without_touching():
+    from tz_maniskill.motion import Crossing, crossing_layout
+
+    radii = np.array([0.03, 0.025, 0.035])
+    for seed in range(5):
+        base, cross = crossing_layout(np.random.default_rng(seed), radii, speed=0.05)
+        t = np.linspace(0.0, 20.0, 4001)
+        xy = np.stack([base[:, :2] + cross.shift(ti)[:, :2] for ti in t])  # (T, K, 2)
+        for i, j in ((0, 1), (0, 2), (1, 2)):
+            d = np.linalg.norm(xy[:, i] - xy[:, j], axis=1)
+            assert d.min() >= radii[i] + radii[j] + 0.005 - 1e-9  # bounding circles never touch
+        # objects 0 and 1 swap sides along their lanes, side by side (within 1.5 cm) first between 1 and 3 s
+        d01 = np.linalg.norm(xy[:, 0] - xy[:, 1], axis=1)
+        assert d01.min() <= radii[0] + radii[1] + 0.015 + 1e-9
+        along = (xy[:, 0] - xy[:, 1]) @ np.asarray(cross.direction[0])
+        swaps = t[1:][np.sign(along[1:]) != np.sign(along[:-1])]
+        assert swaps.size >= 3 and 1.0 - 0.01 <= swaps[0] <= 3.0 + 0.01
+        assert along.min() < -0.1 and along.max() > 0.1
+        assert cross.peak_speed() <= 0.05 + 1e-12 and not cross.moving()[2]
+        assert Crossing.from_dict(cross.to_dict()) == cross
+        h = 1e-5
+        np.testing.assert_allclose(cross.rate(2.0), (cross.shift(2.0 + h) - cross.shift(2.0 - h)) / (2 * h), atol=1e-8)
