@@ -263,6 +263,8 @@ class GnnCore(ABC):
         those some target looks at."""
         import torch
 
+        from .attention import Packed
+
         K, M, fc = len(self.targets), len(det), self.follow
         local: list = [None] * K
         P = self.ref_poses
@@ -297,10 +299,11 @@ class GnnCore(ABC):
             rows_i[b, : len(rows)], va[b, : len(rows)], placed[b, : len(rows)] = rows, True, moved
             cols_i[b, : len(cols)], vb[b, : len(cols)] = cols, True
         dev = self.device
-        x = self.ref_parts[0, torch.as_tensor(rows_i, device=dev)]  # (B, nr, 4C)
-        q = self.net.features.finish(x, torch.as_tensor(placed[..., :3, :3], dtype=torch.float32, device=dev),
-                                     torch.as_tensor(placed[..., :3, 3], dtype=torch.float32, device=dev), self.cfg.inputs.pose_code)
-        Sb = self.net.match(q, fd[0, torch.as_tensor(cols_i, device=dev)], torch.as_tensor(va, device=dev),
+        x = self.ref_parts[0, torch.as_tensor(rows_i[va], device=dev)]  # (R, 4C) the real rows only
+        q = self.net.features.finish(x, torch.as_tensor(placed[va][:, :3, :3], dtype=torch.float32, device=dev),
+                                     torch.as_tensor(placed[va][:, :3, 3], dtype=torch.float32, device=dev), self.cfg.inputs.pose_code)
+        va_t = torch.as_tensor(va, device=dev)
+        Sb = self.net.match(Packed(q, va_t).padded(q), fd[0, torch.as_tensor(cols_i, device=dev)], va_t,
                             torch.as_tensor(vb, device=dev)).cpu().numpy()
         for b, (k, rows, cols, moved) in enumerate(batch):
             local[k] = (moved[1:], cols, Sb[b, 1 : len(rows), : len(cols)], Sb[b, 0, : len(cols)])

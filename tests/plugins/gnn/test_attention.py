@@ -45,3 +45,22 @@ def test_padded_sets_with_masks_score_like_the_sets_alone():
         alone = correspondence_scores(*gnn(a[i : i + 1, :na], b[i : i + 1, :nb]))
         assert torch.allclose(S[i, :na, :nb], alone[0], atol=1e-5)
     assert not torch.allclose(correspondence_scores(*gnn(a, b))[1, :6, :2], S[1, :6, :2], atol=1e-3)
+
+
+def test_masked_sets_give_bit_for_bit_what_the_padded_layers_give():
+    """With masks the layers run on the real rows only; on the real entries that must be exactly what
+    every layer over the whole padded tensors gives (the tracker's outputs do not change with it)."""
+    torch.manual_seed(0)
+    gnn = AttentionalGNN(32, rounds=2, heads=4).eval()
+    a, b = torch.randn(3, 40, 32), torch.randn(3, 50, 32)
+    va = torch.arange(40)[None] < torch.tensor([[40], [17], [29]])
+    vb = torch.arange(50)[None] < torch.tensor([[50], [50], [8]])
+    with torch.inference_mode():
+        S = correspondence_scores(*gnn(a, b, va, vb))
+        x, y = a, b
+        for kind, layer in zip(gnn.kinds, gnn.layers):
+            sx, sy, mx, my = (x, y, va, vb) if kind == "self" else (y, x, vb, va)
+            x, y = layer(x, sx, mx), layer(y, sy, my)
+        padded = correspondence_scores(gnn.final_proj(x), gnn.final_proj(y))
+    real = va[:, :, None] & vb[:, None, :]
+    assert torch.equal(S[real], padded[real])
