@@ -31,14 +31,14 @@ import numpy as np
 import torch
 from torch import nn
 
+from tracking_zoo.pointnet.ops import POINT_BLOCK, first_ball_pairs
+
 #: torch_cluster ``radius(max_num_neighbors=64)`` as the package calls it.
 MAX_NEIGHBOURS = 64
 #: Height of fpsample's bucket tree (its speed knob; the samples are fixed for a given value).
 FPS_TREE_HEIGHT = 5
 #: Rows of centres whose distances to all points are held at once (bounds memory).
 CENTRE_CHUNK = 512
-#: Points per block of the CPU ball query (point order; see first_pairs_kdtree).
-POINT_BLOCK = 2048
 #: State-dict prefixes of the checkpoint that no output depends on.
 UNUSED_PREFIXES = ("set_abstract_final.",)
 
@@ -240,30 +240,8 @@ def ball_groups(pos: torch.Tensor, centres: torch.Tensor, radii: list[float]) ->
 
 def first_pairs_kdtree(pos: torch.Tensor, centres: torch.Tensor, r: float, k: int) -> tuple[np.ndarray, np.ndarray]:
     """(centre, point) pairs with float64 distance < r, sorted by centre, then point: for every centre at
-    least its first k in point order (all when it has fewer). The points are searched in blocks of
-    POINT_BLOCK in point order, and a centre leaves the search once it has k, so that a large radius
-    does not pay for every pair within it (the clouds are in random order: a block holds a fair share)."""
-    from scipy.spatial import cKDTree
-
-    P, C = pos.double().numpy(), centres.double().numpy()
-    counts = np.zeros(len(C), np.int64)
-    active = np.arange(len(C))
-    rows_all, cols_all = [], []
-    for start in range(0, len(P), POINT_BLOCK):
-        block = cKDTree(P[start : start + POINT_BLOCK])
-        pairs = cKDTree(C[active]).sparse_distance_matrix(block, r, output_type="coo_matrix").tocsr()
-        pairs.sort_indices()  # zero distances (a centre and its own point) are kept as entries
-        rows = np.repeat(active, np.diff(pairs.indptr))
-        keep = pairs.data < r
-        rows_all.append(rows[keep])
-        cols_all.append(pairs.indices[keep].astype(np.int64) + start)
-        counts += np.bincount(rows_all[-1], minlength=len(C))
-        active = np.nonzero(counts < k)[0]
-        if len(active) == 0:
-            break
-    rows, cols = np.concatenate(rows_all), np.concatenate(cols_all)
-    order = np.argsort(rows, kind="stable")  # blocks come in point order, and each block's columns are sorted
-    return rows[order], cols[order]
+    least its first k in point order (:func:`tracking_zoo.pointnet.ops.first_ball_pairs`, blocks of POINT_BLOCK)."""
+    return first_ball_pairs(pos.double().numpy(), centres.double().numpy(), r, k, block=POINT_BLOCK)
 
 
 def pairs_dense(pos: torch.Tensor, centres: torch.Tensor, r: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

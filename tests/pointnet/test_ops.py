@@ -61,8 +61,10 @@ def _ball_ref(p: np.ndarray, c: np.ndarray, r: float, k: int) -> np.ndarray:
     return np.array([_first_k_ref([float(((q - ci) ** 2).sum()) < r * r for q in p], k) for ci in c])
 
 
-@pytest.mark.parametrize("dense", [False, True])
-def test_ball_query_first_in_order(dense: bool) -> None:
+@pytest.mark.parametrize("dense, block", [(False, 2048), (False, 37), (True, None)])  # 37: many blocks of point order
+def test_ball_query_first_in_order(dense: bool, block: int | None, monkeypatch) -> None:
+    if block:
+        monkeypatch.setattr(ops, "POINT_BLOCK", block)
     xyz = _cloud(400, 2)
     centres = torch.cat([xyz[:, :20], torch.tensor([[[5.0, 5.0, 5.0]]])], dim=1)  # the last one is empty
     if dense:  # the GPU code path, run on CPU tensors in small chunks

@@ -27,6 +27,7 @@ import numpy as np
 import torch
 
 CHUNK_ELEMS = 1 << 22  # elements of one dense (queries x points) block
+POINT_BLOCK = 2048  # points per k-d tree block of :func:`first_ball_pairs` (point order)
 _FPS_SKIP_SQNORM = 1e-3  # the CUDA kernel ignores points this close to the origin
 _EXACT = "donot_use_mm_for_euclid_dist"  # the matmul form loses ~1e-4 m near zero distance
 
@@ -128,6 +129,12 @@ def _first_k_ragged(lists: list, keep: np.ndarray | None, m: int, nsample: int) 
     rows = np.repeat(np.arange(m), lens)
     if keep is not None:
         rows, cols = rows[keep], cols[keep]
+    return first_k_of_pairs(rows, cols, m, nsample)
+
+
+def first_k_of_pairs(rows: np.ndarray, cols: np.ndarray, m: int, nsample: int) -> np.ndarray:
+    """(L,) centre and (L,) point indices, sorted by centre, then point -> (m, nsample) int64: each
+    centre's first ``nsample`` points, padded as in :func:`first_k_in_order`."""
     counts = np.bincount(rows, minlength=m)
     starts = np.cumsum(counts) - counts
     rank = np.arange(len(rows)) - starts[rows]
@@ -136,6 +143,39 @@ def _first_k_ragged(lists: list, keep: np.ndarray | None, m: int, nsample: int) 
     out[rows[sel], rank[sel]] = cols[sel]
     slot = np.arange(nsample)
     return np.where(slot[None] < np.minimum(counts, nsample)[:, None], out, out[:, :1])
+
+
+def first_ball_pairs(points: np.ndarray, centres: np.ndarray, radius: float, k: int,
+                     keep=None, block: int = POINT_BLOCK) -> tuple[np.ndarray, np.ndarray]:
+    """(centre, point) pairs within ``radius`` (float64 k-d tree test), sorted by centre, then point:
+    for every centre at least its first ``k`` in point order (all when it has fewer).
+
+    points (N, 3), centres (M, 3); ``keep(rows, cols) -> (L,) bool`` refilters the tree's pairs before
+    they count (None keeps all). The points are searched in blocks of ``block`` in point order and a
+    centre leaves the search once it has k, so a radius that holds many points does not pay for all of them.
+    """
+    from scipy.spatial import cKDTree
+
+    P, C = np.asarray(points, np.float64), np.asarray(centres, np.float64)
+    counts = np.zeros(len(C), np.int64)
+    active = np.arange(len(C))
+    rows_all, cols_all = [], []
+    for start in range(0, len(P), block):
+        pairs = cKDTree(C[active]).sparse_distance_matrix(cKDTree(P[start : start + block]), radius,
+                                                          output_type="coo_matrix").tocsr()
+        pairs.sort_indices()  # zero distances (a centre on a point) are kept as entries
+        rows = np.repeat(active, np.diff(pairs.indptr))
+        cols = pairs.indices.astype(np.int64) + start
+        ok = pairs.data < radius if keep is None else keep(rows, cols)
+        rows_all.append(rows[ok])
+        cols_all.append(cols[ok])
+        counts += np.bincount(rows_all[-1], minlength=len(C))
+        active = np.nonzero(counts < k)[0]
+        if len(active) == 0:
+            break
+    rows, cols = np.concatenate(rows_all), np.concatenate(cols_all)
+    order = np.argsort(rows, kind="stable")  # blocks come in point order, and each block's columns are sorted
+    return rows[order], cols[order]
 
 
 def _flatten(lists: list, total: int) -> np.ndarray:
@@ -167,12 +207,10 @@ def ball_query(radius: float, nsample: int, xyz: torch.Tensor, new_xyz: torch.Te
     if xyz.device.type == "cpu":
         res = []
         for p, c in zip(xyz.float().numpy(), new_xyz.float().numpy()):
-            lists = _ball_lists(p, c, radius)
-            lens = np.fromiter((len(a) for a in lists), np.int64, m)
-            flat = _flatten(lists, int(lens.sum()))
-            centre = np.repeat(c, lens, axis=0)
-            d2 = ((p[flat] - centre) ** 2).sum(1)
-            res.append(_first_k_ragged(lists, d2 < r2, m, nsample))
+            def inside(rows, cols, p=p, c=c):  # the float32 test of the CUDA kernel
+                return ((p[cols] - c[rows]) ** 2).sum(1) < r2
+            rows, cols = first_ball_pairs(p, c, radius, nsample, keep=inside, block=POINT_BLOCK)
+            res.append(first_k_of_pairs(rows, cols, m, nsample))
         return torch.from_numpy(np.stack(res))
     return ball_query_dense(radius, nsample, xyz, new_xyz)
 
