@@ -254,12 +254,12 @@ class GnnCore(ABC):
             self.estimate[k] = poses(R[j : j + 1], t[j : j + 1])[0]
             self.lost_for[k] = 0
 
-    def _follow_scores(self, det: GraspGroup, feats) -> list:
+    def _follow_scores(self, det: GraspGroup, view: FrameView) -> list:
         """Follow: each target's reference side (itself + the reference context within ``follow.context``)
         matched with its pose code placed at the target's ``estimate`` (``lost_for`` widens
         ``follow.radius``; ``follow`` the pipeline's FollowConfig) against the detections near it. Per target (context poses (R, 4, 4) placed at its estimate, detection indices (Mk,),
         the context's scores against them (R, Mk), the target's own scores (Mk,)), None where no
-        detection is near. The detections' features come from ``feats(indices)``, computed only for
+        detection is near. The features of det (in the frame of ``view``) are computed only for
         those some target looks at."""
         import torch
 
@@ -289,7 +289,7 @@ class GnnCore(ABC):
         D = self.ref.shape[-1]
         fd = torch.zeros((1, M, D), device=self.device)
         used = np.unique(np.concatenate([b[2] for b in batch]))
-        fd[:, torch.as_tensor(used, device=self.device)] = feats(used)
+        fd[:, torch.as_tensor(used, device=self.device)] = self.features_of(view, det[used], self._seeds_at(view.ds, used))
         # one padded GNN call for all targets (masks keep the padding out of the attention)
         nr, nc = max(len(b[1]) for b in batch), max(len(b[2]) for b in batch)
         rows_i, cols_i = np.zeros((len(batch), nr), int), np.zeros((len(batch), nc), int)

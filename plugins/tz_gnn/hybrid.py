@@ -48,7 +48,7 @@ class HybridRuntime(GnnCore):
 
     def step(self, det: GraspGroup, view: FrameView) -> GraspGroup:
         ds = view.ds
-        local = self._follow_scores(det, lambda idx: self.features_of(view, det[idx], self._seeds_at(ds, idx)))
+        local = self._follow_scores(det, view)
         self.last_scores = np.zeros(len(self.targets))
         found, moved = [], []
         for k, (T, inliers) in self._voted_motions(det, local).items():

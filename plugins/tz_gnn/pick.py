@@ -46,8 +46,11 @@ class PickRuntime(GnnCore):
 
     def step(self, det: GraspGroup, view: FrameView) -> GraspGroup:
         K = len(self.targets)
-        fd = self.features_of(view, det, view.ds)
-        S = self._follow(fd, det) if self.opt.match_to == "follow" else self._scores(fd, det, view.T_cam)
+        if self.opt.match_to == "follow":  # the features of the detections some target looks at only
+            fd, S = None, self._follow(view, det)
+        else:
+            fd = self.features_of(view, det, view.ds)
+            S = self._scores(fd, det, view.T_cam)
         if self.opt.max_jump > 0:  # optional gate around each target's position in the frame before
             for k in np.nonzero(self.lost_for == 0)[0]:
                 far = np.linalg.norm(det.translations - self.estimate[k][:3, 3], axis=1) > self.opt.max_jump
@@ -62,8 +65,12 @@ class PickRuntime(GnnCore):
         picked = det[idx[found]]
         moved = picked.poses @ self.offset[found]
         R, t = moved[:, :3, :3], moved[:, :3, 3]
-        R, t = self.refinement.refine(self, view, found, R, t,
-                                      lambda: (fd[0, idx[found]], self._seeds_at(view.ds, idx[found])))
+
+        def current():  # the picks' features (computed here when the follow step left them out) and seeds
+            seeds = self._seeds_at(view.ds, idx[found])
+            return (fd[0, idx[found]] if fd is not None else self.features_of(view, picked, seeds)[0]), seeds
+
+        R, t = self.refinement.refine(self, view, found, R, t, current)
         self._advance(found, R, t)
         if self.opt.match_to == "previous":
             self.prev_feats = [None] * K
@@ -77,13 +84,11 @@ class PickRuntime(GnnCore):
         (T_cam: the move of the frame into the reference camera's frame, None when it is)."""
         return self.net.match(self._query(), fd)[0, : len(self.targets)].cpu().numpy()
 
-    def _follow(self, fd, det: GraspGroup) -> np.ndarray:
+    def _follow(self, view: FrameView, det: GraspGroup) -> np.ndarray:
         """match_to=follow: scores (K, M) of each target's row placed at its last output against the
-        detections near it (-inf elsewhere); fd (1, M, D) the detections' features."""
-        import torch
-
+        detections near it (-inf elsewhere); only their features are computed (``view``: the frame)."""
         S = np.full((len(self.targets), len(det)), -np.inf)
-        local = self._follow_scores(det, lambda idx: fd[:, torch.as_tensor(idx, device=self.device)])
+        local = self._follow_scores(det, view)
         for k, entry in enumerate(local):
             if entry is not None:
                 S[k, entry[1]] = entry[3]
