@@ -159,13 +159,14 @@ class Crossing:
 
 def crossing_layout(rng: np.random.Generator, radii: np.ndarray, speed: float, amp: float = 0.06,
                     gap_range: tuple[float, float] = (0.005, 0.015),
-                    first_meeting_s: tuple[float, float] = (1.0, 3.0)) -> tuple[np.ndarray, Crossing]:
+                    first_meeting_s: tuple[float, float] = (2.0, 3.5)) -> tuple[np.ndarray, Crossing]:
     """Base offsets (K, 3) and the :class:`Crossing` of K >= 2 objects of bounding radii ``radii`` (K,) m.
 
     The objects stand side by side on parallel lanes through the tray centre, ``gap_range`` (m)
     apart at their closest (bounding circles, so they never touch whatever their yaw). Objects 0
     and 1 run along their lanes in opposite directions, ``amp`` (m) either way at up to ``speed``
-    (m/s), so they meet side by side first between ``first_meeting_s`` and again every half period;
+    (m/s), so they meet side by side first between ``first_meeting_s`` (s; the arm reaches its ready
+    pose 1.5 s after the start, and aligns on its target in the next 1-2 s) and again every half period;
     the others stand on further lanes beside object 0, at the crossing point, so object 0 passes
     between two look-alikes.
     """

@@ -49,12 +49,12 @@ def test_crossing_look_alikes_pass_side_by_side_without_touching():
         for i, j in ((0, 1), (0, 2), (1, 2)):
             d = np.linalg.norm(xy[:, i] - xy[:, j], axis=1)
             assert d.min() >= radii[i] + radii[j] + 0.005 - 1e-9  # bounding circles never touch
-        # objects 0 and 1 swap sides along their lanes, side by side (within 1.5 cm) first between 1 and 3 s
+        # objects 0 and 1 swap sides along their lanes, side by side (within 1.5 cm) first between 2 and 3.5 s
         d01 = np.linalg.norm(xy[:, 0] - xy[:, 1], axis=1)
         assert d01.min() <= radii[0] + radii[1] + 0.015 + 1e-9
         along = (xy[:, 0] - xy[:, 1]) @ np.asarray(cross.direction[0])
         swaps = t[1:][np.sign(along[1:]) != np.sign(along[:-1])]
-        assert swaps.size >= 3 and 1.0 - 0.01 <= swaps[0] <= 3.0 + 0.01
+        assert swaps.size >= 3 and 2.0 - 0.01 <= swaps[0] <= 3.5 + 0.01
         assert along.min() < -0.1 and along.max() > 0.1
         assert cross.peak_speed() <= 0.05 + 1e-12 and not cross.moving()[2]
         assert Crossing.from_dict(cross.to_dict()) == cross
