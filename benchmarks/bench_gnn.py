@@ -25,6 +25,16 @@ import time
 import numpy as np
 
 
+def dotted(block: dict, prefix: str = "") -> dict:
+    """A nested tracker block as ``TrackerConfig.with_options`` takes it: {dotted key: value} (``model``
+    stays one dict, the architecture)."""
+    out = {}
+    for key, value in block.items():
+        nested = isinstance(value, dict) and not (prefix == "" and key == "model")
+        out.update(dotted(value, f"{prefix}{key}.") if nested else {f"{prefix}{key}": value})
+    return out
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--threads", type=int, default=1)
@@ -45,6 +55,7 @@ def main() -> None:
     block = load_file("tracker:gnn").tracker
     block = OmegaConf.to_container(OmegaConf.merge(block, OmegaConf.from_dotlist(args.overrides)))
     block.pop("name", None)
+    block = dotted(block)
 
     import torch
 
