@@ -21,9 +21,12 @@ through the detection cache), every row is the MGTA, errors and coverage of:
   ``votes_ceiling``: the hybrid whose voted motion is, for every present target, its object's true
   motion since the frame the target was last found in (what perfect correspondences could add to the ICP that follows;
   compare with ``default`` and ``align_only``);
-- ``pick``: the paper's pipeline as it runs, never lost, refinement off, and
-  ``refine_perfect``: the same whose refinement puts every output within the refinement loss's gate
-  (``train.refine_gate``) of the truth onto it (what a refiner trained as ours could add at most).
+- ``pick``: the paper's pipeline as it runs, never lost, refinement off; ``pick_refined``: the same,
+  refined as the tracker config has it (``tracker.refiner``), and ``refine_perfect``: the same whose
+  refinement puts every output within the refinement loss's gate (``train.refine_gate``) of the truth
+  onto it (what a refiner trained as ours could add at most). With ``tracker.pick.match_to=follow
+  tracker.refiner.kind=geometry`` among the overrides, ``pick`` / ``pick_refined`` are the sweeps'
+  ``paper_pick_no_refine`` / ``paper_pick``.
 
 Ground truth is read here, by the analysis, never by the tracker in a normal run: the
 reacquire run writes the truth into the tracker's state from outside, and the oracle pick
@@ -53,6 +56,7 @@ LABELS = {
     "align_only": "align_only: the hybrid, ICP from the last estimate only",
     "votes_ceiling": "votes_ceiling: the hybrid, each voted motion the object's true one",
     "pick": "pick: the paper's pipeline, never lost, no refinement",
+    "pick_refined": "pick_refined: the same, refined",
     "refine_perfect": "refine_perfect: the same, each output within the refiner's gate put on the truth",
 }
 ROWS = tuple(LABELS)
@@ -188,6 +192,7 @@ def runtimes(trk_cfg, rows: tuple) -> dict:
                                                                    "hybrid.reacquire.detections": 0})),
         "votes_ceiling": lambda: oracle_votes_runtime(trk_cfg),
         "pick": lambda: PickRuntime(never_lost.with_options({"refine": False})),
+        "pick_refined": lambda: PickRuntime(never_lost.with_options({"refine": True})),
         "refine_perfect": lambda: perfect_refiner_runtime(never_lost, TrainConfig().refine_gate),
     }
     return {r: make[r]() for r in rows if r in make}
