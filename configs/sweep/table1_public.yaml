@@ -5,7 +5,9 @@
 # noise on val). Both protocols are reported (every summary carries the strict and published MGTA).
 # The paper's pipeline runs as in configs/sweep/table1.yaml (pose code placed at each target's last
 # output, never lost, the geometric refiner) but on the gnn's own encoder features and checkpoint
-# (checkpoints/gnn/gnn.pt): the oracle's detections carry no backbone features.
+# (checkpoints/gnn/gnn.pt): the oracle's detections carry no backbone features. The *_oracle_trained
+# variants run the same with checkpoints/gnn_oracle/gnn.pt, that checkpoint fine-tuned on the oracle's
+# clean detections of the training stream (configs/train/gnn_oracle.yaml).
 #   tz sweep configs/sweep/table1_public.yaml [detector.preset=realistic] [eval.record=false]
 sweep: table1_public
 base: ../experiment/table1_public.yaml
@@ -20,3 +22,8 @@ variants:
   paper_pick_no_global_features: [tracker.pipeline=pick, tracker.pick.match_to=follow,
                                   tracker.pick.lost_threshold=-1.0e9, tracker.refiner.kind=geometry,
                                   tracker.global_features=false]
+  paper_pick_oracle_trained: [tracker.pipeline=pick, tracker.pick.match_to=follow, tracker.pick.lost_threshold=-1.0e9,
+                              tracker.refiner.kind=geometry, tracker.checkpoint=checkpoints/gnn_oracle/gnn.pt]
+  paper_pick_oracle_trained_no_refine: [tracker.pipeline=pick, tracker.pick.match_to=follow,
+                                        tracker.pick.lost_threshold=-1.0e9, tracker.refine=false,
+                                        tracker.checkpoint=checkpoints/gnn_oracle/gnn.pt]
