@@ -61,8 +61,7 @@ class ManiSkillExecutor(tz.Executor):
         approach_s: float = 0.3
         settle_s: float = 0.5  # after the approach, follow at most this long for the TCP to arrive
         settle_tol_m: float = 0.005
-        abort_close_m: float = 0.01  # TCP further than this from the grasp after settling: back off, align again (0: off)
-        max_aborts: int = 2
+        abort_close_m: float = 0.01  # TCP further than this from the grasp after settling: back off, align again, never close (0: off)
         close_s: float = 0.6
         lift_m: float = 0.10
         lift_s: float = 1.0

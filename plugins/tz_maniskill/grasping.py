@@ -33,8 +33,8 @@ def approach(p: EpisodeParts, tracked: GraspGroup, tracked_t: float, follow: np.
     """Move onto the grasp along the estimated motion ``follow`` (3,) m/s, commands led by ``lead``
     (3,), and follow until the TCP has caught up. Returns (the TCP goal (4, 4) to close on, the
     target's pose on its support as the approach started); None when called off (the TCP did not
-    get within ``abort_close_m`` of the grasp; at most ``max_aborts`` times): backed off to the
-    pre-grasp and hover height."""
+    get within ``abort_close_m`` of the grasp; however often, as a close that far off fails): backed
+    off to the pre-grasp and hover height."""
     cfg, st, env, arm = p.cfg, p.stats, p.env, p.arm
     st.slide_track_m = p.judge.slide(p.judge.start_on_support, p.judge.target)
     p.judge.motion_error(follow)
@@ -55,7 +55,7 @@ def approach(p: EpisodeParts, tracked: GraspGroup, tracked_t: float, follow: np.
             break
         arm.follow(goal, arm.ctrl_dt, follow, lead)
     st.close_err_m = frames.pose_errors(arm.tcp(), goal)[1]
-    if 0 < cfg.abort_close_m < st.close_err_m and st.aborts < cfg.max_aborts:
+    if 0 < cfg.abort_close_m < st.close_err_m:
         st.aborts += 1
         back = frames.retreat(goal, cfg.pregrasp_back_m)
         back[2, 3] += cfg.hover_up_m
