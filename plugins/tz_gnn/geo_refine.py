@@ -70,10 +70,12 @@ class GeoRefiner(nn.Module):
         self.cross = AttentionLayer(width, 4)
         self.inlier = nn.Linear(width, 1)
 
-    def forward(self, ref: torch.Tensor, cur: torch.Tensor):
+    def forward(self, ref: torch.Tensor, cur: torch.Tensor, ref_code: torch.Tensor | None = None):
+        """ref_code (B, N, width): ref's per-point descriptors (``self.encoder(ref)``) when known already
+        (a target's reference crop is the same in every frame); each crop's are its own alone."""
         import roma
 
-        a, b = self.encoder(torch.cat([ref, cur])).chunk(2)
+        a, b = self.encoder(torch.cat([ref, cur])).chunk(2) if ref_code is None else (ref_code, self.encoder(cur))
         a, b = self.cross(a, b), self.cross(b, a)
         S = a @ b.transpose(1, 2) / self.width**0.5  # (B, N, N)
         matched = S.softmax(-1) @ cur  # (B, N, 3)
@@ -123,6 +125,9 @@ class GeometricRefinement:
 
     def __init__(self, net: GeoRefiner, ref_crops: list, iterations: int, device) -> None:
         self.net, self.ref_crops, self.iterations, self.device = net, ref_crops, iterations, device
+        with torch.inference_mode():  # the reference crops' descriptors, once for the sequence
+            self.ref_codes = [None if c is None else net.encoder(torch.as_tensor(c[None], device=device))[0]
+                              for c in ref_crops]
 
     def __call__(self, points: np.ndarray, ks: np.ndarray, poses: np.ndarray, seed: int) -> np.ndarray:
         """The outputs poses (F, 4, 4) of targets ks (F,) corrected against points (N, 3) (this frame's
@@ -141,7 +146,7 @@ class GeometricRefinement:
         flipped[:, :3, :3] = flip_grasp_rotation(flipped[:, :3, :3])
         starts = np.concatenate([poses[ok], flipped])
         refs = [self.ref_crops[ks[j]] for j in ok] * 2
-        done = self._iterate(points, refs, starts, rng)
+        done = self._iterate(points, refs, [self.ref_codes[ks[j]] for j in ok] * 2, starts, rng)
         tree = cKDTree(points)
         fit = np.array([(tree.query(r.astype(np.float64) @ P[:3, :3].T + P[:3, 3], distance_upper_bound=FIT_DIST)[0]
                          <= FIT_DIST).mean() for r, P in zip(refs, done)])
@@ -149,8 +154,10 @@ class GeometricRefinement:
         out[ok] = np.where((fit[n:] > fit[:n])[:, None, None], done[n:], done[:n])
         return out
 
-    def _iterate(self, points: np.ndarray, refs: list, poses: np.ndarray, rng: np.random.Generator) -> np.ndarray:
-        """poses (F, 4, 4) after ``iterations`` corrections (an output without points in reach stays)."""
+    def _iterate(self, points: np.ndarray, refs: list, codes: list, poses: np.ndarray,
+                 rng: np.random.Generator) -> np.ndarray:
+        """poses (F, 4, 4) after ``iterations`` corrections (an output without points in reach stays);
+        refs: their reference crops (n, 3), codes: those crops' descriptors (n, width)."""
         out = poses.copy()
         for _ in range(self.iterations):
             rows, curs = [], []
@@ -163,7 +170,8 @@ class GeometricRefinement:
                 break
             with torch.inference_mode():
                 R, t = self.net(torch.as_tensor(np.stack([refs[j] for j in rows]), device=self.device),
-                                torch.as_tensor(np.stack(curs), device=self.device))[:2]
+                                torch.as_tensor(np.stack(curs), device=self.device),
+                                torch.stack([codes[j] for j in rows]))[:2]
             D = np.tile(np.eye(4), (len(rows), 1, 1))
             D[:, :3, :3], D[:, :3, 3] = R.double().cpu().numpy(), t.double().cpu().numpy()
             out[rows] = out[rows] @ D

@@ -106,6 +106,19 @@ def test_the_shipped_refiner_corrects_outputs_put_off_the_truth_on_rendered_fram
     assert np.median(r1) < np.median(r0)
 
 
+def test_a_reference_crops_descriptors_computed_once_give_the_refiners_answer_bit_for_bit():
+    """The tracker encodes each target's (fixed) reference crop once per sequence; the correction
+    from those descriptors must be exactly the one the refiner computes from the crops."""
+    net, rng = _shipped_refiner(), np.random.default_rng(0)
+    ref = torch.as_tensor(rng.normal(0, 0.02, (3, POINTS, 3)), dtype=torch.float32)
+    cur = torch.as_tensor(rng.normal(0, 0.02, (3, POINTS, 3)), dtype=torch.float32)
+    with torch.inference_mode():
+        whole = net(ref, cur)[:2]
+        codes = torch.stack([net.encoder(r[None])[0] for r in ref])
+        cached = net(ref, cur, codes)[:2]
+    assert all(torch.equal(a, b) for a, b in zip(whole, cached))
+
+
 @pytest.mark.parametrize("pipeline", ["pick", "hybrid"])
 def test_the_geometric_refiner_runs_in_both_pipelines_and_moves_their_outputs(window, pipeline):
     frames, dets = as_frames(window)
