@@ -61,7 +61,7 @@ def tables(summaries: dict[str, dict]) -> str:
     lines = ["| variant | single-object | multi-object | all |", "|---|---|---|---|"]
     for label, s in summaries.items():
         lines.append(f"| {label} | {_kind(s, 'single')} | {_kind(s, 'multi')} | {s['successes']}/{s['episodes']} |")
-    reasons = sorted({r for s in summaries.values() for r in s.get("reasons", {}) if r != "success"})
+    reasons = sorted({r for s in summaries.values() for r in s.get("reasons", {}) if r != "success"}) or ["failures"]
     lines += ["", "| variant | " + " | ".join(reasons) + " |", "|---|" + "---|" * len(reasons)]
     for label, s in summaries.items():
         lines.append(f"| {label} | " + " | ".join(str(s.get("reasons", {}).get(r, 0)) for r in reasons) + " |")

@@ -34,6 +34,12 @@ def test_sweep_and_run_folders_pool_by_tracker(tmp_path):
     assert "| pose6d | 3/4 (75 %) | 1/2 (50 %) | 4/6 |" in text and "| pose6d | 2 |" in text
 
 
+def test_a_run_without_failures_gets_a_failure_column_of_zeros(tmp_path):
+    (tmp_path / "summary.json").write_text(json.dumps(_summary("nearest", (2, 2), (1, 1), {"success": 3}, {"mean": 6.6, "max": 8.3})))
+    text = tables(load([tmp_path]))
+    assert "| variant | failures |" in text and "| nearest | 0 |" in text
+
+
 def test_a_folder_without_summaries_is_a_data_error(tmp_path):
     with pytest.raises(DataError, match="not a run or sweep folder"):
         load([tmp_path])
