@@ -112,7 +112,8 @@ class Judge:
         stats' slide during the approach, tilt and grasp errors of the target; returns its pose on the support."""
         st, i = self.stats, self.target
         self.watch()
-        under = self.object_closed_on(frames.tcp_to_grasp(goal, depth), width, depth)
+        grasp = frames.tcp_to_grasp(goal, depth)
+        under = self.object_closed_on(grasp, width, depth)
         st.object_at_close = f"{self.names[under]}#{under}" if under >= 0 else "none"
         st.on_target_at_close = bool(i >= 0 and under == i)
         now = self.on_support(i)
@@ -121,9 +122,9 @@ class Judge:
             st.tilt_deg = float(np.rad2deg(np.arccos(np.clip(now[:3, 2] @ self.start_on_support[:3, 2], -1.0, 1.0))))
         if self.target_in_object is not None:
             truth = self.env.object_poses()[i] @ self.target_in_object
-            e = truth[:3, :3].T @ (frames.tcp_to_grasp(goal, depth)[:3, 3] - truth[:3, 3])
+            e = truth[:3, :3].T @ (grasp[:3, 3] - truth[:3, 3])
             st.grasp_err_approach_m, st.grasp_err_closing_m, st.grasp_err_side_m = (float(v) for v in e)
-            st.grasp_err_rot_deg = float(np.rad2deg(grasp_rotation_distance(frames.tcp_to_grasp(goal, depth)[:3, :3], truth[:3, :3])))
+            st.grasp_err_rot_deg = float(np.rad2deg(grasp_rotation_distance(grasp[:3, :3], truth[:3, :3])))
         return now
 
     def heights(self) -> np.ndarray:

@@ -130,12 +130,15 @@ class Crossing:
 
     def shift(self, t: float) -> np.ndarray:
         """(K, 3) each object's tray-frame displacement (dx, dy, 0) from its base offset at time t (s)."""
-        d = np.asarray(self.direction, dtype=np.float64) * (np.asarray(self.amp) * np.sin(self.omega * t + self.phase))[:, None]
-        return np.concatenate([d, np.zeros((len(d), 1))], axis=1)
+        return self._along(np.asarray(self.amp) * np.sin(self.omega * t + self.phase))
 
     def rate(self, t: float) -> np.ndarray:
         """(K, 3) the time derivative of :meth:`shift` (m/s in the tray frame)."""
-        d = np.asarray(self.direction, dtype=np.float64) * (np.asarray(self.amp) * self.omega * np.cos(self.omega * t + self.phase))[:, None]
+        return self._along(np.asarray(self.amp) * self.omega * np.cos(self.omega * t + self.phase))
+
+    def _along(self, length: np.ndarray) -> np.ndarray:
+        """(K,) signed lengths -> (K, 3) tray-frame vectors (dx, dy, 0) along each object's direction."""
+        d = np.asarray(self.direction, dtype=np.float64) * length[:, None]
         return np.concatenate([d, np.zeros((len(d), 1))], axis=1)
 
     def moving(self) -> np.ndarray:
