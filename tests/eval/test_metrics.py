@@ -87,6 +87,44 @@ def test_permuted_answers_switch_once_per_target():
     assert r.mgta == pytest.approx(1 - 4 / 20)
 
 
+def _run(seq, outs) -> object:
+    ev = SequenceEvaluator(seq.truth(), seq.name)
+    for j, frame in enumerate(seq.frames()):
+        ev.add(j, frame.points, outs[j])
+    return ev.result()
+
+
+def test_an_output_taken_over_by_another_target_counts_once():
+    # Frame 1: output 0 sits on target 1's grasp (target 1 takes it: a switch) and target 0 has none.
+    # Frame 2: output 0 sits midway between targets 0 and 1 (2.5 cm from each), within both gates; target 0
+    # was last matched to it too, but it now belongs to target 1: one output, one match.
+    seq = make_sequence(num_frames=3)
+    truth = seq.truth()
+    t1, t2 = truth.frames[1].targets.poses, truth.frames[2].targets.poses
+    mid = t2[1].copy()
+    mid[:3, 3] = (t2[0, :3, 3] + t2[1, :3, 3]) / 2
+    outs = [truth.frames[0].targets, _group(t1[[1, 2, 3]], [0, 2, 3]), _group(np.stack([mid, t2[2], t2[3]]), [0, 2, 3])]
+    r = _run(seq, outs)
+    assert r.tp + r.fp == 6  # every output is a match or a false positive, exactly once
+    assert (r.tp, r.fp, r.fn, r.idsw) == (6, 0, 2, 1)
+
+
+@pytest.mark.parametrize("reverse", [False, True])
+def test_an_exact_tie_goes_to_the_targets_own_output(reverse):
+    # Frame 1: target 0 switches to output 1 (its own is far off). Frame 2: outputs 0 and 2 both lie exactly on
+    # target 0's grasp and its last output is far off: the tie goes to its own output 0, whatever the listing
+    # order, so frame 3 (every output on its own target) has no further switch.
+    seq = make_sequence(num_frames=4)
+    truth = seq.truth()
+    far = make_pose(np.eye(3), np.array([1.0, 1.0, 1.0]))
+    p1, p2, p3 = (truth.frames[j].targets.poses for j in (1, 2, 3))
+    rows = [np.stack([far, p1[0], p1[2], p1[3]]), np.stack([p2[0], far, p2[0], p2[3]]), p3]
+    order = np.arange(4)[::-1] if reverse else np.arange(4)
+    outs = [truth.frames[0].targets] + [_group(P[order], order) for P in rows]
+    r = _run(seq, outs)
+    assert (r.tp, r.fp, r.fn, r.idsw) == (9, 3, 3, 2)
+
+
 def _absent_from(truth: SequenceTruth, target: int, frame: int) -> SequenceTruth:
     """The truth with ``target`` absent from ``frame`` on."""
     frames = []
@@ -214,8 +252,9 @@ def test_bad_track_ids_raise():
         ev.add(1, frames[1].points, _group(truth.frames[1].targets.poses[:2], [7, 7]))
 
 
-def _random_case(rng, K=5, T=12):
-    """Random truth (one object per target, random walks, ~15% absent) and random outputs."""
+def _random_case(rng, K=5, T=12, own=0.7):
+    """Random truth (one object per target, random walks, ~15% absent) and random outputs (each
+    target's output near its own truth with probability ``own``, else near a random target's)."""
     objects = {k + 1: ObjectInfo(f"o{k}", np.zeros((1, 3)), np.zeros((0, 3)), Symmetry()) for k in range(K)}
     base = rng.uniform(-0.04, 0.04, (K, 3))  # targets close together: ambiguous matches happen
     frames, outs = [], []
@@ -234,7 +273,7 @@ def _random_case(rng, K=5, T=12):
             u = rng.random()
             if u < 0.15:
                 continue  # lost
-            src = k if u < 0.7 else int(rng.integers(K))  # near own truth or near another's
+            src = k if u < own else int(rng.integers(K))  # near own truth or near another's
             noise = make_pose(Rotation.from_rotvec(rng.normal(0, 0.25, 3)).as_matrix(), rng.normal(0, 0.015, 3))
             p = poses[src].copy()
             p[:3, :3] = p[:3, :3] @ noise[:3, :3]
@@ -247,15 +286,21 @@ def _random_case(rng, K=5, T=12):
 
 
 def test_matches_motmetrics_on_random_sequences():
+    # motmetrics lets a target continue with its last output even after another target has taken that output
+    # (the first target in id order wins); here only the output's last target may continue. The two agree
+    # exactly on every sequence whose motmetrics run never meets that case, checked on that run's own pairings.
     mm = pytest.importorskip("motmetrics")
     rng = np.random.default_rng(0)
-    results, mm_totals = [], np.zeros(4)
-    for case in range(25):
-        truth, outs = _random_case(rng)
+    results, mm_totals, compared = [], np.zeros(4), 0
+    for case in range(40):
+        truth, outs = _random_case(rng, own=0.85)
         K = len(truth.frames[0].targets)
         ev = SequenceEvaluator(truth, f"r{case}")
         acc = mm.MOTAccumulator(auto_id=False)
         acc.update(np.arange(K), np.arange(K), np.zeros((K, K)), frameid=0)  # frame 1 fixes the mapping
+        last = {k: k for k in range(K)}  # motmetrics' pairings: target -> output, output -> target
+        owner = dict(last)
+        taken_over = False
         pts = np.zeros((1, 3))
         for j, out in enumerate(outs):
             ev.add(j, pts, out)
@@ -267,19 +312,31 @@ def test_matches_motmetrics_on_random_sequences():
             hids = out.track_ids[keep]
             sets = [truth.target_poses(j, int(k)) for k in oids]
             cost, _, _ = set_distances(sets, out.translations[keep], out.rotation_matrices[keep])
+            col = {int(h): c for c, h in enumerate(hids)}
+            taken_over |= any(last[int(k)] in col and np.isfinite(cost[g, col[last[int(k)]]]) and owner[last[int(k)]] != k
+                              for g, k in enumerate(oids))
             acc.update(oids, hids, np.where(np.isfinite(cost), cost, np.nan), frameid=j)
+            for _, e in acc.mot_events.loc[j].iterrows():
+                if e["Type"] in ("MATCH", "SWITCH"):
+                    last[int(e["OId"])], owner[int(e["HId"])] = int(e["HId"]), int(e["OId"])
+        r = ev.result()
+        n_out = sum(int(truth.frames[j].presence[o.track_ids].sum()) for j, o in enumerate(outs) if j)
+        assert r.tp + r.fp == n_out and r.tp + r.fn == r.num_gt, f"case {case}"
+        if taken_over:
+            continue
         ev_ = acc.mot_events
         ev_ = ev_[ev_.index.get_level_values("FrameId") > 0]
         counts = ev_["Type"].value_counts()
         n_miss, n_fp, n_sw = counts.get("MISS", 0), counts.get("FP", 0), counts.get("SWITCH", 0)
         n_obj = sum(int(truth.frames[j].presence.sum()) for j in range(1, len(outs)))
-        r = ev.result()
         assert (r.fn, r.fp, r.idsw, r.num_gt) == (n_miss, n_fp, n_sw, n_obj), f"case {case}"
         assert r.tp == counts.get("MATCH", 0) + n_sw
         mota = 1 - (n_miss + n_fp + n_sw) / n_obj
         assert r.mgta == pytest.approx(mota, abs=1e-12)
         results.append(r)
         mm_totals += [n_miss, n_fp, n_sw, n_obj]
+        compared += 1
+    assert compared >= 8
     split = summarize_split(results, bootstrap_samples=200)
     assert split["mgta"] == pytest.approx(1 - mm_totals[:3].sum() / mm_totals[3])
     assert split["mgta_ci95"][0] <= split["mgta"] <= split["mgta_ci95"][1]

@@ -15,12 +15,15 @@ Definitions (docs/definitions.md, "Metrics"):
 * Frame 0 fixes the mapping target k <-> output k and is not counted.
 * In a frame where target k is absent, an output with track id k is ignored
   (don't-care) and target k is no ground truth of that frame.
-* Matching follows CLEAR-MOT exactly as ``motmetrics.MOTAccumulator.update``:
-  a target keeps its previous output when that pair is still admissible; the
-  rest is assigned by a minimum-cost assignment that first maximises the
-  number of admissible pairs; a target matched to an output other than the one
-  it was last matched to is an ID switch. This module is written here rather
-  than calling motmetrics so that the harness has no pandas dependency and
+* Matching follows CLEAR-MOT as ``motmetrics.MOTAccumulator.update``: a target
+  keeps its previous output when that pair is still admissible and the output was
+  last matched to this target (motmetrics lets the first target in id order keep
+  an output another target has since taken); the rest is assigned by a
+  minimum-cost assignment that first maximises the number of admissible pairs,
+  exact ties going to a target's own output; a target matched to an output other
+  than the one it was last matched to is an ID switch. Both rules keep the result
+  independent of the targets' labels and order. This module is written here
+  rather than calling motmetrics so that the harness has no pandas dependency and
   works per frame; ``tests/eval/test_metrics.py`` checks it against motmetrics.
 * Object switches: the object under an output is the majority ground-truth
   object id (> 0) among the observed points inside its closing region, or
@@ -48,6 +51,7 @@ from .bootstrap import bootstrap_mgta_ci, mgta
 
 GATE_T = SAME_GRASP_DIST  # m
 GATE_R = SAME_GRASP_ANGLE  # rad
+TIE_BREAK = 1e-9  # added to the cost of every pair but a target's own: far below any real cost difference
 
 
 # -- distances ------------------------------------------------------------------
@@ -252,6 +256,7 @@ class SequenceEvaluator:
         self.target_objects = first.object_ids.copy()
         self._next = 0
         self._mapping: dict[int, int] = {}  # target -> output (track id) last matched
+        self._owner: dict[int, int] = {}  # output (track id) -> target last matched to it
         self._on_target = np.ones(self.K, dtype=bool)
         self._switched = np.zeros(self.K, dtype=bool)
         self._frames: list[FrameStats] = []
@@ -277,6 +282,7 @@ class SequenceEvaluator:
             )
         if j == 0:
             self._mapping = {k: k for k in range(self.K)}
+            self._owner = {k: k for k in range(self.K)}
             return None
 
         ft = self.truth.frames[j]
@@ -347,19 +353,24 @@ class SequenceEvaluator:
         for g, k in enumerate(oids):
             prev = self._mapping.get(int(k))
             h = col_of.get(prev) if prev is not None else None
-            if h is not None and np.isfinite(cost[g, h]):
+            # Only the target an output was last matched to keeps it, so that one output is never
+            # counted for two targets and the result does not depend on the targets' order.
+            if h is not None and self._owner.get(prev) == int(k) and np.isfinite(cost[g, h]):
                 matched_o[g] = matched_h[h] = True
                 rows[int(hids[h])].matched_to = int(k)
                 stats.tp += 1
         rest = cost.copy()
         rest[matched_o, :] = np.inf
         rest[:, matched_h] = np.inf
-        for g, h in assign(rest):
+        # Exact ties go to a target's own output (track id = target), never to the labels' order.
+        own = oids[:, None] == hids[None, :]
+        for g, h in assign(np.where(own, rest, rest + TIE_BREAK)):
             k, hid = int(oids[g]), int(hids[h])
             stats.tp += 1
             if k in self._mapping and self._mapping[k] != hid:
                 stats.idsw += 1
             self._mapping[k] = hid
+            self._owner[hid] = k
             rows[hid].matched_to = k
             matched_o[g] = matched_h[h] = True
         stats.fn = int((~matched_o).sum())
