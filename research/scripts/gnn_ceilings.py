@@ -96,6 +96,9 @@ def oracle_runtime(cfg):
                     S[k, i] = 0.0
             return S
 
+        def _follow(self, view, det):  # match_to=follow scores through here, not _scores
+            return self._scores(None, det, view.T_cam)
+
     return OraclePick(cfg.with_options({"pipeline": "pick", "pick.lost_threshold": -1e9, "inputs.drop_from_below": False,
                                         "refine": True}))
 
