@@ -2,7 +2,7 @@
 
     python research/scripts/gnn_ceilings.py [--config configs/experiment/table1.yaml] [--splits val seen ...]
                                       [--sequences N] [--rows default votes_ceiling ...]
-                                      [--out ceilings.json] [key=value ...]
+                                      [--out ceilings.json] [--pick-diagnosis] [key=value ...]
 
 Per split (the experiment's detector and tracker config; detections shared with ``tz run``
 through the detection cache), every row is the MGTA, errors and coverage of:
@@ -27,6 +27,11 @@ through the detection cache), every row is the MGTA, errors and coverage of:
   onto it (what a refiner trained as ours could add at most). With ``tracker.pick.match_to=follow
   tracker.refiner.kind=geometry`` among the overrides, ``pick`` / ``pick_refined`` are the sweeps'
   ``paper_pick_no_refine`` / ``paper_pick``.
+
+``--pick-diagnosis`` replaces the rows with where the pick pipeline's picks go wrong (never lost,
+refined as configured): the shares of present target-frames whose pick / output is in the gate, split
+by whether the frame before's output was, whether any scored detection was, and the score rank of the
+first right one behind a wrong pick.
 
 Ground truth is read here, by the analysis, never by the tracker in a normal run: the
 reacquire run writes the truth into the tracker's state from outside, and the oracle pick
@@ -168,6 +173,78 @@ def perfect_refiner_runtime(cfg, gate: float):
     return rt
 
 
+def diagnosis_runtime(cfg):
+    """The pick pipeline as ``cfg`` has it, never lost, that keeps what each update scored: ``seen`` is
+    set to (detections (M, 4, 4), scores (K, M), the outputs (K, 4, 4) of the frame before, the move of
+    the frame into the reference camera's frame or None), all in the reference camera's frame."""
+    from tz_gnn.pick import PickRuntime
+
+    class Diagnosed(PickRuntime):
+        seen: tuple = ()
+
+        def _keep(self, S, det, T_cam):
+            self.seen = (det.poses, S.copy(), np.stack(self.estimate), T_cam)
+            return S
+
+        def _scores(self, fd, det, T_cam):
+            return self._keep(super()._scores(fd, det, T_cam), det, T_cam)
+
+        def _follow(self, view, det):
+            return self._keep(super()._follow(view, det), det, view.T_cam)
+
+    return Diagnosed(cfg.with_options({"pipeline": "pick", "pick.lost_threshold": -1e9}))
+
+
+def in_gate(sets: np.ndarray, poses: np.ndarray) -> np.ndarray:
+    """Whether each of poses (F, 4, 4) lies within the gate of a pose of sets (S, 4, 4)."""
+    return np.isfinite(set_distances([sets], poses[:, :3, 3], poses[:, :3, :3])[0][0])
+
+
+def diagnose_sequence(seq, dets: list, trk_cfg, steps: int) -> np.ndarray:
+    """Per present target-frame of the pick pipeline (never lost, refined as ``trk_cfg`` has it): the pick
+    in the gate, the frame before's output in the gate, some scored detection in the gate, the score rank
+    of the best-scoring one in the gate (-1: none), the output (refined) in the gate: (F, 5)."""
+    truth, K = seq.truth(), len(seq.references)
+    rt, rows = diagnosis_runtime(trk_cfg), []
+    for j, frame in enumerate(seq.frames()):
+        if j == 0:
+            rt.reset(frame, dets[0], seq.references)
+            continue
+        rt.seen = ()
+        out = rt.update(frame, dets[j])
+        if not rt.seen:
+            continue
+        D, S, before, T = rt.seen
+        for k, sets in enumerate(truth_sets(truth, j, K, steps)):
+            if sets is None or k not in set(out.track_ids.tolist()):
+                continue
+            ref = sets if T is None else T @ sets
+            order = np.argsort(-S[k], kind="stable")
+            order = order[np.isfinite(S[k, order])]
+            good = in_gate(ref, D[order] @ rt.offset[k])
+            first = np.nonzero(good)[0]
+            o = out.poses[np.nonzero(out.track_ids == k)[0][:1]]
+            rows.append((good[0], in_gate(ref, before[k][None])[0], good.any(), first[0] if len(first) else -1,
+                         in_gate(sets, o)[0]))
+    return np.array(rows, dtype=float).reshape(-1, 5)
+
+
+def diagnosis_table(a: np.ndarray) -> str:
+    """The pick diagnosis (rows of :func:`diagnose_sequence`) as a Markdown table."""
+    prev, wrong = a[:, 1] == 1, (a[:, 0] == 0) & (a[:, 2] == 1)
+    lines = ["| pick diagnosis (present target-frames) | share |", "|---|---|",
+             f"| pick in the gate | {a[:, 0].mean():.3f} |",
+             f"| output (refined) in the gate | {a[:, 4].mean():.3f} |",
+             f"| frame before's output in the gate | {prev.mean():.3f} |",
+             f"| pick in the gate, frame before's output in it | {a[prev, 0].mean():.3f} |",
+             f"| pick in the gate, frame before's output not | {a[~prev, 0].mean():.3f} |",
+             f"| some scored detection in the gate | {a[:, 2].mean():.3f} |",
+             f"| wrong pick with one in the gate: median (p75) rank of the first | "
+             f"{np.median(a[wrong, 3]):.0f} ({np.percentile(a[wrong, 3], 75):.0f}) |" if wrong.any() else "| - | - |",
+             f"| target-frames | {len(a)} |"]
+    return "\n".join(lines)
+
+
 def put_back(rt, frame, sets: np.ndarray, element: int, k: int) -> None:
     """Set target k's estimate in the hybrid runtime ``rt`` onto truth pose ``sets[element]`` (frame's camera)."""
     rt.estimate[k] = reference_from_camera(rt, frame.camera_pose) @ sets[element]
@@ -301,6 +378,8 @@ def main() -> None:
     ap.add_argument("--splits", nargs="*", default=None, help="default: the experiment's splits")
     ap.add_argument("--sequences", type=int, default=None, help="the first N sequences of each split (default: all)")
     ap.add_argument("--rows", nargs="*", choices=ROWS, default=list(ROWS), help="the measurements to run (default: all)")
+    ap.add_argument("--pick-diagnosis", action="store_true",
+                    help="instead of the rows: where the pick pipeline's picks go wrong (never lost, refined as configured)")
     ap.add_argument("--out", default=None, help="write the figures as JSON here")
     ap.add_argument("overrides", nargs="*")
     args = ap.parse_args()
@@ -321,6 +400,11 @@ def main() -> None:
         dataset.prepare(split)
         seqs = dataset.sequences(split)[: args.sequences]
         dets = detections_for(cfg, dataset, split, seqs)
+        if args.pick_diagnosis:
+            a = np.concatenate([diagnose_sequence(seq, dets[seq.name], trk_cfg, steps) for seq in seqs])
+            print(f"{split}, {len(seqs)} sequences, {(time.time() - t0) / 60:.1f} min")
+            print(diagnosis_table(a), flush=True)
+            continue
         rows_asked = tuple(r for r in ROWS if r in args.rows)
         results = {r: [] for r in rows_asked}
         runs, corr, failed = [], 0, 0
@@ -345,7 +429,8 @@ def main() -> None:
         print(json.dumps({split: rows}), flush=True)
         if args.out:
             Path(args.out).write_text(json.dumps(report, indent=2) + "\n")
-    print(table(report))
+    if report["splits"]:
+        print(table(report))
 
 
 def table(report: dict) -> str:
