@@ -7,9 +7,7 @@
 # output, never lost, the geometric refiner) but on the gnn's own encoder features and checkpoint
 # (checkpoints/gnn/gnn.pt): the oracle's detections carry no backbone features. The *_oracle_trained
 # variants run the same with checkpoints/gnn_oracle/gnn.pt, that checkpoint fine-tuned on the oracle's
-# clean detections of the training stream (configs/train/gnn_oracle.yaml), scoring only the detections
-# within 5 cm of each target's last output (pick.follow.radius; 15 cm by default: on clean seen's first
-# 4 sequences 0.31 against 0.12, research/studies/public-detections.md section 5).
+# clean detections of the training stream (configs/train/gnn_oracle.yaml).
 #   tz sweep configs/sweep/table1_public.yaml [detector.preset=realistic] [eval.record=false]
 sweep: table1_public
 base: ../experiment/table1_public.yaml
@@ -25,8 +23,7 @@ variants:
                                   tracker.pick.lost_threshold=-1.0e9, tracker.refiner.kind=geometry,
                                   tracker.global_features=false]
   paper_pick_oracle_trained: [tracker.pipeline=pick, tracker.pick.match_to=follow, tracker.pick.lost_threshold=-1.0e9,
-                              tracker.refiner.kind=geometry, tracker.checkpoint=checkpoints/gnn_oracle/gnn.pt,
-                              tracker.pick.follow.radius=0.05]
+                              tracker.refiner.kind=geometry, tracker.checkpoint=checkpoints/gnn_oracle/gnn.pt]
   paper_pick_oracle_trained_no_refine: [tracker.pipeline=pick, tracker.pick.match_to=follow,
                                         tracker.pick.lost_threshold=-1.0e9, tracker.refine=false,
-                                        tracker.checkpoint=checkpoints/gnn_oracle/gnn.pt, tracker.pick.follow.radius=0.05]
+                                        tracker.checkpoint=checkpoints/gnn_oracle/gnn.pt]
