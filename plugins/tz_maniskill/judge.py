@@ -127,6 +127,18 @@ class Judge:
             st.grasp_err_rot_deg = float(np.rad2deg(grasp_rotation_distance(grasp[:3, :3], truth[:3, :3])))
         return now
 
+    def fingers_pressed_on(self, min_force: float = 1.0) -> tuple[bool, bool]:
+        """(whether a finger presses, more than ``min_force`` N, on an object now, on the tray now)."""
+        env = self.env
+        fingers = (env.agent.finger1_link, env.agent.finger2_link)
+
+        def pressed(body) -> bool:
+            return any(float(np.linalg.norm(env.scene.get_pairwise_contact_forces(f, body)[0].numpy())) > min_force
+                       for f in fingers)
+
+        tray = getattr(env, "tray", None)
+        return any(pressed(o) for o in env.objects), tray is not None and pressed(tray)
+
     def heights(self) -> np.ndarray:
         """Every object's height (K,), m, world."""
         return self.env.object_poses()[:, 2, 3].copy()

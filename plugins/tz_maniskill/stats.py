@@ -54,6 +54,9 @@ class EpisodeStats:
     # choice until the fingers closed (nan: a single object).
     neighbour_min_m: float = float("nan")
     aborts: int = 0  # approaches called off (TCP too far from the grasp to close) and re-aligned
+    # Judge only: of those, the ones that ended with a finger pressing (> 1 N) on an object / on the tray.
+    aborts_on_object: int = 0
+    aborts_on_tray: int = 0
     latency_ms: list = field(default_factory=list)  # simulated time each perception's command acted
     cpu_ms: list = field(default_factory=list)  # process CPU time of each detect + track (wall / CPU: the machine's load)
     # Perceptions whose detector or tracker output failed validation (NaN, a rotation that is not
