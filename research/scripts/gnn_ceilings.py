@@ -4,6 +4,8 @@
                                       [--sequences N] [--rows default votes_ceiling ...]
                                       [--out ceilings.json] [--pick-diagnosis] [key=value ...]
 
+(``key=value`` overrides may also come after ``--rows``.)
+
 Per split (the experiment's detector and tracker config; detections shared with ``tz run``
 through the detection cache), every row is the MGTA, errors and coverage of:
 
@@ -372,17 +374,28 @@ def detections_for(cfg, dataset, split: str, seqs) -> dict:
     return out
 
 
-def main() -> None:
+def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
+    """The command line; ``key=value`` overrides may also follow ``--rows`` (they are not rows)."""
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--config", default="configs/experiment/table1.yaml")
     ap.add_argument("--splits", nargs="*", default=None, help="default: the experiment's splits")
     ap.add_argument("--sequences", type=int, default=None, help="the first N sequences of each split (default: all)")
-    ap.add_argument("--rows", nargs="*", choices=ROWS, default=list(ROWS), help="the measurements to run (default: all)")
+    ap.add_argument("--rows", nargs="*", default=list(ROWS), help=f"the measurements to run, of {', '.join(ROWS)} (default: all)")
     ap.add_argument("--pick-diagnosis", action="store_true",
                     help="instead of the rows: where the pick pipeline's picks go wrong (never lost, refined as configured)")
     ap.add_argument("--out", default=None, help="write the figures as JSON here")
     ap.add_argument("overrides", nargs="*")
-    args = ap.parse_args()
+    args = ap.parse_args(argv)
+    args.overrides = args.overrides + [r for r in args.rows if "=" in r]
+    args.rows = [r for r in args.rows if "=" not in r]
+    unknown = [r for r in args.rows if r not in ROWS]
+    if unknown:
+        ap.error(f"argument --rows: invalid choice: {', '.join(map(repr, unknown))} (choose from {', '.join(ROWS)})")
+    return args
+
+
+def main() -> None:
+    args = parse_args()
     from tracking_zoo.config import build, compose, plugin_config
 
     from tracking_zoo.eval.settings import EvalConfig
