@@ -309,6 +309,23 @@ class GnnCore(ABC):
             local[k] = (moved[1:], cols, Sb[b, 1 : len(rows), : len(cols)], Sb[b, 0, : len(cols)])
         return local
 
+    def _voted_motions(self, det: GraspGroup, local: list) -> dict[int, tuple[np.ndarray, int]]:
+        """{target: (motion (4, 4) since its last estimate, agreeing votes)} from the (mutual) best
+        matches of its context grasps (``local``: ``_follow_scores``' entries; ``hybrid.votes``), for the
+        targets whose matches give a motion at all."""
+        from .transfer import estimate_motion, mutual_matches
+
+        votes, out = self.cfg.hybrid.votes, {}
+        for k, entry in enumerate(local):
+            if entry is None:
+                continue
+            placed, cols, Sk, _ = entry
+            rows, mcols = mutual_matches(Sk) if votes.mutual else (np.arange(len(Sk)), Sk.argmax(1))
+            m = estimate_motion(placed[rows, :3, 3], det[cols[mcols]].translations, votes.inlier)
+            if m is not None:
+                out[k] = (m.T, m.inliers)
+        return out
+
     def _output(self, found: np.ndarray, R: np.ndarray, t: np.ndarray, base: GraspGroup | None = None) -> GraspGroup:
         """The output grasps of targets ``found`` (F,) at R (F, 3, 3), t (F, 3), scored by ``last_scores``;
         the other columns (width, depth...) from ``base`` (F,) or the targets."""

@@ -78,23 +78,6 @@ class HybridRuntime(GnnCore):
             return GraspGroup.empty()
         return self._output(found_a[shown], R[shown], t[shown])
 
-    def _voted_motions(self, det: GraspGroup, local: list) -> dict[int, tuple[np.ndarray, int]]:
-        """{target: (motion (4, 4) since its last estimate, agreeing votes)} from the (mutual) best
-        matches of its context grasps (``local``: ``_follow_scores``' entries), for the targets whose
-        matches give a motion at all."""
-        from .transfer import estimate_motion, mutual_matches
-
-        out = {}
-        for k, entry in enumerate(local):
-            if entry is None:
-                continue
-            placed, cols, Sk, _ = entry
-            rows, mcols = mutual_matches(Sk) if self.opt.votes.mutual else (np.arange(len(Sk)), Sk.argmax(1))
-            m = estimate_motion(placed[rows, :3, 3], det[cols[mcols]].translations, self.opt.votes.inlier)
-            if m is not None:
-                out[k] = (m.T, m.inliers)
-        return out
-
     def _align(self, pts: np.ndarray, found: list, moved: list) -> tuple[list, list]:
         """The poses (4, 4) of targets ``found`` refined by ICP of their reference neighbourhoods onto
         pts (N, 3) (the voted pose stays where the fit is poor); with ``align.rescue``, targets without

@@ -13,23 +13,36 @@ represented by its anchor, the reference detection nearest in position and rotat
 from its anchor (``anchor_offset``). Below ``lost_threshold`` the target is lost
 (absent, memory untouched) until a detection scores high enough again. With
 ``refine`` the pick is handed to the tracker's refinement (``refiners.py``).
+
+With ``place=hybrid`` (``match_to=follow``; not in the paper) each target is placed where the hybrid
+pipeline's steps put it (``hybrid.py``: the follow matches of its context vote for its motion, then
+ICP of its reference neighbourhood), the pick is restricted to the detections within matching cost
+1 (dt / 3 cm + dR / 30 deg) of that estimate, and the next frame starts from the estimate instead of
+the output: the last output alone, once wrong, rarely leads back (research/studies/public-detections.md,
+section 7).
 """
 
 from __future__ import annotations
 
 import numpy as np
 
+from tracking_zoo.errors import ConfigError
 from tracking_zoo.frames import Frame
+from tracking_zoo.geometry import pairwise_grasp_cost
 from tracking_zoo.grasps import GraspGroup
 
 from .core import FrameView, GnnCore
 from .settings import TrackerConfig
+
+FIT_CHECK = 0.005  # m; place_min_fit counts the aligned neighbourhood's points this near the cloud
 
 
 class PickRuntime(GnnCore):
     """Best-matching detection per target, then refinement."""
 
     def __init__(self, cfg: TrackerConfig) -> None:
+        if cfg.pick.place == "hybrid" and cfg.pick.match_to != "follow":
+            raise ConfigError("tracker.pick.place=hybrid needs tracker.pick.match_to=follow")
         super().__init__(cfg, cfg.pick.follow)
         self.opt = cfg.pick
         threshold = cfg.pick.lost_threshold
@@ -43,9 +56,13 @@ class PickRuntime(GnnCore):
         self.prev_context = None  # (1, C, D) the previous frame's detections
         # each target's pose in its anchor's frame: a pick stands for the anchor (core.GnnCore.reset)
         self.offset = np.linalg.inv(self.anchor_poses) @ self.targets.poses
+        self.local: list = []  # match_to=follow: the follow step's entries of this frame (core.GnnCore._follow_scores)
+        if self.opt.place == "hybrid":
+            self.reference_aligner(frame)  # the neighbourhoods of the reference frame
 
     def step(self, det: GraspGroup, view: FrameView) -> GraspGroup:
         K = len(self.targets)
+        self.local = [None] * K
         if self.opt.match_to == "follow":  # the features of the detections some target looks at only
             fd, S = None, self._follow(view, det)
         else:
@@ -57,10 +74,21 @@ class PickRuntime(GnnCore):
                 S[k, far] = -np.inf
         idx = S.argmax(-1)
         best = S[np.arange(K), idx]
+        placed = self._hybrid_estimates(view, det) if self.opt.place == "hybrid" else {}
+        for k, (P, fit) in placed.items():
+            near = pairwise_grasp_cost(P[None, :3, 3], P[None, :3, :3], det.translations, det.rotation_matrices)[0] <= 1.0
+            near &= np.isfinite(S[k])
+            if fit is not None and fit < self.opt.place_min_fit:
+                best[k] = -np.inf  # the estimate fits the cloud poorly: no output this frame
+            elif near.any():
+                idx[k] = int(np.argmax(np.where(near, S[k], -np.inf)))
+                best[k] = S[k, idx[k]]
         self.last_scores = best
         found = np.nonzero((best >= self.threshold) & np.isfinite(best))[0]
         if len(found) == 0:
             self._advance(found, None, None)
+            for k, (P, _) in placed.items():
+                self.estimate[k], self.lost_for[k] = P, 0
             return GraspGroup.empty()
         picked = det[idx[found]]
         moved = picked.poses @ self.offset[found]
@@ -72,6 +100,8 @@ class PickRuntime(GnnCore):
 
         R, t = self.refinement.refine(self, view, found, R, t, current)
         self._advance(found, R, t)
+        for k, (P, _) in placed.items():  # place=hybrid: the next frame starts from the estimate
+            self.estimate[k], self.lost_for[k] = P, 0
         if self.opt.match_to == "previous":
             self.prev_feats = [None] * K
             for k in found:
@@ -84,11 +114,33 @@ class PickRuntime(GnnCore):
         (T_cam: the move of the frame into the reference camera's frame, None when it is)."""
         return self.net.match(self._query(), fd)[0, : len(self.targets)].cpu().numpy()
 
+    def _hybrid_estimates(self, view: FrameView, det: GraspGroup) -> dict:
+        """place=hybrid: {target: (its estimate (4, 4), the share of its aligned neighbourhood within FIT_CHECK
+        of the cloud, None where ICP did not take)} for the targets the hybrid pipeline's steps find: the
+        motion the follow step's matches vote for (``hybrid.votes``), then ICP of the reference
+        neighbourhood from it (kept at ``hybrid.align.min_fitness``, else the voted pose stands) or, for a
+        target without votes, from its last estimate (found at ``hybrid.align.rescue``)."""
+        v, a_opt = self.cfg.hybrid.votes, self.cfg.hybrid.align
+        voted = {k: T @ self.estimate[k] for k, (T, n) in self._voted_motions(det, self.local).items()
+                 if n >= v.min_inliers}
+        out = {k: (P, None) for k, P in voted.items()}
+        if a_opt.dist <= 0:
+            return out
+        ks = np.arange(len(self.targets)) if a_opt.rescue > 0 else np.array(sorted(voted), dtype=int)
+        init = np.stack([voted.get(k, self.estimate[k]) for k in ks]) @ np.linalg.inv(self.ref_poses[ks])
+        aligner = self.reference_aligner(view.frame)
+        a = aligner.align(view.points, ks, init)
+        fit = aligner.check(view.points, ks, a.T, FIT_CHECK)
+        for j, k in enumerate(ks):
+            if a.fitness[j] >= (a_opt.min_fitness if k in voted else a_opt.rescue):
+                out[int(k)] = (a.T[j] @ self.ref_poses[k], float(fit[j]))
+        return out
+
     def _follow(self, view: FrameView, det: GraspGroup) -> np.ndarray:
-        """match_to=follow: scores (K, M) of each target's row placed at its last output against the
-        detections near it (-inf elsewhere); only their features are computed (``view``: the frame)."""
+        """match_to=follow: scores (K, M) of each target's row placed at its last output (or estimate) against
+        the detections near it (-inf elsewhere); only their features are computed (``view``: the frame)."""
         S = np.full((len(self.targets), len(det)), -np.inf)
-        local = self._follow_scores(det, view)
+        local = self.local = self._follow_scores(det, view)
         for k, entry in enumerate(local):
             if entry is not None:
                 S[k, entry[1]] = entry[3]

@@ -18,6 +18,7 @@ Features = Literal["encoder", "detector"]
 MatchTo = Literal["reference", "previous", "follow"]
 DataSource = Literal["own", "own_antipodal", "moving_synth"]
 RefinerKind = Literal["memory", "geometry"]
+Place = Literal["output", "hybrid"]
 
 
 def check_choices(obj: object, section: str) -> None:
@@ -151,6 +152,15 @@ class PickConfig:
     # output is the pick moved by the target's pose relative to the anchor (no effect with the encoder's features)
     anchor_offset: bool = True
     max_jump: float = 0.0  # m; > 0 gates candidates around the last tracked position (not in the paper; 0 = off)
+    # match_to=follow: where each target is placed. "output": at its last output. "hybrid" (not in the
+    # paper): at the estimate the hybrid pipeline's steps give it (its follow matches' votes, then ICP of
+    # its reference neighbourhood; tracker.hybrid.votes / align); the pick is the best-scoring detection
+    # within matching cost 1 (dt / 3 cm + dR / 30 deg) of that estimate (the follow step's best where none is), and the
+    # next frame is placed at the estimate, not at the output, so a wrong pick does not carry on
+    place: Place = "output"
+    # place=hybrid: a target whose aligned neighbourhood has less than this share of its points within
+    # 5 mm of the cloud outputs nothing in that frame (it is still placed at the estimate; 0 = off)
+    place_min_fit: float = 0.0
 
 
 @dataclass

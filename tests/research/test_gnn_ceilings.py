@@ -7,9 +7,7 @@ import pytest
 import torch
 
 import gnn_ceilings as ceilings  # research/scripts/ (conftest.py)
-from tracking_zoo import Detections
-from tracking_zoo.grasps import GraspGroup
-from tracking_zoo.testing.scene import box_grasps, box_sequence
+from plugins.gnn.conftest import box_with_decoys
 from tz_gnn.settings import TrackerConfig
 
 STEP = 0.01  # m per frame
@@ -18,13 +16,7 @@ STEP = 0.01  # m per frame
 @pytest.fixture(scope="module")
 def box():
     """A 6-frame box sequence and, per frame, detections: the box's grasps where it is plus decoys 2 cm away."""
-    seq = box_sequence("box", "test", num_frames=6, step_m=STEP)
-    dets = []
-    for j in range(seq.num_frames):
-        shift = np.array([STEP * j, 0.0, 0.0])
-        g = GraspGroup.concat([box_grasps(shift, count=5), box_grasps(shift + [0.0, 0.02, 0.0], count=5)])
-        dets.append(Detections(g.with_columns(scores=0.5, track_ids=-1)))
-    return seq, dets
+    return box_with_decoys(STEP, [0.0, 0.02, 0.0])
 
 
 @pytest.fixture

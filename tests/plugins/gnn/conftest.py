@@ -67,3 +67,18 @@ def as_frames(window):
     frames = [Frame(f.points, f.colors, float(i), K, f.camera_pose, (IMAGE_W, IMAGE_H), i) for i, f in enumerate(window)]
     dets = [Detections(GraspGroup.from_parts(f.grasp_R, f.grasp_t, scores=0.5)) for f in window]
     return frames, dets
+
+
+def box_with_decoys(step: float, decoy, num_frames: int = 6):
+    """A box sliding ``step`` m a frame (tracking_zoo.testing.scene) and, per frame, detections: its 5
+    grasps where it is, then 5 decoys moved by ``decoy`` (3,) m."""
+    from tracking_zoo import Detections, GraspGroup
+    from tracking_zoo.testing.scene import box_grasps, box_sequence
+
+    seq = box_sequence("box", "test", num_frames=num_frames, step_m=step)
+    dets = []
+    for j in range(seq.num_frames):
+        shift = np.array([step * j, 0.0, 0.0])
+        g = GraspGroup.concat([box_grasps(shift, count=5), box_grasps(shift + np.asarray(decoy), count=5)])
+        dets.append(Detections(g.with_columns(scores=0.5, track_ids=-1)))
+    return seq, dets

@@ -1,0 +1,67 @@
+"""``tracker.pick.place=hybrid``: the pick pipeline placed at the hybrid's estimate (votes, then ICP), its
+pick kept within the gate of that estimate, and ``place_min_fit``; a box sliding 1 cm a frame, with
+decoy grasps 6 cm beside the box's own (outside the gate, inside the follow step's radius)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from tracking_zoo.errors import ConfigError
+from tz_gnn import GnnTracker
+
+from .conftest import box_with_decoys
+from .test_tracker import _config, _weights
+
+STEP = 0.01  # m per frame
+DECOY = np.array([0.0, 0.06, 0.0])  # m, beside the box's grasps
+FOLLOW = {"pipeline": "pick", "pick.match_to": "follow", "pick.lost_threshold": -1e9, "refine": False,
+          "inputs.drop_from_below": False}
+
+
+@pytest.fixture(scope="module")
+def box():
+    """The box's frames and, per frame, its 5 grasps where it is followed by 5 decoys."""
+    seq, dets = box_with_decoys(STEP, DECOY)
+    return seq, list(seq.frames()), dets
+
+
+def _outputs(tmp_path, tiny, box, options):
+    seq, frames, dets = box
+    trk = GnnTracker(_config(_weights(tmp_path, tiny), tiny, {**FOLLOW, **options}))
+    trk.reset(frames[0], dets[0], seq.references)
+    return [(trk.update(f, d), d) for f, d in zip(frames[1:], dets[1:])]
+
+
+def _on_decoys(runs) -> int:
+    """How many outputs are decoys (the second half of each frame's detections)."""
+    n = 0
+    for out, d in runs:
+        for pose in out.poses:
+            i = np.argmin(np.linalg.norm(d.grasps.translations - pose[:3, 3], axis=1))
+            n += int(i >= 5)
+    return n
+
+
+def test_placed_at_the_hybrid_estimate_the_pick_stays_on_the_box(tmp_path, tiny, box):
+    """Random weights: at its last output the pick drifts onto the decoys; placed where the hybrid's ICP
+    follows the box, every target is output in every frame, on one of the box's own grasps."""
+    at_output = _outputs(tmp_path, tiny, box, {})
+    assert _on_decoys(at_output) > 0
+    placed = _outputs(tmp_path, tiny, box, {"pick.place": "hybrid"})
+    assert all(sorted(out.track_ids.tolist()) == [0, 1, 2] for out, _ in placed)
+    assert _on_decoys(placed) == 0
+
+
+def test_below_the_fit_nothing_is_output(tmp_path, tiny, box):
+    """A fit no estimate reaches (more than all of its points near the cloud) silences every target in
+    every frame; at half of the points the box's aligned neighbourhood passes and every target is output."""
+    silent = _outputs(tmp_path, tiny, box, {"pick.place": "hybrid", "pick.place_min_fit": 1.01})
+    assert all(len(out) == 0 for out, _ in silent)
+    half = _outputs(tmp_path, tiny, box, {"pick.place": "hybrid", "pick.place_min_fit": 0.5})
+    assert all(sorted(out.track_ids.tolist()) == [0, 1, 2] for out, _ in half)
+
+
+def test_place_hybrid_needs_the_follow_step(tmp_path, tiny):
+    with pytest.raises(ConfigError, match="match_to=follow"):
+        GnnTracker(_config(_weights(tmp_path, tiny), tiny, {"pipeline": "pick", "pick.place": "hybrid"}))
