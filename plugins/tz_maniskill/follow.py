@@ -38,6 +38,7 @@ class Follow:
         self.ik_fail_since: float | None = None
         self.reach_fail_since: float | None = None
         self.fresh = True  # a perception since the last called-off approach
+        self.updates = 0  # perceptions that tracked the target
 
     def run(self) -> None:
         """Tick until the grasp is executed (outcome set) or a fault sets the reason."""
@@ -160,11 +161,14 @@ class Follow:
                 self.vel = 0.5 * self.vel + 0.5 * v if np.linalg.norm(v) < cfg.max_object_speed_est_mps else self.vel
             self.tracked, self.tracked_t, self.last_grasp = new, t_obs, new
             self.last_seen, self.lost_since, self.fresh = t_obs, None, True
+            self.updates += 1
             p.picture("pre-grasp", ob, new, self.ready_cam)
             return True
         if rejected and self.tracked is not None and p.env.sim_time - self.last_seen <= cfg.lost_timeout_s:
             return True
         st.lost_ticks += 1
+        if st.lost_ticks == 1:
+            st.first_lost_s, st.tracked_before_lost = float(t_obs - self.t_start), float(self.updates)
         self.tracked = None
         self.lost_since = t_obs if self.lost_since is None else self.lost_since
         if p.env.sim_time - self.last_seen > cfg.lost_timeout_s:

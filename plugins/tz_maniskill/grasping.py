@@ -57,9 +57,10 @@ def approach(p: EpisodeParts, tracked: GraspGroup, tracked_t: float, follow: np.
     st.close_err_m = frames.pose_errors(arm.tcp(), goal)[1]
     if 0 < cfg.abort_close_m < st.close_err_m:
         st.aborts += 1
-        on_object, on_tray = p.judge.fingers_pressed_on()
+        on_object, on_tray, on_neighbour = p.judge.fingers_pressed_on()
         st.aborts_on_object += int(on_object)
         st.aborts_on_tray += int(on_tray)
+        st.aborts_on_neighbour += int(on_neighbour)
         back = frames.retreat(goal, cfg.pregrasp_back_m)
         back[2, 3] += cfg.hover_up_m
         arm.move_to(back, cfg.approach_s, follow=follow)

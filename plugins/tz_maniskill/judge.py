@@ -127,8 +127,9 @@ class Judge:
             st.grasp_err_rot_deg = float(np.rad2deg(grasp_rotation_distance(grasp[:3, :3], truth[:3, :3])))
         return now
 
-    def fingers_pressed_on(self, min_force: float = 1.0) -> tuple[bool, bool]:
-        """(whether a finger presses, more than ``min_force`` N, on an object now, on the tray now)."""
+    def fingers_pressed_on(self, min_force: float = 1.0) -> tuple[bool, bool, bool]:
+        """(whether a finger presses, more than ``min_force`` N, on an object now, on the tray now, on
+        an object other than the target now)."""
         env = self.env
         fingers = (env.agent.finger1_link, env.agent.finger2_link)
 
@@ -137,7 +138,8 @@ class Judge:
                        for f in fingers)
 
         tray = getattr(env, "tray", None)
-        return any(pressed(o) for o in env.objects), tray is not None and pressed(tray)
+        on = [pressed(o) for o in env.objects]
+        return any(on), tray is not None and pressed(tray), any(v for k, v in enumerate(on) if k != self.target)
 
     def heights(self) -> np.ndarray:
         """Every object's height (K,), m, world."""

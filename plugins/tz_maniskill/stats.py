@@ -21,6 +21,10 @@ class EpisodeStats:
     track_ms: list = field(default_factory=list)
     no_grasp_ticks: int = 0
     lost_ticks: int = 0
+    # When the target was first lost: simulated s after the search started, and how many perceptions had
+    # tracked it before (nan: never lost).
+    first_lost_s: float = float("nan")
+    tracked_before_lost: float = float("nan")
     reacquisitions: int = 0
     regrasps: int = 0  # out-of-reach targets replaced by the nearest reachable detection
     ik_failures: int = 0
@@ -54,9 +58,11 @@ class EpisodeStats:
     # choice until the fingers closed (nan: a single object).
     neighbour_min_m: float = float("nan")
     aborts: int = 0  # approaches called off (TCP too far from the grasp to close) and re-aligned
-    # Judge only: of those, the ones that ended with a finger pressing (> 1 N) on an object / on the tray.
+    # Judge only: of those, the ones that ended with a finger pressing (> 1 N) on an object / on the
+    # tray / on an object other than the target.
     aborts_on_object: int = 0
     aborts_on_tray: int = 0
+    aborts_on_neighbour: int = 0
     latency_ms: list = field(default_factory=list)  # simulated time each perception's command acted
     cpu_ms: list = field(default_factory=list)  # process CPU time of each detect + track (wall / CPU: the machine's load)
     # Perceptions whose detector or tracker output failed validation (NaN, a rotation that is not

@@ -217,3 +217,66 @@ def test_a_multi_object_episode_records_which_object_the_fingers_closed_on(tmp_p
         assert row["reason"] != "wrong_object" or row["on_target_at_close"] == "False", row
     else:
         assert row["on_target_at_close"] == "" and row["object_at_close"] == "", row
+    # when the target was first lost: given exactly when it was lost at all
+    lost = int(row["lost_ticks"]) > 0
+    assert np.isfinite(float(row["first_lost_s"])) == lost == np.isfinite(float(row["tracked_before_lost"])), row
+    if lost:
+        assert 0 <= float(row["first_lost_s"]) <= float(row["sim_s"]) and float(row["tracked_before_lost"]) <= int(row["ticks"]), row
+
+
+@pytest.mark.slow
+def test_an_approach_called_off_on_the_object_is_counted_as_pressing_on_it(tmp_path, data_root, topdown_detector,
+                                                                           shifted_tracker):
+    # The tracked grasp 3.5 cm to the side along its closing axis: one open finger comes down on the box's top.
+    row = one_episode(tmp_path, "topdown_test", "shifted_test", max_tracking_s=4.0, centre_reach_m=0.0)
+    assert row["reason"] != "success", row
+    assert 1 <= int(row["aborts_on_object"]) <= int(row["aborts"]), row
+    assert int(row["aborts_on_neighbour"]) == 0, row  # the scene's one object is the target
+
+
+@pytest.mark.slow
+def test_the_judge_tells_a_finger_pressing_on_the_target_from_one_on_a_neighbour_or_the_tray(data_root):
+    from tz_maniskill import ManiSkillExecutor, assets
+    from tz_maniskill.arm import Arm
+    from tz_maniskill.judge import Judge
+    from tz_maniskill.motion import sample_motion
+    from tz_maniskill.runner import make_env
+    from tz_maniskill.stats import EpisodeStats
+
+    cfg = ManiSkillExecutor.Config(motion="physics")
+    model = assets.primitive_models()[2]  # a 5 cm cube
+    spec = dict(assets.prepare(model).__dict__)
+    env = make_env(cfg, [dict(spec, name="cube#0"), dict(spec, name="cube#1")], render=False)
+    try:
+        still = sample_motion(np.random.default_rng(0), (0.0, 0.0), 0.0, 0.0, 0.0)
+        env.reset(seed=0, options=dict(motion=still.to_dict(), offsets=[[0.0, 0.0, 0.0], [0.15, 0.0, 0.0]]))
+        u = env.unwrapped
+        arm, judge = Arm(u, cfg), Judge(u, ["cube", "cube"], EpisodeStats())
+        judge.target = 0
+        ready = arm.go_ready()
+        assert ready is not None
+        cubes = u.object_poses()[:, :3, 3]
+        top = cubes[0, 2] + float(model.mesh.extents[2])
+        y = ready[:3, 1]  # the closing axis: the open fingers' pads lie 4-5.5 cm either side of the TCP
+        pressed = {}
+        for where, point in (("air", None), ("target", np.array([cubes[0, 0], cubes[0, 1], top])),
+                             ("neighbour", np.array([cubes[1, 0], cubes[1, 1], top])),
+                             ("tray", np.array([-0.1, 0.15, u.support_top()]))):
+            goal = ready.copy()
+            if point is None:
+                goal[2, 3] = top + 0.10
+            else:
+                # one finger over the point, its tip (1 cm beyond the TCP) commanded 1 cm below it
+                goal[:3, 3] = point - 0.047 * y
+                goal[2, 3] = point[2] + 0.01 - 0.01
+            above = goal.copy()
+            above[2, 3] = top + 0.06
+            arm.move_to(above, 1.0)
+            arm.move_to(goal, 0.5)
+            arm.advance(0.3)
+            pressed[where] = judge.fingers_pressed_on()
+        # (on an object, on the tray, on an object other than the target)
+        assert pressed == {"air": (False, False, False), "target": (True, False, False),
+                           "neighbour": (True, False, True), "tray": (False, True, False)}, pressed
+    finally:
+        env.close()

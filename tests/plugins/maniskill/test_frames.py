@@ -79,3 +79,45 @@ def test_pd_ee_action_uses_intrinsic_xyz_euler():
     Ry = Rotation.from_euler("y", ay).as_matrix()
     Rz = Rotation.from_euler("z", az).as_matrix()
     np.testing.assert_allclose(Rx @ Ry @ Rz, R, atol=1e-6)
+
+
+@pytest.mark.slow
+def test_the_finger_tips_lie_where_the_conversion_puts_them_on_the_simulated_panda(data_root):
+    # The depth convention (the tips TCP_BEHIND_TIPS beyond the TCP along the approach) against the
+    # Panda's own collision boxes (the rubber tips, each finger's last box), upright and tilted by 40 deg.
+    pytest.importorskip("mani_skill")
+    from tz_maniskill import ManiSkillExecutor, assets
+    from tz_maniskill.arm import Arm
+    from tz_maniskill.motion import sample_motion
+    from tz_maniskill.runner import make_env
+
+    cfg = ManiSkillExecutor.Config(motion="physics")
+    env = make_env(cfg, [dict(assets.prepare(assets.primitive_models()[2]).__dict__)], render=False)
+    try:
+        still = sample_motion(np.random.default_rng(0), (0.0, 0.0), 0.0, 0.0, 0.0)
+        env.reset(seed=0, options=dict(motion=still.to_dict(), offsets=[[0.3, 0.3, 0.0]]))
+        u = env.unwrapped
+        arm = Arm(u, cfg)
+        ready = arm.go_ready()
+        signs = np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)], dtype=float)
+
+        def tip_corners() -> np.ndarray:
+            out = []
+            for link in (u.agent.finger1_link, u.agent.finger2_link):
+                comp = link._objs[0]
+                box = comp.collision_shapes[-1]  # the rubber tip
+                pose = (comp.entity_pose * box.local_pose).to_transformation_matrix()
+                out.append((signs * np.asarray(box.half_size)) @ pose[:3, :3].T + pose[:3, 3])
+            return np.concatenate(out)
+
+        for tilt in (0.0, 40.0):
+            goal = ready.copy()
+            goal[:3, :3] = Rotation.from_euler("x", tilt, degrees=True).as_matrix() @ ready[:3, :3]
+            goal[2, 3] = 0.25
+            arm.move_to(goal, 1.0)
+            arm.advance(0.5)
+            tcp, corners = arm.tcp(), tip_corners()
+            along = (corners - tcp[:3, 3]) @ tcp[:3, 2]
+            assert along.max() == pytest.approx(frames.TCP_BEHIND_TIPS, abs=1e-3), tilt
+    finally:
+        env.close()

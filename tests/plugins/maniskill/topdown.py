@@ -67,9 +67,27 @@ class TopDownDetector(tz.Detector):
         return tz.Detections(g.sort_by_score()[: self.cfg.num_grasps])
 
 
-class TiltingTracker(tz.Tracker):
-    """Follows its target to the nearest detection each frame and reports it tipped by ``tilt_deg``
-    about the closing axis: a grasp the arm cannot reach (the executor's tilt limit is 45 deg)."""
+class _Reported(tz.Tracker):
+    """Follows its target to the nearest detection each frame and reports it with its pose changed by :meth:`report`."""
+
+    def reset(self, frame: tz.Frame, detections: tz.Detections, targets: tz.GraspGroup) -> None:
+        self.last = targets[0]
+
+    def update(self, frame: tz.Frame, detections: tz.Detections) -> tz.GraspGroup:
+        g = detections.grasps
+        if len(g):
+            i = int(np.argmin(np.linalg.norm(g.translations - self.last.translations[0], axis=1)))
+            self.last = g[i].with_columns(track_ids=self.last.track_ids)
+        return self.last.with_poses(self.report(self.last.poses[0].copy())[None])
+
+    def report(self, pose: np.ndarray) -> np.ndarray:
+        """The reported pose (4, 4) of the followed grasp's ``pose`` (4, 4, modifiable)."""
+        raise NotImplementedError
+
+
+class TiltingTracker(_Reported):
+    """Reports its followed target tipped by ``tilt_deg`` about the closing axis: a grasp the arm
+    cannot reach (the executor's tilt limit is 45 deg)."""
 
     name = "tilting_test"
 
@@ -77,19 +95,26 @@ class TiltingTracker(tz.Tracker):
     class Config:
         tilt_deg: float = 70.0
 
-    def reset(self, frame: tz.Frame, detections: tz.Detections, targets: tz.GraspGroup) -> None:
-        self.last = targets[0]
-
-    def update(self, frame: tz.Frame, detections: tz.Detections) -> tz.GraspGroup:
+    def report(self, pose: np.ndarray) -> np.ndarray:
         from scipy.spatial.transform import Rotation
 
-        g = detections.grasps
-        if len(g):
-            i = int(np.argmin(np.linalg.norm(g.translations - self.last.translations[0], axis=1)))
-            self.last = g[i].with_columns(track_ids=self.last.track_ids)
-        pose = self.last.poses[0].copy()
         pose[:3, :3] = Rotation.from_rotvec(np.deg2rad(self.cfg.tilt_deg) * pose[:3, 1]).as_matrix() @ pose[:3, :3]
-        return self.last.with_poses(pose[None])
+        return pose
+
+
+class ShiftedTracker(_Reported):
+    """Reports its followed target shifted by ``shift_m`` along its closing axis: a grasp whose open
+    finger lands on the object's top."""
+
+    name = "shifted_test"
+
+    @dataclass
+    class Config:
+        shift_m: float = 0.035
+
+    def report(self, pose: np.ndarray) -> np.ndarray:
+        pose[:3, 3] += self.cfg.shift_m * pose[:3, 1]
+        return pose
 
 
 class RejectedOutputDetector(TopDownDetector):
