@@ -326,6 +326,22 @@ class GnnCore(ABC):
                 out[k] = (m.T, m.inliers)
         return out
 
+    def _align_from(self, aligner, pts: np.ndarray, start: dict[int, np.ndarray]):
+        """ICP of the reference neighbourhoods onto pts (N, 3) (``hybrid.align``): of the targets in
+        ``start`` from those poses (4, 4) and, with ``align.rescue``, of every other target from its last
+        estimate. Returns (the targets aligned (F,), the ``align.Alignment``, {target: its row} for the
+        fits that take: ``align.min_fitness`` from a start, ``align.rescue`` from the estimate); a
+        taken target's pose is ``alignment.T[row] @ ref_poses[target]``. (None, None, {}) when none."""
+        a_opt = self.cfg.hybrid.align
+        rescue = [k for k in range(len(self.targets)) if k not in start] if a_opt.rescue > 0 else []
+        ks = np.asarray(list(start) + rescue, dtype=int)
+        if not len(ks):
+            return None, None, {}
+        init = np.stack([start.get(k, self.estimate[k]) for k in ks]) @ np.linalg.inv(self.ref_poses[ks])
+        a = aligner.align(pts, ks, init)
+        taken = {int(k): j for j, k in enumerate(ks) if a.fitness[j] >= (a_opt.min_fitness if k in start else a_opt.rescue)}
+        return ks, a, taken
+
     def _output(self, found: np.ndarray, R: np.ndarray, t: np.ndarray, base: GraspGroup | None = None) -> GraspGroup:
         """The output grasps of targets ``found`` (F,) at R (F, 3, 3), t (F, 3), scored by ``last_scores``;
         the other columns (width, depth...) from ``base`` (F,) or the targets."""

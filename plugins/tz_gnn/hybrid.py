@@ -84,18 +84,11 @@ class HybridRuntime(GnnCore):
         enough votes are aligned from their last estimate and found when the fit reaches it. Returns the
         found targets and their poses, in target order."""
         start = dict(zip(found, moved))
-        a_opt = self.opt.align
-        rescue = [k for k in range(len(self.targets)) if k not in start] if a_opt.rescue > 0 else []
-        ks = list(start) + rescue
-        if not ks:
-            return [], []
-        init = np.stack([start.get(k, self.estimate[k]) for k in ks]) @ np.linalg.inv(self.ref_poses[ks])
-        a = self.aligner.align(pts, np.asarray(ks, dtype=int), init)
+        _, a, taken = self._align_from(self.aligner, pts, start)
         out = {}
-        for j, k in enumerate(ks):
-            if a.fitness[j] >= (a_opt.min_fitness if k in start else a_opt.rescue):
-                out[k] = a.T[j] @ self.ref_poses[k]
-                self.last_scores[k] = max(self.last_scores[k], float(a.fitness[j]))
+        for k, j in taken.items():
+            out[k] = a.T[j] @ self.ref_poses[k]
+            self.last_scores[k] = max(self.last_scores[k], float(a.fitness[j]))
         for k in start:
             out.setdefault(k, start[k])
         return _in_target_order(out)

@@ -120,20 +120,18 @@ class PickRuntime(GnnCore):
         motion the follow step's matches vote for (``hybrid.votes``), then ICP of the reference
         neighbourhood from it (kept at ``hybrid.align.min_fitness``, else the voted pose stands) or, for a
         target without votes, from its last estimate (found at ``hybrid.align.rescue``)."""
-        v, a_opt = self.cfg.hybrid.votes, self.cfg.hybrid.align
+        v = self.cfg.hybrid.votes
         voted = {k: T @ self.estimate[k] for k, (T, n) in self._voted_motions(det, self.local).items()
                  if n >= v.min_inliers}
         out = {k: (P, None) for k, P in voted.items()}
-        if a_opt.dist <= 0:
+        if self.cfg.hybrid.align.dist <= 0:
             return out
-        ks = np.arange(len(self.targets)) if a_opt.rescue > 0 else np.array(sorted(voted), dtype=int)
-        init = np.stack([voted.get(k, self.estimate[k]) for k in ks]) @ np.linalg.inv(self.ref_poses[ks])
         aligner = self.reference_aligner(view.frame)
-        a = aligner.align(view.points, ks, init)
-        fit = aligner.check(view.points, ks, a.T, FIT_CHECK)
-        for j, k in enumerate(ks):
-            if a.fitness[j] >= (a_opt.min_fitness if k in voted else a_opt.rescue):
-                out[int(k)] = (a.T[j] @ self.ref_poses[k], float(fit[j]))
+        ks, a, taken = self._align_from(aligner, view.points, voted)
+        if taken:
+            fit = aligner.check(view.points, ks, a.T, FIT_CHECK)
+            for k, j in taken.items():
+                out[k] = (a.T[j] @ self.ref_poses[k], float(fit[j]))
         return out
 
     def _follow(self, view: FrameView, det: GraspGroup) -> np.ndarray:
