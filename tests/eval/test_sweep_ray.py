@@ -1,8 +1,9 @@
 """sweep.backend=ray on a local 2-CPU cluster: the same table as the local backend, a cluster
-bound to 127.0.0.1, and kill -9 of the sweep process at random points resumed exactly.
+bound to 127.0.0.1, kill -9 of the sweep process at random points resumed exactly, and an
+executor sweep on the real simulator, one variant per worker, episode for episode as run locally.
 
-Real plugins (moving_synth on three small meshes, antipodal, nearest, pose6d): Ray's workers
-are processes of their own and load the installed plugins only.
+Real plugins (moving_synth on three small meshes, antipodal, nearest, pose6d, maniskill): Ray's
+workers are processes of their own and load the installed plugins only.
 """
 
 from __future__ import annotations
@@ -29,6 +30,18 @@ variants:
   nearest: [tracker.name=nearest]
   pose6d: [tracker.name=pose6d]
 """
+
+EXECUTOR = """
+sweep: exec_tiny
+base: {base}
+overrides: [executor.episodes=1, executor.scenes=single, executor.episode_limit=1, executor.tick_mode=fixed,
+  executor.record=false, executor.pictures=false, executor.max_tracking_s=6.0]
+variants:
+  nearest: [tracker.name=nearest]
+  pose6d: [tracker.name=pose6d]
+"""
+#: episodes.csv columns measured on the wall or CPU clock (the rest repeat at a fixed tick)
+CLOCKED = {"detect_ms", "track_ms", "cpu_ms", "wall_s", "setup_s"}
 
 
 @pytest.fixture(scope="module")
@@ -92,3 +105,29 @@ def test_kill_9_then_resume_on_ray(cluster):
     report = kill_and_resume(cmd, root / "runs" / "tiny", root, env, trials=10, seed=1)
     print("\n".join(report))
     assert sum(": killed at" in r for r in report) >= 7
+
+
+@pytest.mark.slow
+def test_an_executor_sweep_on_ray_runs_the_simulator_one_variant_per_worker(cluster):
+    pytest.importorskip("mani_skill")
+    from tracking_zoo.eval.sweep import run_sweep
+    from tracking_zoo.paths import project_root
+
+    _, root, _ = cluster
+    (root / "exec_tiny.yaml").write_text(EXECUTOR.format(base=project_root() / "configs/experiment/executor.yaml"))
+    on_ray = run_sweep(root / "exec_tiny.yaml", ["sweep.backend=ray", "sweep.num_cpus=1"])
+    local = run_sweep(root / "exec_tiny.yaml", [])
+    for variant in ("nearest", "pose6d"):
+        (ray_row,) = list(csv.DictReader(open(on_ray / variant / "episodes.csv")))
+        (local_row,) = list(csv.DictReader(open(local / variant / "episodes.csv")))
+        assert ray_row["scene"] == "single/box_00" and int(ray_row["ticks"]) > 0, ray_row
+        # A fixed tick repeats episode for episode, so a Ray worker's episode is the local one.
+        assert {k: v for k, v in ray_row.items() if k not in CLOCKED} == \
+            {k: v for k, v in local_row.items() if k not in CLOCKED}
+    events = (on_ray / "events.log").read_text().splitlines()
+    pids = {line.split()[-1] for line in events}
+    assert len(pids) == 2 and f"pid={os.getpid()}" not in pids, events
+    first_done = next(i for i, line in enumerate(events) if " done " in line)
+    assert sum(" start " in line for line in events[:first_done]) == 2, events  # side by side, one per CPU
+    rows = list(csv.DictReader(open(on_ray / "table.csv")))
+    assert [r["variant"] for r in rows] == ["nearest", "pose6d"] and all(r["episodes"] == "1" for r in rows)
