@@ -35,6 +35,18 @@ def dotted(block: dict, prefix: str = "") -> dict:
     return out
 
 
+def synth_frames(count: int, m: int) -> tuple[list, list]:
+    """(``count`` Frames, their Detections of ``m`` grasps each) of one window of the gnn plugin's
+    scene generator (tz_gnn.synth), seeded by ``m`` so that every script sees the same frames."""
+    from tracking_zoo import Detections, Frame, GraspGroup
+    from tz_gnn.synth import FOCAL, IMAGE_H, IMAGE_W, WindowGenerator
+
+    K = np.array([[FOCAL, 0, IMAGE_W / 2], [0, FOCAL, IMAGE_H / 2], [0, 0, 1.0]])
+    win = WindowGenerator(count, m).window(np.random.default_rng(m))
+    frames = [Frame(f.points, f.colors, float(i), K, f.camera_pose, (IMAGE_W, IMAGE_H), i) for i, f in enumerate(win)]
+    return frames, [Detections(GraspGroup.from_parts(f.grasp_R, f.grasp_t)) for f in win]
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--threads", type=int, default=1)
@@ -59,9 +71,7 @@ def main() -> None:
 
     import torch
 
-    from tracking_zoo import Detections, Frame, GraspGroup
     from tz_gnn import GnnTracker, ModelConfig, TrackerConfig
-    from tz_gnn.synth import FOCAL, IMAGE_H, IMAGE_W, WindowGenerator
 
     torch.set_num_threads(args.threads)
     model = ModelConfig(**block.pop("model", {}))
@@ -70,7 +80,6 @@ def main() -> None:
         model = ModelConfig(part_dim=256, model_dim=256, rounds=4, crop_samples=256, temporal_dim=512,
                             temporal_layers=12, temporal_heads=8, window=5)
         ckpt = ""
-    Kmat = np.array([[FOCAL, 0, IMAGE_W / 2], [0, FOCAL, IMAGE_H / 2], [0, 0, 1.0]])
     if args.no_refine:
         block["refine"] = False
     block.update(num_threads=args.threads)
@@ -81,14 +90,10 @@ def main() -> None:
     base = None if args.baseline == "none" else OmegaConf.create({"name": args.baseline})
     results = {}
     for M in args.ms:
-        gen = WindowGenerator(args.frames + 1, M)
-        win = gen.window(np.random.default_rng(M))
-        frames = [Frame(f.points, f.colors, float(i), Kmat, f.camera_pose, (IMAGE_W, IMAGE_H), i) for i, f in enumerate(win)]
+        frames, dets = synth_frames(args.frames + 1, M)
         if args.detector:
             det = build("detector", OmegaConf.create({"name": args.detector, "num_grasps": M}))
             dets = [det.detect(f) for f in frames]
-        else:
-            dets = [Detections(GraspGroup.from_parts(f.grasp_R, f.grasp_t)) for f in win]
         trk = GnnTracker(TrackerConfig(checkpoint=ckpt, model=model).with_options(block))
         other = None if base is None else build("tracker", base)
         targets = dets[0].grasps[np.arange(args.targets)].with_columns(track_ids=np.arange(args.targets))

@@ -63,16 +63,12 @@ def main() -> None:
     import torch
     from omegaconf import OmegaConf
 
-    from tracking_zoo import Detections, Frame, GraspGroup
+    from bench_gnn import synth_frames
     from tracking_zoo.config import build
     from tz_gnn import GnnTracker, TrackerConfig
-    from tz_gnn.synth import FOCAL, IMAGE_H, IMAGE_W, WindowGenerator
 
     torch.set_num_threads(1)
-    K = np.array([[FOCAL, 0, IMAGE_W / 2], [0, FOCAL, IMAGE_H / 2], [0, 0, 1.0]])
-    win = WindowGenerator(3, args.ms).window(np.random.default_rng(args.ms))
-    frames = [Frame(f.points, f.colors, float(i), K, f.camera_pose, (IMAGE_W, IMAGE_H), i) for i, f in enumerate(win)]
-    dets = [Detections(GraspGroup.from_parts(f.grasp_R, f.grasp_t)) for f in win]
+    frames, dets = synth_frames(3, args.ms)
     targets = dets[0].grasps[np.arange(args.targets)].with_columns(track_ids=np.arange(args.targets))
     macs: dict[str, float] = {}
     if not args.no_gnn:
