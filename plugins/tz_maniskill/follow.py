@@ -91,7 +91,7 @@ class Follow:
         """One perception tick: observe, command ``goal``, perceive, let the simulated time run on
         by the tick or (measured mode) the perception's latency; False when a fault ended the episode."""
         p, st = self.p, self.p.stats
-        ob = p.eyes.observe(self.ready_cam)
+        ob = p.eyes.observe(self.ready_cam, self.around(now))
         p.eyes.log_tick(now, ob, drawn, p.arm.tcp(), errors, "align" if self.tracked is not None else "lost")
         st.ticks += 1
         # The command from the last perception acts until the next one is done: one tick, or
@@ -108,6 +108,13 @@ class Follow:
         st.latency_ms.append(1e3 * self.interval)
         p.arm.advance(self.interval)
         return self.update(new, ob, now, rejected)
+
+    def around(self, now: float) -> np.ndarray:
+        """(3,) world: where the target should be now, the last tracked grasp carried along the
+        estimated velocity since it was seen (the centre of the cloud's crop, ``crop_m``)."""
+        centre = (self.ready_cam @ self.last_grasp.poses[0])[:3, 3].copy()
+        centre[:2] += self.vel[:2] * (now - self.last_seen)
+        return centre
 
     def command(self, goal: np.ndarray, now: float) -> bool:
         """Command ``goal`` within the speed caps; False once the IK has failed for ``fault_timeout_s``."""

@@ -1,10 +1,11 @@
 """The closed loop of the paper's protocol (section 5.4), one episode at a time.
 
-1. Ready pose; first frame: detect, take the best reachable grasp as the target, reset the tracker.
+1. Ready pose; first frame: detect, take the best reachable grasp with object points between its
+   fingers (``target_min_points``) as the target, reset the tracker.
 2. Every perception tick (the measured detect + track latency in ``measured`` mode, or 0.1 s of
    simulated time in ``fixed`` mode):
-   observe, detect, track; keep the TCP at the pre-grasp pose, ``pregrasp_back_m`` back along the
-   tracked grasp's approach axis.
+   observe (the cloud within ``crop_m`` of where the target should be), detect, track; keep the
+   TCP at the pre-grasp pose, ``pregrasp_back_m`` back along the tracked grasp's approach axis.
 3. Execute when, together, XY < ``exec_xy_m``, 3D < ``exec_dist_m`` and rotation < ``exec_rot_deg``
    between the TCP and the pre-grasp pose: approach, close (following the estimated motion while
    the support moves on; in ``held`` mode the objects stop being driven), lift.

@@ -11,7 +11,7 @@ from typing import Any
 import numpy as np
 
 from tracking_zoo.errors import InputError
-from tracking_zoo.gripper import centred_on_points
+from tracking_zoo.gripper import centred_on_points, closing_region_mask
 from tracking_zoo.grasps import GraspGroup
 from tracking_zoo.interfaces import Detections
 
@@ -40,10 +40,17 @@ class Perception:
         self.ctrl_dt = 1.0 / env.control_freq
         self.k = 0
 
-    def observe(self, ready_pose: np.ndarray) -> Observation | None:
-        """This tick's observation in the ready camera frame ``ready_pose`` (4, 4); None: nothing in view."""
+    def observe(self, ready_pose: np.ndarray, around: np.ndarray | None = None) -> Observation | None:
+        """This tick's observation in the ready camera frame ``ready_pose`` (4, 4); None: nothing in view.
+        ``around`` (3,) world: only the workspace within ``crop_m`` of it in x and y (``crop_m`` 0: all of it)."""
         obs = self.env.observe()
-        return make_observation(obs, ready_pose, self.exclude, self.workspace, self.cfg.max_points, self.rng,
+        lo, hi = self.workspace
+        if around is not None and self.cfg.crop_m > 0:
+            r = float(self.cfg.crop_m)
+            lo, hi = lo.copy(), hi.copy()
+            lo[:2] = np.maximum(lo[:2], np.asarray(around[:2]) - r)
+            hi[:2] = np.minimum(hi[:2], np.asarray(around[:2]) + r)
+        return make_observation(obs, ready_pose, self.exclude, (lo, hi), self.cfg.max_points, self.rng,
                                 self.k, self.env.sim_time)
 
     def log_tick(self, now: float, ob: Observation | None, grasp: tuple[np.ndarray, float, float] | None,
@@ -119,10 +126,21 @@ class Perception:
         """Seconds since ``t0`` (wall) or ``c0`` (process CPU time), on the configured clock."""
         return time.perf_counter() - t0 if self.cfg.latency_clock == "wall" else time.process_time() - c0
 
+    def on_objects(self, grasps: GraspGroup, ob: Observation) -> np.ndarray | None:
+        """(M,) bool: which of ``grasps`` (ready camera frame) have at least ``target_min_points``
+        points of ``ob`` above the support between their fingers; None when that test is off (0)."""
+        if self.cfg.target_min_points <= 0:
+            return None
+        above = ob.world_points[:, 2] > self.reach.floor + SUPPORT_MARGIN_M
+        if not above.any():
+            return np.zeros(len(grasps), dtype=bool)
+        return closing_region_mask(ob.frame.points[above], grasps).sum(axis=1) >= self.cfg.target_min_points
+
     def retarget(self, ob: Observation, det: Detections, ready_cam: np.ndarray, near: np.ndarray) -> GraspGroup | None:
-        """The reachable detection of ``det`` nearest ``near`` (3,) world, within ``reacquire_radius_m``,
-        as the new target (track id 0; the tracker is reset on it); None when there is none."""
-        i = self.reach.choose(det.grasps, ready_cam, near=near)
+        """The reachable detection of ``det`` nearest ``near`` (3,) world, within ``reacquire_radius_m``
+        and on an object (:meth:`on_objects`), as the new target (track id 0; the tracker is reset on
+        it); None when there is none."""
+        i = self.reach.choose(det.grasps, ready_cam, near=near, allowed=self.on_objects(det.grasps, ob))
         if i < 0:
             return None
         target = det.grasps[i].with_columns(track_ids=np.array([0]))

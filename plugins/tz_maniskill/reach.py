@@ -46,10 +46,14 @@ class Reach:
             return "far"
         return ""
 
-    def choose(self, grasps: GraspGroup, ready_pose: np.ndarray, near: np.ndarray | None = None) -> int:
-        """Index of the best reachable grasp (highest score; nearest to ``near`` (3,) world if given), -1 if none."""
+    def choose(self, grasps: GraspGroup, ready_pose: np.ndarray, near: np.ndarray | None = None,
+               allowed: np.ndarray | None = None) -> int:
+        """Index of the best reachable grasp (highest score; nearest to ``near`` (3,) world if given)
+        among those ``allowed`` ((M,) bool; None: all), -1 if none."""
         best, best_key = -1, None
         for i in range(len(grasps)):
+            if allowed is not None and not allowed[i]:
+                continue
             gw, tcp = self.grasp_tcp(grasps[i], ready_pose)
             if self.reachable(gw, tcp, float(grasps.widths[i])):
                 continue

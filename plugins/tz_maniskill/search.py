@@ -48,13 +48,13 @@ def search(p: EpisodeParts, ready_cam: np.ndarray, t_start: float) -> Found | No
 
 
 def target_among(p: EpisodeParts, ob: Observation, det: Detections, ready_cam: np.ndarray) -> GraspGroup | None:
-    """The best reachable detection of ``det`` as the target (track id 0), the tracker reset on it;
-    None (counted in the stats) when there is no detection, none is reachable or the tracker's
-    output is rejected."""
+    """The best reachable detection of ``det`` on an object (:meth:`Perception.on_objects`) as the
+    target (track id 0), the tracker reset on it; None (counted in the stats) when there is no
+    detection, none is reachable or the tracker's output is rejected."""
     if len(det.grasps) == 0:
         p.stats.no_grasp_ticks += 1
         return None
-    i = p.reach.choose(det.grasps, ready_cam)
+    i = p.reach.choose(det.grasps, ready_cam, allowed=p.eyes.on_objects(det.grasps, ob))
     if i < 0:
         p.stats.out_of_reach_ticks += 1
         return None
