@@ -6,8 +6,8 @@ often lie near a line (measured on val with antipodal detections: a median sprea
 of 3 mm across it), and rotation about that line is unobservable from centres. Here
 the points of the reference frame within ``radius`` of the target's reference
 grasp (the table plane removed) are registered onto this frame's cloud by
-ICP (open3d; point-to-point, then point-to-plane), starting at the motion the
-correspondences gave and accepting only correspondences within ``dist``. The source is always the
+ICP (open3d; point-to-point, then point-to-plane, or point-to-point again without
+``point_to_plane``), starting at the motion the correspondences gave and accepting only correspondences within ``dist``. The source is always the
 reference frame, so errors do not accumulate from frame to frame. All clouds are
 in the reference camera's frame (the tracker's camera compensation).
 """
@@ -63,9 +63,10 @@ class ReferenceAligner:
     """
 
     def __init__(self, points: np.ndarray, centres: np.ndarray, radius: float, voxel: float, dist: float,
-                 plane_dist: float = 0.01, iterations: int = 30, point_to_point: bool = True) -> None:
+                 plane_dist: float = 0.01, iterations: int = 30, point_to_point: bool = True,
+                 point_to_plane: bool = True) -> None:
         self.radius, self.voxel, self.dist, self.iterations = radius, voxel, dist, iterations
-        self.point_to_point = point_to_point
+        self.point_to_point, self.point_to_plane = point_to_point, point_to_plane
         pcd = _cloud(points, voxel)
         self.plane = None
         if len(pcd.points) >= 50:
@@ -118,7 +119,10 @@ class ReferenceAligner:
                 # system ill-conditioned: measured on val, fitness 0.99 at the start, 70 cm off after);
                 # point-to-point first gets the centre, point-to-plane then the rotation
                 start = reg.registration_icp(src, tgt, self.dist, start, p2p, crit).transformation
-            res = reg.registration_icp(src, tgt, self.dist, start, est, crit)
+            # without point_to_plane the second pass is point-to-point too: on the oracle's detections the
+            # point-to-plane pass moves an alignment started at the truth out of the gate about half the
+            # time (research/studies/public-detections.md, section 9)
+            res = reg.registration_icp(src, tgt, self.dist, start, est if self.point_to_plane else p2p, crit)
             T[j], fit[j] = np.asarray(res.transformation), res.fitness
             if check_dist > 0:
                 fit[j] = reg.evaluate_registration(src, tgt, check_dist, res.transformation).fitness

@@ -109,6 +109,10 @@ class AlignConfig:
     # fitness (0 = off)
     rescue: float = 0.7
     point_to_point: bool = True  # a point-to-point pass first (point-to-plane alone diverges from starts 1-3 cm off)
+    # False: the second pass point-to-point too (research/studies/public-detections.md, section 9). On clean
+    # public detections it lifts paper_pick_placed on seen by +0.06 (the sweep's placed variants set it); the
+    # hybrid itself does not gain there (-0.01), so the default stays; not measured on the learned detectors
+    point_to_plane: bool = True
 
 
 @dataclass

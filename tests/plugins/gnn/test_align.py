@@ -1,3 +1,5 @@
+from pathlib import Path
+
 import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
@@ -66,6 +68,24 @@ def test_point_to_point_first_keeps_icp_from_diverging_off_a_start_2_cm_away():
         err[p2p] = (np.linalg.norm(a.T[0, :3, 3] - truth[:3, 3]), a.fitness[0])
     assert err[True][0] < 0.002 and err[True][1] > 0.9
     assert err[False][0] > 0.05 and err[False][1] < 0.1  # point-to-plane alone runs off (what the pass is for)
+
+
+def test_without_point_to_plane_a_partial_real_view_stays_aligned_from_its_truth():
+    """partial_view.npz: a real pair from the public-detections data (seen_0000, target 9, frame 19; the
+    reference frame's and that frame's points within 20 cm of the target, reference camera frame, float32)
+    and the object's true motion. Only 0.66 of the neighbourhood lies within 5 mm of the cloud there; the
+    point-to-plane pass slides off the truth, a second point-to-point pass does not."""
+    d = np.load(Path(__file__).with_name("partial_view.npz"))
+    G, M = d["grasp"], d["motion"]
+    err = {}
+    for plane in (True, False):
+        al = ReferenceAligner(d["reference"].astype(float), d["centre"][None], radius=0.06, voxel=0.005, dist=0.015,
+                              point_to_plane=plane)
+        assert al.check(d["frame"].astype(float), np.array([0]), M[None], 0.005)[0] < 0.7  # a partial view
+        a = al.align(d["frame"].astype(float), np.array([0]), M[None])
+        err[plane] = (np.linalg.norm((a.T[0] @ G)[:3, 3] - (M @ G)[:3, 3]), a.fitness[0])
+    assert err[False][0] < 0.01 and err[False][1] > 0.7
+    assert err[True][0] > 0.03 and err[True][1] < 0.3
 
 
 def test_nothing_to_align_keeps_the_start_with_zero_fitness():
