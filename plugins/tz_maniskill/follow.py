@@ -109,11 +109,13 @@ class Follow:
         p.arm.advance(self.interval)
         return self.update(new, ob, now, rejected)
 
-    def around(self, now: float) -> np.ndarray:
-        """(3,) world: where the target should be now, the last tracked grasp carried along the
-        estimated velocity since it was seen (the centre of the cloud's crop, ``crop_m``)."""
+    def around(self, now: float, predict: bool = True) -> np.ndarray:
+        """(3,) world: where the target should be now, the last tracked grasp carried (in x and y,
+        with ``predict``) along the estimated velocity since it was seen: the centre of the cloud's
+        crop (``crop_m``) and of the re-acquisition's search."""
         centre = (self.ready_cam @ self.last_grasp.poses[0])[:3, 3].copy()
-        centre[:2] += self.vel[:2] * (now - self.last_seen)
+        if predict:
+            centre[:2] += self.vel[:2] * (now - self.last_seen)
         return centre
 
     def command(self, goal: np.ndarray, now: float) -> bool:
@@ -149,10 +151,7 @@ class Follow:
                 st.regrasps += 1
         if new is None and self.lost_since is not None and now - self.lost_since > cfg.reacquire_after_s:
             # Carried along its estimated velocity since (it moved on while lost).
-            near = (self.ready_cam @ self.last_grasp.poses[0])[:3, 3].copy()
-            if cfg.reacquire_predict:
-                near[:2] += self.vel[:2] * (now - self.last_seen)
-            new = p.eyes.retarget(ob, det, self.ready_cam, near)
+            new = p.eyes.retarget(ob, det, self.ready_cam, self.around(now, cfg.reacquire_predict))
             if new is not None:
                 st.reacquisitions += 1
         return new, latency, False

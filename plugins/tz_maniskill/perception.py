@@ -126,12 +126,16 @@ class Perception:
         """Seconds since ``t0`` (wall) or ``c0`` (process CPU time), on the configured clock."""
         return time.perf_counter() - t0 if self.cfg.latency_clock == "wall" else time.process_time() - c0
 
+    def above_support(self, ob: Observation) -> np.ndarray:
+        """(N,) bool: the points of ``ob`` more than ``SUPPORT_MARGIN_M`` above the support's top (objects)."""
+        return ob.world_points[:, 2] > self.reach.floor + SUPPORT_MARGIN_M
+
     def on_objects(self, grasps: GraspGroup, ob: Observation) -> np.ndarray | None:
         """(M,) bool: which of ``grasps`` (ready camera frame) have at least ``target_min_points``
         points of ``ob`` above the support between their fingers; None when that test is off (0)."""
         if self.cfg.target_min_points <= 0:
             return None
-        above = ob.world_points[:, 2] > self.reach.floor + SUPPORT_MARGIN_M
+        above = self.above_support(ob)
         if not above.any():
             return np.zeros(len(grasps), dtype=bool)
         return closing_region_mask(ob.frame.points[above], grasps).sum(axis=1) >= self.cfg.target_min_points
@@ -155,7 +159,7 @@ class Perception:
         """``grasp`` (one row, ready camera frame) centred between the fingers on the points of ``ob``
         above the support (within ``centre_reach_m`` along the pads): the executor's own correction
         of a grasp that is a little off its object, from the same perception; the tracker keeps its own."""
-        above = ob.world_points[:, 2] > self.reach.floor + SUPPORT_MARGIN_M
+        above = self.above_support(ob)
         return centred_on_points(ob.frame.points[above], grasp, reach=self.cfg.centre_reach_m) if above.any() else grasp
 
     def wait_for(self, latency: float) -> float:
