@@ -1,15 +1,18 @@
-"""Markdown tables of an executor sweep: success per scene kind, failure reasons, wall time.
+"""Markdown tables of an executor sweep: success per scene kind, failure reasons, the
+multi-object failures by where the tracked grasp was when the fingers closed, wall time.
 
     python -m tz_maniskill.tables FOLDER [FOLDER ...]
 
 Reads the executor ``summary.json`` files (``by_kind``, ``reasons``, ``wall_s_per_episode``) of
-sweep folders (one per variant) and run folders (``tz run``), and prints three tables with one
-row per variant or tracker; runs of the same name (e.g. the same sweep run with other seeds) are
-pooled into one row.
+sweep folders (one per variant) and run folders (``tz run``), and the ``episodes.csv`` beside each
+(``kind``, ``success``, ``object_switches``, ``on_target_at_close``), and prints four tables with
+one row per variant or tracker; runs of the same name (e.g. the same sweep run with other seeds)
+are pooled into one row.
 """
 
 from __future__ import annotations
 
+import csv
 import json
 import sys
 from pathlib import Path
@@ -29,9 +32,32 @@ def load(folders: list[Path]) -> dict[str, dict]:
         if not found:
             raise DataError(f"{folder}: no summary.json and no <variant>/summary.json (not a run or sweep folder?)")
         for label, f in found.items():
-            s = json.loads(f.read_text())
+            s = json.loads(f.read_text()) | {"multi_failures": multi_failures(f.parent / "episodes.csv")}
             out[label] = pool(out[label], s) if label in out else s
     return dict(sorted(out.items()))
+
+
+#: The multi-object failures counted by :func:`multi_failures`, as the table's columns name them.
+MULTI_FAILURES = {"on_target": "closed with the tracked grasp on the target",
+                  "off_target": "closed with it on another object", "no_close": "never closed",
+                  "switched": "with an object switch"}
+
+
+def multi_failures(episodes_csv: Path) -> dict[str, int] | None:
+    """Counts of the failed multi-object episodes of one run's ``episodes.csv``: the fingers closed
+    with the tracked grasp on the target object, on another, or never closed, and those in which
+    the tracker's output switched objects; None where the run has no ``episodes.csv``."""
+    if not episodes_csv.is_file():
+        return None
+    counts = dict.fromkeys(MULTI_FAILURES, 0)
+    with episodes_csv.open(newline="") as f:
+        for row in csv.DictReader(f):
+            if row["kind"] != "multi" or row["success"] == "True":
+                continue
+            closed = row["on_target_at_close"]
+            counts["on_target" if closed == "True" else "off_target" if closed == "False" else "no_close"] += 1
+            counts["switched"] += float(row["object_switches"] or 0) > 0
+    return counts
 
 
 def pool(a: dict, b: dict) -> dict:
@@ -47,8 +73,10 @@ def pool(a: dict, b: dict) -> dict:
     wa, wb = a.get("wall_s_per_episode", {}), b.get("wall_s_per_episode", {})
     wall = {"mean": (wa.get("mean", 0.0) * ea + wb.get("mean", 0.0) * eb) / max(ea + eb, 1),
             "max": max(wa.get("max", 0.0), wb.get("max", 0.0))}
+    ma, mb = a.get("multi_failures"), b.get("multi_failures")
+    multi = None if ma is None or mb is None else {k: ma[k] + mb[k] for k in MULTI_FAILURES}
     return {"episodes": ea + eb, "successes": a["successes"] + b["successes"], "by_kind": by_kind,
-            "reasons": reasons, "wall_s_per_episode": wall}
+            "reasons": reasons, "wall_s_per_episode": wall, "multi_failures": multi}
 
 
 def _kind(s: dict, kind: str) -> str:
@@ -57,7 +85,7 @@ def _kind(s: dict, kind: str) -> str:
 
 
 def tables(summaries: dict[str, dict]) -> str:
-    """The three markdown tables for ``summaries`` ({label: executor summary})."""
+    """The four markdown tables for ``summaries`` ({label: executor summary, with ``multi_failures``})."""
     lines = ["| variant | single-object | multi-object | all |", "|---|---|---|---|"]
     for label, s in summaries.items():
         lines.append(f"| {label} | {_kind(s, 'single')} | {_kind(s, 'multi')} | {s['successes']}/{s['episodes']} |")
@@ -65,6 +93,13 @@ def tables(summaries: dict[str, dict]) -> str:
     lines += ["", "| variant | " + " | ".join(reasons) + " |", "|---|" + "---|" * len(reasons)]
     for label, s in summaries.items():
         lines.append(f"| {label} | " + " | ".join(str(s.get("reasons", {}).get(r, 0)) for r in reasons) + " |")
+    lines += ["", "| variant | multi-object failures | " + " | ".join(MULTI_FAILURES.values()) + " |",
+              "|---|---|" + "---|" * len(MULTI_FAILURES)]
+    for label, s in summaries.items():
+        m = s.get("multi_failures")
+        cells = [str(m[k]) for k in MULTI_FAILURES] if m else ["-"] * len(MULTI_FAILURES)
+        n = sum(m[k] for k in ("on_target", "off_target", "no_close")) if m else "-"
+        lines.append(f"| {label} | {n} | " + " | ".join(cells) + " |")
     lines += ["", "| variant | wall s / episode, mean | max |", "|---|---|---|"]
     for label, s in summaries.items():
         w = s.get("wall_s_per_episode", {})

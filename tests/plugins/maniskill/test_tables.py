@@ -43,3 +43,29 @@ def test_a_run_without_failures_gets_a_failure_column_of_zeros(tmp_path):
 def test_a_folder_without_summaries_is_a_data_error(tmp_path):
     with pytest.raises(DataError, match="not a run or sweep folder"):
         load([tmp_path])
+
+
+def _episodes(folder, rows):
+    """An episodes.csv with the columns the multi-object failure table reads (and one it does not)."""
+    lines = ["episode,kind,success,reason,object_switches,on_target_at_close"]
+    lines += [",".join(str(x) for x in (i, *row)) for i, row in enumerate(rows)]
+    (folder / "episodes.csv").write_text("\n".join(lines) + "\n")
+
+
+def test_multi_object_failures_are_split_by_where_the_tracked_grasp_was_at_the_close(tmp_path):
+    for name, rows in {"a": [("multi", True, "success", 1, True), ("multi", False, "wrong_object", 1, False),
+                             ("multi", False, "grasp_failed", 0, True), ("single", False, "grasp_failed", 0, True)],
+                       "b": [("multi", False, "timeout", 2, ""), ("multi", False, "target_lost", 0, "")]}.items():
+        (tmp_path / name).mkdir()
+        (tmp_path / name / "summary.json").write_text(json.dumps(
+            _summary("gnn", (0, 1), (1, 3), {"success": 1}, {"mean": 1.0, "max": 1.0})))
+        _episodes(tmp_path / name, rows)
+    pooled = load([tmp_path / "a", tmp_path / "b"])["gnn"]
+    # a: one failure on the target, one on another object (a switch); b: two that never closed, one switched
+    assert pooled["multi_failures"] == {"on_target": 1, "off_target": 1, "no_close": 2, "switched": 2}
+    assert "| gnn | 4 | 1 | 1 | 2 | 2 |" in tables({"gnn": pooled})
+
+
+def test_a_run_without_episodes_csv_shows_no_multi_object_split(tmp_path):
+    (tmp_path / "summary.json").write_text(json.dumps(_summary("nearest", (1, 1), (0, 1), {"success": 1}, {"mean": 1.0, "max": 1.0})))
+    assert "| nearest | - | - | - | - | - |" in tables(load([tmp_path]))
