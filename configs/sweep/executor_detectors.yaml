@@ -1,0 +1,15 @@
+# The closed loop with the two detectors the executor is measured on: every tracker with
+# contact_graspnet (512 samples and grasps: about 0.2 s of CPU a perception, against 1.3 s at its
+# 2048) and with antipodal, on the scenes and motions of executor.yaml (each episode's motion comes
+# from (seed, scene, episode), so all six variants see the same ones). The contact_graspnet
+# variants come first so that, on the Ray backend (one variant per core), the longest start first.
+#   tz sweep configs/sweep/executor_detectors.yaml executor.episodes=5 executor.latency_clock=cpu sweep.backend=ray
+sweep: executor_detectors
+base: ../experiment/executor.yaml
+variants:
+  cgn_nearest: [detector.name=contact_graspnet, detector.num_samples=512, detector.num_grasps=512, tracker.name=nearest]
+  cgn_pose6d: [detector.name=contact_graspnet, detector.num_samples=512, detector.num_grasps=512, tracker.name=pose6d]
+  cgn_gnn: [detector.name=contact_graspnet, detector.num_samples=512, detector.num_grasps=512]
+  antipodal_nearest: [tracker.name=nearest]
+  antipodal_pose6d: [tracker.name=pose6d]
+  antipodal_gnn: []
