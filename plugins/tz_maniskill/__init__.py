@@ -58,7 +58,7 @@ class ManiSkillExecutor(tz.Executor):
         max_object_speed_est_mps: float = 0.3
         arm_lag_s: float = 0.1  # lag of the arm's position loop behind a moving goal (commands lead by it)
         target_min_points: int = 10  # a target (first or re-acquired) has at least this many cloud points above the support between its fingers (0: any grasp)
-        crop_m: float = 0.12  # follow: the cloud within this (x and y) of where the target should be, the rest of the workspace dropped (0: all of it)
+        crop_m: float = 0.18  # follow: the cloud within this (x and y) of where the target should be, the rest of the workspace dropped (0: all of it)
         centre_reach_m: float = 0.03  # centre each tracked grasp on the points its fingers would close on, within this along the pads (0: off)
         approach_s: float = 0.3
         settle_s: float = 0.5  # after the approach, follow at most this long for the TCP to arrive

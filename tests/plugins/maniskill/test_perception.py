@@ -12,7 +12,8 @@ pytest.importorskip("mani_skill")
 @contextmanager
 def ready_view():
     """Two 5 cm cubes 25 cm apart on the still tray, the arm at its ready pose: (the unwrapped env,
-    the executor's Config, its Perception, the ready camera pose (4, 4), the cubes' positions (2, 3))."""
+    the executor's Config (the crop at 12 cm), its Perception, the ready camera pose (4, 4), the
+    cubes' positions (2, 3))."""
     from tz_maniskill import ManiSkillExecutor, assets
     from tz_maniskill.arm import Arm
     from tz_maniskill.motion import sample_motion
@@ -23,7 +24,8 @@ def ready_view():
     from tz_maniskill.runner import make_env
     from tz_maniskill.stats import EpisodeStats
 
-    cfg = ManiSkillExecutor.Config(motion="physics")
+    # a crop narrower than the cubes' spacing (they lie 16 cm apart in x and 19 cm in y)
+    cfg = ManiSkillExecutor.Config(motion="physics", crop_m=0.12)
     spec = dict(assets.prepare(assets.primitive_models()[2]).__dict__)
     env = make_env(cfg, [dict(spec, name="cube#0"), dict(spec, name="cube#1")])
     try:
