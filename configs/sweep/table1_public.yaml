@@ -11,7 +11,9 @@
 # with each target placed at the hybrid's estimate (votes, then ICP of its reference neighbourhood), the
 # pick kept near it (matching cost 1), and no output where the aligned neighbourhood fits the cloud poorly
 # (tracker.pick.place=hybrid, place_min_fit=0.7; not in the paper; research/studies/public-detections.md, section 7),
-# the estimate's ICP point-to-point in both passes (hybrid.align.point_to_plane=false: +0.06 on seen, section 9).
+# the estimate's ICP point-to-point in both passes (hybrid.align.point_to_plane=false: +0.06 on seen, section 9),
+# and a target whose estimate's colour fit is low re-aligned from its 8 best-scoring detections, kept at the best
+# colour fit (tracker.pick.place_reacquire=8, section 11).
 #   tz sweep configs/sweep/table1_public.yaml [detector.preset=realistic] [eval.record=false]
 sweep: table1_public
 base: ../experiment/table1_public.yaml
@@ -34,8 +36,8 @@ variants:
   paper_pick_placed: [tracker.pipeline=pick, tracker.pick.match_to=follow, tracker.pick.lost_threshold=-1.0e9,
                       tracker.refiner.kind=geometry, tracker.checkpoint=checkpoints/gnn_oracle/gnn.pt,
                       tracker.pick.place=hybrid, tracker.pick.place_min_fit=0.7,
-                      tracker.hybrid.align.point_to_plane=false]
+                      tracker.hybrid.align.point_to_plane=false, tracker.pick.place_reacquire=8]
   paper_pick_placed_no_refine: [tracker.pipeline=pick, tracker.pick.match_to=follow, tracker.pick.lost_threshold=-1.0e9,
                                 tracker.refine=false, tracker.checkpoint=checkpoints/gnn_oracle/gnn.pt,
                                 tracker.pick.place=hybrid, tracker.pick.place_min_fit=0.7,
-                                tracker.hybrid.align.point_to_plane=false]
+                                tracker.hybrid.align.point_to_plane=false, tracker.pick.place_reacquire=8]

@@ -32,8 +32,10 @@ class Alignment:
     fitness: np.ndarray
 
 
-def _cloud(points: np.ndarray, voxel: float) -> o3d.geometry.PointCloud:
+def _cloud(points: np.ndarray, voxel: float, colors: np.ndarray | None = None) -> o3d.geometry.PointCloud:
     pcd = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(np.asarray(points, dtype=np.float64)))
+    if colors is not None:
+        pcd.colors = o3d.utility.Vector3dVector(np.asarray(colors, dtype=np.float64))
     return pcd.voxel_down_sample(voxel) if voxel > 0 else pcd
 
 
@@ -60,14 +62,17 @@ class ReferenceAligner:
 
     points (N, 3): the reference frame's cloud (m, reference camera frame); centres
     (K, 3): the targets' reference grasp centres; radius, voxel, dist, plane_dist in m.
+    colors (N, 3) in [0, 1]: the reference frame's colours, for ``check`` with a colour tolerance
+    (later clouds then need their colours too).
     """
 
     def __init__(self, points: np.ndarray, centres: np.ndarray, radius: float, voxel: float, dist: float,
                  plane_dist: float = 0.01, iterations: int = 30, point_to_point: bool = True,
-                 point_to_plane: bool = True) -> None:
+                 point_to_plane: bool = True, colors: np.ndarray | None = None) -> None:
         self.radius, self.voxel, self.dist, self.iterations = radius, voxel, dist, iterations
         self.point_to_point, self.point_to_plane = point_to_point, point_to_plane
-        pcd = _cloud(points, voxel)
+        self.use_colour = colors is not None
+        pcd = _cloud(points, voxel, colors)
         self.plane = None
         if len(pcd.points) >= 50:
             # the dominant plane (the table) is static and would pin the alignment in place
@@ -75,22 +80,30 @@ class ReferenceAligner:
             model, inl = pcd.segment_plane(distance_threshold=plane_dist, ransac_n=3, num_iterations=200)
             if len(inl) >= 0.2 * len(pcd.points):
                 self.plane = _refit_plane(np.asarray(pcd.points), np.asarray(model, dtype=np.float64), plane_dist)
-        pts = self._off_plane(np.asarray(pcd.points))
+        all_pts = np.asarray(pcd.points)
+        off = self._off_plane(all_pts)
+        pts, cols = all_pts[off], np.asarray(pcd.colors)[off] if self.use_colour else None
         self.sources = []
         for c in np.asarray(centres, dtype=np.float64):
-            near = pts[np.linalg.norm(pts - c, axis=1) <= radius]
-            self.sources.append(_cloud(near, 0.0))
+            near = np.linalg.norm(pts - c, axis=1) <= radius
+            self.sources.append(_cloud(pts[near], 0.0, None if cols is None else cols[near]))
 
     def _off_plane(self, pts: np.ndarray) -> np.ndarray:
-        """pts (N, 3) without those within plane_dist of the table plane (all of them when there is none)."""
+        """The mask (N,) of pts (N, 3) farther than plane_dist from the table plane (all when there is none)."""
         if self.plane is None or len(pts) == 0:
-            return pts
+            return np.ones(len(pts), bool)
         n, d, tol = self.plane
-        return pts[np.abs(pts @ n + d) > tol]
+        return np.abs(pts @ n + d) > tol
 
     def surroundings(self, points: np.ndarray) -> np.ndarray:
         """points (N, 3) as the neighbourhoods are kept: the table plane removed, voxelised: (P, 3)."""
-        return np.asarray(_cloud(self._off_plane(np.asarray(points, dtype=np.float64)), self.voxel).points)
+        pts = np.asarray(points, dtype=np.float64)
+        return np.asarray(_cloud(pts[self._off_plane(pts)], self.voxel).points)
+
+    def _surroundings_cloud(self, points: np.ndarray, colors: np.ndarray | None) -> o3d.geometry.PointCloud:
+        pts = np.asarray(points, dtype=np.float64)
+        keep = self._off_plane(pts)
+        return _cloud(pts[keep], self.voxel, None if colors is None else np.asarray(colors)[keep])
 
     def align(self, points: np.ndarray, targets: np.ndarray, init: np.ndarray, check_dist: float = 0.0) -> Alignment:
         """Register targets' neighbourhoods (indices (F,)) onto points (N, 3), starting at init (F, 4, 4).
@@ -128,27 +141,44 @@ class ReferenceAligner:
                 fit[j] = reg.evaluate_registration(src, tgt, check_dist, res.transformation).fitness
         return Alignment(T, fit)
 
-    def check(self, points: np.ndarray, targets: np.ndarray, T: np.ndarray, dist: float) -> np.ndarray:
+    def check(self, points: np.ndarray, targets: np.ndarray, T: np.ndarray, dist: float,
+              colors: np.ndarray | None = None, colour_tol: float = 0.0) -> np.ndarray:
         """The share (F,) of each target's neighbourhood (indices (F,)), placed by T (F, 4, 4), that lies
-        within dist m of points (N, 3); 0 where a neighbourhood or the cloud is too small. No ICP."""
+        within dist m of points (N, 3); with colour_tol > 0 (an aligner built with colours, colors (N, 3)
+        the cloud's), of a point whose colour lies within colour_tol too (RGB distance: the geometry
+        alone fits a pose slid along a partly seen surface as well as the truth). 0 where a
+        neighbourhood or the cloud is too small. No ICP."""
         fit = np.zeros(len(targets))
         sources = [self.sources[k] for k in targets]
-        tgt = self._target(points, sources, T) if len(targets) else None
+        if colour_tol > 0 and (not self.use_colour or colors is None):
+            raise ValueError("a colour check needs an aligner built with colours and the cloud's colours")
+        tgt = self._target(points, sources, T, colors if colour_tol > 0 else None) if len(targets) else None
         if tgt is None:
             return fit
+        tree = cKDTree(np.asarray(tgt.points)) if colour_tol > 0 else None
         for j, src in enumerate(sources):
-            if len(src.points) >= 10:
+            if len(src.points) < 10:
+                continue
+            if tree is None:
                 fit[j] = reg.evaluate_registration(src, tgt, dist, T[j]).fitness
+                continue
+            placed = np.asarray(src.points) @ T[j][:3, :3].T + T[j][:3, 3]
+            d, i = tree.query(placed, k=1, distance_upper_bound=dist)
+            ok = np.isfinite(d)
+            dc = np.linalg.norm(np.asarray(tgt.colors)[i[ok]] - np.asarray(src.colors)[ok], axis=1)
+            fit[j] = float((dc <= colour_tol).sum()) / len(placed)
         return fit
 
-    def _target(self, points: np.ndarray, sources: list, T: np.ndarray) -> o3d.geometry.PointCloud | None:
-        """points (N, 3) off the table, voxelised and cropped to near the sources placed by T (F, 4, 4)
-        (CROP_MARGIN more for what a start got wrong); None when fewer than 10 points are left."""
+    def _target(self, points: np.ndarray, sources: list, T: np.ndarray,
+                colors: np.ndarray | None = None) -> o3d.geometry.PointCloud | None:
+        """points (N, 3) (colours (N, 3)) off the table, voxelised and cropped to near the sources placed by
+        T (F, 4, 4) (CROP_MARGIN more for what a start got wrong); None when fewer than 10 points are left."""
         centres = np.stack([(T[j] @ np.append(src.get_center(), 1.0))[:3] if len(src.points) else T[j][:3, 3]
                             for j, src in enumerate(sources)])
-        pts = self.surroundings(points)
+        pcd = self._surroundings_cloud(points, colors)
+        pts = np.asarray(pcd.points)
         near, _ = cKDTree(centres).query(pts, k=1, distance_upper_bound=self.radius + 2 * self.dist + CROP_MARGIN)
-        tgt = _cloud(pts[np.isfinite(near)], 0.0)
+        tgt = pcd.select_by_index(np.nonzero(np.isfinite(near))[0].tolist())
         return tgt if len(tgt.points) >= 10 else None
 
 

@@ -175,7 +175,8 @@ class GnnCore(ABC):
             i, a = self.cfg.inputs, self.cfg.hybrid.align
             self._aligner = ReferenceAligner(frame.points, self.targets.translations, i.neighbourhood_radius,
                                              i.neighbourhood_voxel, max(a.dist, 1e-3), point_to_point=a.point_to_point,
-                                             point_to_plane=a.point_to_plane)
+                                             point_to_plane=a.point_to_plane,
+                                             colors=frame.colors)
         return self._aligner
 
     def _kept(self, frame: Frame, det: GraspGroup) -> np.ndarray:

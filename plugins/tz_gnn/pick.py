@@ -19,7 +19,9 @@ pipeline's steps put it (``hybrid.py``: the follow matches of its context vote f
 ICP of its reference neighbourhood), the pick is restricted to the detections within matching cost
 1 (dt / 3 cm + dR / 30 deg) of that estimate, and the next frame starts from the estimate instead of
 the output: the last output alone, once wrong, rarely leads back (research/studies/public-detections.md,
-section 7).
+section 7). With ``place_reacquire`` a target whose estimate's colour fit is low is re-aligned from its
+best-scoring detections and placed at the best colour fit: unlike the shape's fit, the colour fit is lower for a
+lost estimate than for the truth pose in most frames (section 11).
 """
 
 from __future__ import annotations
@@ -28,7 +30,7 @@ import numpy as np
 
 from tracking_zoo.errors import ConfigError
 from tracking_zoo.frames import Frame
-from tracking_zoo.geometry import pairwise_grasp_cost
+from tracking_zoo.geometry import flip_grasp_rotation, make_pose, pairwise_grasp_cost
 from tracking_zoo.grasps import GraspGroup
 
 from .core import FrameView, GnnCore
@@ -132,6 +134,44 @@ class PickRuntime(GnnCore):
             fit = aligner.check(view.points, ks, a.T, FIT_CHECK)
             for k, j in taken.items():
                 out[k] = (a.T[j] @ self.ref_poses[k], float(fit[j]))
+        if self.opt.place_reacquire > 0:
+            out = self._reacquire_placed(view, det, aligner, out)
+        return out
+
+    def _reacquire_placed(self, view: FrameView, det: GraspGroup, aligner, out: dict) -> dict:
+        """place_reacquire: ``out`` ({target: (estimate (4, 4), fit)}) with each target whose estimate's colour
+        fit is below place_reacquire_fit (or that has none) moved to the best colour fit of ICP from its
+        ``place_reacquire`` best-scoring follow detections (both gripper flips), where that reaches
+        place_reacquire_fit and beats the estimate's. The colour fit, unlike the shape's, is lower for a lost
+        estimate than for the truth pose in most frames (research/studies/public-detections.md, section 11)."""
+        o, pts, colors = self.opt, view.points, view.frame.colors
+
+        def colour_fit(ks: np.ndarray, T: np.ndarray) -> np.ndarray:
+            return aligner.check(pts, ks, T, FIT_CHECK, colors=colors, colour_tol=o.place_colour_tol)
+
+        have = np.array([k for k in out if out[k][1] is not None], dtype=int)
+        own = dict(zip(have.tolist(), colour_fit(have, np.stack([out[k][0] for k in have]) @ np.linalg.inv(
+            self.ref_poses[have])))) if len(have) else {}
+        ks, inits = [], []
+        for k, entry in enumerate(self.local):
+            if entry is None or own.get(k, -1.0) >= o.place_reacquire_fit:
+                continue
+            _, cols, _, s = entry
+            G = det[cols[np.argsort(-s, kind="stable")[: o.place_reacquire]]].poses
+            starts = np.concatenate([G, make_pose(flip_grasp_rotation(G[:, :3, :3]), G[:, :3, 3])])
+            ks.extend([k] * len(starts))
+            inits.append(starts @ np.linalg.inv(self.ref_poses[k]))
+        if not ks:
+            return out
+        ks_a = np.asarray(ks, dtype=int)
+        a = aligner.align(pts, ks_a, np.concatenate(inits))
+        fit = colour_fit(ks_a, a.T)
+        for k in np.unique(ks_a):
+            j = np.nonzero(ks_a == k)[0]
+            b = j[int(np.argmax(fit[j]))]
+            if fit[b] >= o.place_reacquire_fit and fit[b] > own.get(int(k), -1.0):
+                shape = float(aligner.check(pts, ks_a[b:b + 1], a.T[b:b + 1], FIT_CHECK)[0])
+                out[int(k)] = (a.T[b] @ self.ref_poses[k], shape)
         return out
 
     def _follow(self, view: FrameView, det: GraspGroup) -> np.ndarray:

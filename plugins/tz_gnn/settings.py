@@ -165,6 +165,13 @@ class PickConfig:
     # place=hybrid: a target whose aligned neighbourhood has less than this share of its points within
     # 5 mm of the cloud outputs nothing in that frame (it is still placed at the estimate; 0 = off)
     place_min_fit: float = 0.0
+    # place=hybrid: a target whose estimate's colour fit (the share of its aligned neighbourhood within 5 mm of
+    # the cloud at a point within place_colour_tol in RGB) is below place_reacquire_fit, or that has no estimate,
+    # is aligned from each of its this many best-scoring follow detections (both gripper flips) and moved to
+    # the best colour fit where that reaches place_reacquire_fit and beats the estimate's (0 = off)
+    place_reacquire: int = 0
+    place_reacquire_fit: float = 0.5
+    place_colour_tol: float = 0.3
 
 
 @dataclass

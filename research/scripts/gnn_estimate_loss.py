@@ -9,7 +9,8 @@ present target-frame, what each stage of the estimate did against the truth (the
 of an equivalent truth pose), plus probes that do not feed back into the run: ICP of the same
 neighbourhood started at the truth, at the last estimate, at the last estimate carried on by the
 last motion (constant velocity) and at each of the 8 best-scoring follow detections (both gripper
-flips), each with its fit (share of its points within 5 mm of the cloud).
+flips), each with its fit (share of its points within 5 mm of the cloud), and the estimate's and the truth
+pose's colour fit (of those points, the share whose nearest cloud point lies within COLOUR_TOL in RGB).
 It prints the shares and, for each target's first loss of the gate, the stage that lost it.
 
 Ground truth is read here, by the analysis only: the runtime's own state is never set from it.
@@ -29,8 +30,9 @@ from tracking_zoo.geometry import grasp_rotation_distance
 FIELDS = ("seq", "frame", "target", "prev_in", "votes", "voted_in", "start_in", "icp_in", "taken", "est_in", "fit",
           "out_in", "truth_icp_in", "truth_fit", "truth_icp_fit", "prev_icp_in", "prev_icp_fit", "cv_in", "cv_fit",
           "cv_start_in", "re_fit", "re_in", "re_any_in", "truth0_in", "truth_icp_cm", "truth_icp_deg", "move_cm",
-          "move_deg", "est_cm", "est_deg", "visible", "own_share")
+          "move_deg", "est_cm", "est_deg", "visible", "own_share", "colour_fit", "truth_colour_fit")
 FIT_CHECK = 0.005  # m; a fit is the share of the aligned neighbourhood this near the cloud (pick.py's)
+COLOUR_TOL = 0.3  # a colour fit counts the points this near in RGB too (pick.place_colour_tol's default)
 
 
 def probe_runtime(cfg):
@@ -69,6 +71,13 @@ def probe_runtime(cfg):
                 a = al.align(pts, tk, M)
                 probes["truth"] = (dict(zip(tk, a.T @ self.ref_poses[tk])), dict(zip(tk, al.check(pts, tk, a.T, FIT_CHECK))),
                                    dict(zip(tk, al.check(pts, tk, M, FIT_CHECK))))
+            est = [k for k in ks if k in out]
+            probes["colour"] = dict(zip(est, al.check(pts, np.array(est, dtype=int), np.stack(
+                [out[k][0] for k in est]) @ inv_ref[est], FIT_CHECK, colors=view.frame.colors, colour_tol=COLOUR_TOL)
+            )) if est else {}
+            if len(tk):
+                probes["truth_colour"] = dict(zip(tk, al.check(pts, tk, M, FIT_CHECK, colors=view.frame.colors,
+                                                               colour_tol=COLOUR_TOL)))
             self.stages = {"prev": prev, "votes": {k: n for k, (T, n) in vm.items()}, "voted": voted, "out": out,
                            "probes": probes}
             self.before = prev
@@ -177,7 +186,8 @@ def probe_sequence(seq, dets: list, trk_cfg, steps: int, index: int) -> np.ndarr
                          100 * np.linalg.norm(mv[:3, 3]),
                          np.degrees(np.arccos(np.clip((np.trace(mv[:3, :3]) - 1) / 2, -1, 1))),
                          *err(ref, E),
-                         float((pid == int(objs[k])).sum()), share[k]))
+                         float((pid == int(objs[k])).sum()), share[k], pr["colour"].get(k, np.nan),
+                         pr.get("truth_colour", {}).get(k, np.nan)))
     return np.array(rows, dtype=float).reshape(-1, len(FIELDS))
 
 
@@ -243,6 +253,10 @@ def report(a: np.ndarray) -> str:
         lines.append(f"| first losses: ICP from the truth in the gate | {np.nanmean(c['truth_icp_in'][firsts] == 1):.2f} |")
         lines.append(f"| first losses: median truth fit / estimate fit | {np.nanmedian(c['truth_fit'][firsts]):.2f} / "
                      f"{np.nanmedian(c['fit'][firsts]):.2f} |")
+        lost = (c["est_in"] == 0) & np.isfinite(c["fit"]) & np.isfinite(c["truth_fit"])
+        lines.append(f"| estimate out of the gate: it fits better than the truth pose, shape / colour | "
+                     f"{np.mean(c['fit'][lost] > c['truth_fit'][lost]):.2f} / "
+                     f"{np.mean(c['colour_fit'][lost] > c['truth_colour_fit'][lost]):.2f} |")
         lines.append(f"| targets lost at least once / targets | {len(firsts)} / "
                      f"{len({(int(x), int(y)) for x, y in zip(c['seq'], c['target'])})} |")
     return "\n".join(lines)

@@ -119,3 +119,36 @@ def test_check_scores_a_placement_without_moving_it():
     share = al.check(_scene(move), np.array([0, 0]), np.stack([truth, off]), 0.005)
     assert share[0] > 0.95 and share[1] < 0.8
     assert al.check(np.zeros((0, 3)), np.array([0]), truth[None], 0.005).tolist() == [0.0]
+
+
+def _slab(shift_x: float = 0.0):
+    """A table (z = 0.5 m, 40 cm square, grey) and a flat slab top (z = 0.47 m, 24 cm square, 2 mm spacing)
+    whose colour varies along x (period 4 cm), the slab moved by shift_x along x: points (N, 3), colours (N, 3).
+    Within 6 cm of its centre the slab's geometry is the same under any slide along it; only colour tells."""
+    g = np.arange(-0.2, 0.2, 0.002)
+    x, y = np.meshgrid(g, g)
+    table = np.stack([x.ravel(), y.ravel(), np.full(x.size, 0.5)], 1)
+    s = np.arange(-0.12, 0.12, 0.002)
+    u, v = np.meshgrid(s, s)
+    top = np.stack([u.ravel() + shift_x, v.ravel(), np.full(u.size, 0.47)], 1)
+    wave = 0.5 + 0.4 * np.sin(2 * np.pi * u.ravel() / 0.04)
+    cols = np.concatenate([np.full((len(table), 3), 0.5), np.stack([wave, wave, np.full(u.size, 0.3)], 1)])
+    return np.concatenate([table, top]), cols
+
+
+def test_colour_check_tells_a_slid_placement_that_fits_the_shape_as_well():
+    c = np.array([[0.0, 0.0, 0.47]])
+    ref, ref_cols = _slab()
+    now, now_cols = _slab(0.008)
+    truth, slid = np.eye(4), np.eye(4)
+    truth[0, 3] = 0.008
+    al = ReferenceAligner(ref, c, radius=0.06, voxel=0.003, dist=0.015, colors=ref_cols)
+    shape = al.check(now, np.array([0, 0]), np.stack([truth, slid]), 0.005)
+    assert shape.min() > 0.95  # the shape alone fits both
+    coloured = al.check(now, np.array([0, 0]), np.stack([truth, slid]), 0.005, colors=now_cols, colour_tol=0.15)
+    assert coloured[0] > 0.95 and coloured[1] < 0.6
+    with pytest.raises(ValueError):
+        al.check(now, np.array([0]), truth[None], 0.005, colour_tol=0.15)  # the cloud's colours are needed
+    with pytest.raises(ValueError):
+        ReferenceAligner(ref, c, radius=0.06, voxel=0.003, dist=0.015).check(
+            now, np.array([0]), truth[None], 0.005, colors=now_cols, colour_tol=0.15)  # and the reference's

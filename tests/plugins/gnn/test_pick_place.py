@@ -65,3 +65,14 @@ def test_below_the_fit_nothing_is_output(tmp_path, tiny, box):
 def test_place_hybrid_needs_the_follow_step(tmp_path, tiny):
     with pytest.raises(ConfigError, match="match_to=follow"):
         GnnTracker(_config(_weights(tmp_path, tiny), tiny, {"pipeline": "pick", "pick.place": "hybrid"}))
+
+
+def test_reacquisition_by_colour_fit_brings_targets_without_an_estimate_back_to_the_box(tmp_path, tiny, box):
+    """No votes and no rescue: no target gets an estimate, and the pick drifts onto the decoys from its last
+    output. Re-aligned from its follow detections (the box's and the decoys', both flips) and kept at the best
+    colour fit, each target is placed on the box again, and its pick stays on the box's own grasps."""
+    lost = {"pick.place": "hybrid", "hybrid.votes.min_inliers": 1000, "hybrid.align.rescue": 0.0}
+    assert _on_decoys(_outputs(tmp_path, tiny, box, lost)) > 0
+    back = _outputs(tmp_path, tiny, box, {**lost, "pick.place_reacquire": 10, "pick.place_reacquire_fit": 0.5})
+    assert all(sorted(out.track_ids.tolist()) == [0, 1, 2] for out, _ in back)
+    assert _on_decoys(back) == 0
