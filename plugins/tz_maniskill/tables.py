@@ -113,7 +113,11 @@ def main(argv: list[str] | None = None) -> int:
     if not args:
         print(__doc__)
         return 2
-    print(tables(load([Path(a) for a in args])))
+    try:
+        print(tables(load([Path(a) for a in args])))
+    except DataError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
     return 0
 
 

@@ -5,7 +5,7 @@ import json
 import pytest
 
 from tracking_zoo.errors import DataError
-from tz_maniskill.tables import load, tables
+from tz_maniskill.tables import load, main, tables
 
 
 def _summary(tracker, single, multi, reasons, wall):
@@ -69,3 +69,9 @@ def test_multi_object_failures_are_split_by_where_the_tracked_grasp_was_at_the_c
 def test_a_run_without_episodes_csv_shows_no_multi_object_split(tmp_path):
     (tmp_path / "summary.json").write_text(json.dumps(_summary("nearest", (1, 1), (0, 1), {"success": 1}, {"mean": 1.0, "max": 1.0})))
     assert "| nearest | - | - | - | - | - |" in tables(load([tmp_path]))
+
+
+def test_the_command_names_a_folder_without_summaries_in_one_line(tmp_path, capsys):
+    assert main([str(tmp_path)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.startswith("error: ") and str(tmp_path) in err and "\n" not in err
