@@ -97,8 +97,7 @@ class ReferenceAligner:
 
     def surroundings(self, points: np.ndarray) -> np.ndarray:
         """points (N, 3) as the neighbourhoods are kept: the table plane removed, voxelised: (P, 3)."""
-        pts = np.asarray(points, dtype=np.float64)
-        return np.asarray(_cloud(pts[self._off_plane(pts)], self.voxel).points)
+        return np.asarray(self._surroundings_cloud(points, None).points)
 
     def _surroundings_cloud(self, points: np.ndarray, colors: np.ndarray | None) -> o3d.geometry.PointCloud:
         pts = np.asarray(points, dtype=np.float64)

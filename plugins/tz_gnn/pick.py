@@ -166,12 +166,16 @@ class PickRuntime(GnnCore):
         ks_a = np.asarray(ks, dtype=int)
         a = aligner.align(pts, ks_a, np.concatenate(inits))
         fit = colour_fit(ks_a, a.T)
+        best = []
         for k in np.unique(ks_a):
             j = np.nonzero(ks_a == k)[0]
             b = j[int(np.argmax(fit[j]))]
             if fit[b] >= o.place_reacquire_fit and fit[b] > own.get(int(k), -1.0):
-                shape = float(aligner.check(pts, ks_a[b:b + 1], a.T[b:b + 1], FIT_CHECK)[0])
-                out[int(k)] = (a.T[b] @ self.ref_poses[k], shape)
+                best.append(b)
+        if best:  # the moved targets' shape fits, in one check
+            b = np.asarray(best)
+            for k, T, shape in zip(ks_a[b], a.T[b], aligner.check(pts, ks_a[b], a.T[b], FIT_CHECK)):
+                out[int(k)] = (T @ self.ref_poses[k], float(shape))
         return out
 
     def _follow(self, view: FrameView, det: GraspGroup) -> np.ndarray:
