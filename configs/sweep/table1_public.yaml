@@ -13,7 +13,8 @@
 # (tracker.pick.place=hybrid, place_min_fit=0.7; not in the paper; research/studies/public-detections.md, section 7),
 # the estimate's ICP point-to-point in both passes (hybrid.align.point_to_plane=false: +0.06 on seen, section 9),
 # and a target whose estimate's colour fit is low re-aligned from its 8 best-scoring detections, kept at the best
-# colour fit (tracker.pick.place_reacquire=8, section 11).
+# colour fit (tracker.pick.place_reacquire=8, section 11); in paper_pick_placed a refined output whose placed
+# neighbourhood fits the colours worse than its pick's is put back to the pick (tracker.pick.refine_guard, section 12).
 #   tz sweep configs/sweep/table1_public.yaml [detector.preset=realistic] [eval.record=false]
 sweep: table1_public
 base: ../experiment/table1_public.yaml
@@ -36,7 +37,8 @@ variants:
   paper_pick_placed: [tracker.pipeline=pick, tracker.pick.match_to=follow, tracker.pick.lost_threshold=-1.0e9,
                       tracker.refiner.kind=geometry, tracker.checkpoint=checkpoints/gnn_oracle/gnn.pt,
                       tracker.pick.place=hybrid, tracker.pick.place_min_fit=0.7,
-                      tracker.hybrid.align.point_to_plane=false, tracker.pick.place_reacquire=8]
+                      tracker.hybrid.align.point_to_plane=false, tracker.pick.place_reacquire=8,
+                      tracker.pick.refine_guard=true]
   paper_pick_placed_no_refine: [tracker.pipeline=pick, tracker.pick.match_to=follow, tracker.pick.lost_threshold=-1.0e9,
                                 tracker.refine=false, tracker.checkpoint=checkpoints/gnn_oracle/gnn.pt,
                                 tracker.pick.place=hybrid, tracker.pick.place_min_fit=0.7,

@@ -21,7 +21,8 @@ ICP of its reference neighbourhood), the pick is restricted to the detections wi
 the output: the last output alone, once wrong, rarely leads back (research/studies/public-detections.md,
 section 7). With ``place_reacquire`` a target whose estimate's colour fit is low is re-aligned from its
 best-scoring detections and placed at the best colour fit: unlike the shape's fit, the colour fit is lower for a
-lost estimate than for the truth pose in most frames (section 11).
+lost estimate than for the truth pose in most frames (section 11). With ``refine_guard`` a refined output whose
+placed neighbourhood fits the cloud's colours worse than the unrefined pick's is put back to the pick.
 """
 
 from __future__ import annotations
@@ -45,6 +46,8 @@ class PickRuntime(GnnCore):
     def __init__(self, cfg: TrackerConfig) -> None:
         if cfg.pick.place == "hybrid" and cfg.pick.match_to != "follow":
             raise ConfigError("tracker.pick.place=hybrid needs tracker.pick.match_to=follow")
+        if cfg.pick.refine_guard and cfg.pick.place != "hybrid":
+            raise ConfigError("tracker.pick.refine_guard needs tracker.pick.place=hybrid")
         super().__init__(cfg, cfg.pick.follow)
         self.opt = cfg.pick
         threshold = cfg.pick.lost_threshold
@@ -100,7 +103,10 @@ class PickRuntime(GnnCore):
             seeds = self._seeds_at(view.ds, idx[found])
             return (fd[0, idx[found]] if fd is not None else self.features_of(view, picked, seeds)[0]), seeds
 
+        R0, t0 = R, t
         R, t = self.refinement.refine(self, view, found, R, t, current)
+        if self.opt.refine_guard and self.cfg.refine:
+            R, t = self._guard_refinement(view, found, R0, t0, R, t)
         self._advance(found, R, t)
         for k, (P, _) in placed.items():  # place=hybrid: the next frame starts from the estimate
             self.estimate[k], self.lost_for[k] = P, 0
@@ -115,6 +121,19 @@ class PickRuntime(GnnCore):
         """Correspondence scores (K, M) of the targets against the detections' features fd (1, M, D) of det
         (T_cam: the move of the frame into the reference camera's frame, None when it is)."""
         return self.net.match(self._query(), fd)[0, : len(self.targets)].cpu().numpy()
+
+    def _guard_refinement(self, view: FrameView, found: np.ndarray, R0: np.ndarray, t0: np.ndarray, R: np.ndarray,
+                          t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """refine_guard: the refined R (F, 3, 3), t (F, 3) of targets ``found`` (F,), each put back to the unrefined
+        R0, t0 where its reference neighbourhood placed by the refined pose has the lower colour fit."""
+        inv = np.linalg.inv(self.ref_poses[found])
+        T = np.concatenate([make_pose(R0, t0) @ inv, make_pose(R, t) @ inv])
+        fit = self.reference_aligner(view.frame).check(view.points, np.concatenate([found, found]), T, FIT_CHECK,
+                                                       colors=view.frame.colors, colour_tol=self.opt.place_colour_tol)
+        worse = fit[len(found):] < fit[: len(found)]
+        R, t = np.array(R, copy=True), np.array(t, copy=True)
+        R[worse], t[worse] = R0[worse], t0[worse]
+        return R, t
 
     def _hybrid_estimates(self, view: FrameView, det: GraspGroup) -> dict:
         """place=hybrid: {target: (its estimate (4, 4), the share of its aligned neighbourhood within FIT_CHECK

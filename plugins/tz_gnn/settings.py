@@ -172,6 +172,9 @@ class PickConfig:
     place_reacquire: int = 0
     place_reacquire_fit: float = 0.5
     place_colour_tol: float = 0.3
+    # place=hybrid with tracker.refine: a refined output is put back to the unrefined pick where the target's
+    # reference neighbourhood placed by the refined pose has the lower colour fit (what place_reacquire counts)
+    refine_guard: bool = False
 
 
 @dataclass

@@ -76,3 +76,36 @@ def test_reacquisition_by_colour_fit_brings_targets_without_an_estimate_back_to_
     back = _outputs(tmp_path, tiny, box, {**lost, "pick.place_reacquire": 10, "pick.place_reacquire_fit": 0.5})
     assert all(sorted(out.track_ids.tolist()) == [0, 1, 2] for out, _ in back)
     assert _on_decoys(back) == 0
+
+
+def test_the_refinement_guard_keeps_whichever_pose_fits_the_colours_better(tmp_path, tiny, box):
+    """The shipped geometric refiner moves the box's picks by a few mm; with ``refine_guard`` each output is the refined
+    pose or, where the target's reference neighbourhood placed by it fits the cloud's colours worse, the unrefined
+    pick: so its colour fit is the better of the two in every frame, and on this box some picks are put back."""
+    from tz_gnn.align import ReferenceAligner
+    from tz_gnn.pick import FIT_CHECK
+
+    seq, frames, _ = box
+    placed = {"pick.place": "hybrid"}
+    geo = {**placed, "refine": True, "refiner.kind": "geometry"}
+    runs = [_outputs(tmp_path, tiny, box, o) for o in (placed, geo, {**geo, "pick.refine_guard": True})]
+    aligner = ReferenceAligner(frames[0].points, seq.references.translations, 0.06, 0.005, 0.015,
+                               colors=frames[0].colors)
+    inv_ref = np.linalg.inv(seq.references.poses)
+    put_back = 0
+    for f, (raw, _), (refined, _), (guarded, _) in zip(frames[1:], *runs):
+        assert raw.track_ids.tolist() == refined.track_ids.tolist() == guarded.track_ids.tolist() == [0, 1, 2]
+        ks = np.arange(3)
+        fit = [aligner.check(f.points, ks, out.poses @ inv_ref, FIT_CHECK, colors=f.colors, colour_tol=0.3)
+               for out in (raw, refined, guarded)]
+        np.testing.assert_allclose(fit[2], np.where(fit[1] < fit[0], fit[0], fit[1]))
+        for k in ks:
+            back = fit[1][k] < fit[0][k]
+            np.testing.assert_allclose(guarded.poses[k], (raw if back else refined).poses[k], atol=1e-6)
+            put_back += int(back)
+    assert put_back > 0
+
+
+def test_the_refinement_guard_needs_the_placed_pick(tmp_path, tiny):
+    with pytest.raises(ConfigError, match="place=hybrid"):
+        GnnTracker(_config(_weights(tmp_path, tiny), tiny, {"pipeline": "pick", "pick.refine_guard": True}))
