@@ -56,6 +56,7 @@ class ManiSkillExecutor(tz.Executor):
         max_tcp_rot_speed_dps: float = 180.0
         max_wrist_turn_deg: float = 110.0  # beyond this from the ready orientation, take the grasp's flip
         max_object_speed_est_mps: float = 0.3
+        velocity_window_s: float = 0.4  # the target's velocity: slope of a least-squares line through the positions seen within this long (velocity.py)
         arm_lag_s: float = 0.1  # lag of the arm's position loop behind a moving goal (commands lead by it)
         target_min_points: int = 10  # a target (first or re-acquired) has at least this many cloud points above the support between its fingers (0: any grasp)
         crop_m: float = 0.18  # follow: the cloud within this (x and y) of where the target should be, the rest of the workspace dropped (0: all of it)
@@ -96,6 +97,8 @@ class ManiSkillExecutor(tz.Executor):
             raise ConfigError(f"executor.latency_clock must be 'wall' or 'cpu', got '{cfg.latency_clock}'")
         if cfg.scenes not in ("single", "multi", "all"):
             raise ConfigError(f"executor.scenes must be 'single', 'multi' or 'all', got '{cfg.scenes}'")
+        if cfg.velocity_window_s <= 0:
+            raise ConfigError(f"executor.velocity_window_s must be > 0, got {cfg.velocity_window_s}")
         if cfg.episodes < 1:
             raise ConfigError(f"executor.episodes must be at least 1, got {cfg.episodes}")
 

@@ -12,6 +12,7 @@ from .grasping import execute
 from .observation import Observation
 from .parts import EpisodeParts
 from .search import Found
+from .velocity import VelocityEstimate
 
 Errors = tuple[float, float, float]
 Drawn = tuple[np.ndarray, float, float]
@@ -21,7 +22,8 @@ class Follow:
     """Track and align from the search's ``found`` target (ready camera ``ready_cam`` (4, 4)).
 
     State between ticks: the tracked grasp (None while lost) seen at ``tracked_t`` and its
-    estimated velocity ``vel`` (3,) m/s, world; when it was last seen and since when it is lost;
+    estimated velocity ``vel`` (3,) m/s, world (``vel_fit``: a line through the positions it was
+    seen at); when it was last seen and since when it is lost;
     since when the IK or the reach fails; whether a perception came since a called-off approach.
     """
 
@@ -29,7 +31,8 @@ class Follow:
         self.p, self.ready_cam, self.t_start = p, ready_cam, t_start
         now = p.env.sim_time
         self.tracked: GraspGroup | None = found.target
-        self.tracked_t, self.vel = now, np.zeros(3)
+        self.vel_fit = VelocityEstimate(p.cfg.velocity_window_s, p.cfg.max_object_speed_est_mps)
+        self.tracked_t, self.vel = now, self.vel_fit.seen(now, self.position(found.target))
         self.last_grasp = found.target  # the last tracked grasp, where re-acquisition looks
         # simulated time between perceptions
         self.interval = p.cfg.tick_s if p.cfg.tick_mode == "fixed" else found.wait
@@ -118,6 +121,11 @@ class Follow:
             centre[:2] += self.vel[:2] * (now - self.last_seen)
         return centre
 
+    def position(self, grasp: GraspGroup) -> np.ndarray:
+        """(3,) the translation of ``grasp`` (one row, ready camera frame) turned into the world's axes
+        (about the ready camera's origin: the velocity needs only its differences)."""
+        return self.ready_cam[:3, :3] @ grasp.translations[0]
+
     def command(self, goal: np.ndarray, now: float) -> bool:
         """Command ``goal`` within the speed caps; False once the IK has failed for ``fault_timeout_s``."""
         p, cfg, st = self.p, self.p.cfg, self.p.stats
@@ -162,9 +170,7 @@ class Follow:
         False once the target has been lost for ``lost_timeout_s``."""
         p, cfg, st = self.p, self.p.cfg, self.p.stats
         if new is not None:
-            if self.tracked is not None and t_obs > self.tracked_t:
-                v = (self.ready_cam[:3, :3] @ (new.translations[0] - self.tracked.translations[0])) / (t_obs - self.tracked_t)
-                self.vel = 0.5 * self.vel + 0.5 * v if np.linalg.norm(v) < cfg.max_object_speed_est_mps else self.vel
+            self.vel = self.vel_fit.seen(t_obs, self.position(new))
             self.tracked, self.tracked_t, self.last_grasp = new, t_obs, new
             self.last_seen, self.lost_since, self.fresh = t_obs, None, True
             self.updates += 1

@@ -228,7 +228,8 @@ def test_a_multi_object_episode_records_which_object_the_fingers_closed_on(tmp_p
 def test_an_approach_called_off_on_the_object_is_counted_as_pressing_on_it(tmp_path, data_root, topdown_detector,
                                                                            shifted_tracker):
     # The tracked grasp 3.5 cm to the side along its closing axis: one open finger comes down on the box's top.
-    row = one_episode(tmp_path, "topdown_test", "shifted_test", max_tracking_s=4.0, centre_reach_m=0.0)
+    # The tray stands still, so that where the finger comes down does not hang on the motion estimate.
+    row = one_episode(tmp_path, "topdown_test", "shifted_test", max_tracking_s=4.0, centre_reach_m=0.0, max_speed_mps=0.0)
     assert row["reason"] != "success", row
     assert 1 <= int(row["aborts_on_object"]) <= int(row["aborts"]), row
     assert int(row["aborts_on_neighbour"]) == 0, row  # the scene's one object is the target

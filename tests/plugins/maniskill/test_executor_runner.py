@@ -81,3 +81,5 @@ def test_bad_executor_options_are_config_errors():
         ManiSkillExecutor(ManiSkillExecutor.Config(motion="floating"))
     with pytest.raises(ConfigError, match="scenes"):
         ManiSkillExecutor(ManiSkillExecutor.Config(scenes="some"))
+    with pytest.raises(ConfigError, match="velocity_window_s"):
+        ManiSkillExecutor(ManiSkillExecutor.Config(velocity_window_s=0.0))
