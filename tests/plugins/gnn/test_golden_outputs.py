@@ -17,4 +17,6 @@ def test_every_pipeline_and_refiner_gives_its_golden_outputs(tmp_path, tiny, win
         if key.endswith("/ids"):
             assert np.array_equal(value, expected), key
         else:
-            assert value.shape == expected.shape and np.allclose(value, expected, rtol=0, atol=1e-9), key
+            # float32 networks and ICP: on another CPU their last bits differ (at most 2.6e-7 on a second
+            # machine, every id the same); a change of behaviour moves outputs by far more
+            assert value.shape == expected.shape and np.allclose(value, expected, rtol=0, atol=1e-6), key
