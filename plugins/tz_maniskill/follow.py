@@ -21,9 +21,9 @@ Drawn = tuple[np.ndarray, float, float]
 class Follow:
     """Track and align from the search's ``found`` target (ready camera ``ready_cam`` (4, 4)).
 
-    State between ticks: the tracked grasp (None while lost) seen at ``tracked_t`` and its
-    estimated velocity ``vel`` (3,) m/s, world (``vel_fit``: a line through the positions it was
-    seen at); when it was last seen and since when it is lost;
+    State between ticks: the tracked grasp (None while lost) seen at ``tracked_t`` and the
+    positions it was seen at (``vel_fit``, whose line gives ``vel``); when it was last seen and
+    since when it is lost;
     since when the IK or the reach fails; whether a perception came since a called-off approach.
     """
 
@@ -32,7 +32,8 @@ class Follow:
         now = p.env.sim_time
         self.tracked: GraspGroup | None = found.target
         self.vel_fit = VelocityEstimate(p.cfg.velocity_window_s, p.cfg.max_object_speed_est_mps)
-        self.tracked_t, self.vel = now, self.vel_fit.seen(now, self.position(found.target))
+        self.vel_fit.seen(now, self.position(found.target))
+        self.tracked_t = now
         self.last_grasp = found.target  # the last tracked grasp, where re-acquisition looks
         # simulated time between perceptions
         self.interval = p.cfg.tick_s if p.cfg.tick_mode == "fixed" else found.wait
@@ -121,6 +122,11 @@ class Follow:
             centre[:2] += self.vel[:2] * (now - self.last_seen)
         return centre
 
+    @property
+    def vel(self) -> np.ndarray:
+        """The tracked target's estimated velocity (3,) m/s, world axes (``velocity.VelocityEstimate``)."""
+        return self.vel_fit.vel
+
     def position(self, grasp: GraspGroup) -> np.ndarray:
         """(3,) the translation of ``grasp`` (one row, ready camera frame) turned into the world's axes
         (about the ready camera's origin: the velocity needs only its differences)."""
@@ -170,7 +176,7 @@ class Follow:
         False once the target has been lost for ``lost_timeout_s``."""
         p, cfg, st = self.p, self.p.cfg, self.p.stats
         if new is not None:
-            self.vel = self.vel_fit.seen(t_obs, self.position(new))
+            self.vel_fit.seen(t_obs, self.position(new))
             self.tracked, self.tracked_t, self.last_grasp = new, t_obs, new
             self.last_seen, self.lost_since, self.fresh = t_obs, None, True
             self.updates += 1

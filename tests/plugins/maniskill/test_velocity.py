@@ -8,19 +8,19 @@ from tz_maniskill.motion import sample_motion
 from tz_maniskill.velocity import VelocityEstimate
 
 
-def jumpy_track(rng: np.random.Generator, n: int = 30):
+def track(rng: np.random.Generator, n: int = 30, jump: float = 0.006, noise: float = 0.002):
     """A grasp point riding a sampled tray motion, seen every 60-120 ms, its position jumping as
-    the tracked grasp moves to other spots of the object (6 mm each axis, on 3 ticks in 10) plus
-    2 mm of noise: (times (n,), positions (n, 3), the true velocity (2,) at the last time)."""
+    the tracked grasp moves to other spots of the object (``jump`` m each axis, on 3 ticks in 10)
+    plus ``noise`` m: (times (n,), positions (n, 3), the true velocity (2,) at the last time)."""
     motion = sample_motion(rng, (0.0, 0.0), 0.10, np.deg2rad(45.0), max_offset=0.08)
     offset = np.array([*rng.uniform(-0.06, 0.06, 2), 0.0])
     t = np.cumsum(rng.uniform(0.06, 0.12, n))
     p = np.zeros((n, 3))
-    spot = rng.normal(0.0, 0.006, 2)
+    spot = rng.normal(0.0, jump, 2)
     for k, tk in enumerate(t):
         if rng.random() < 0.3:
-            spot = rng.normal(0.0, 0.006, 2)
-        p[k, :2] = motion.object_pose(tk, offset)[:2] + spot + rng.normal(0.0, 0.002, 2)
+            spot = rng.normal(0.0, jump, 2)
+        p[k, :2] = motion.object_pose(tk, offset)[:2] + spot + rng.normal(0.0, noise, 2)
     return t, p, motion.object_velocity(t[-1], offset)[:2]
 
 
@@ -45,7 +45,7 @@ def final_errors(tracks, window_s: float) -> np.ndarray:
 
 def test_the_default_fit_is_closer_than_an_ema_of_differences_on_jumpy_sinusoidal_tracks():
     rng = np.random.default_rng(0)
-    tracks = [jumpy_track(rng) for _ in range(300)]
+    tracks = [track(rng) for _ in range(300)]
     fit = final_errors(tracks, ManiSkillExecutor.Config().velocity_window_s)
     ema = np.array([np.linalg.norm(ema_of_differences(t, p)[:2] - true) for t, p, true in tracks])
     assert np.median(fit) < 0.9 * np.median(ema)
@@ -56,14 +56,7 @@ def test_on_clean_tracks_a_line_lags_the_motion_by_about_half_its_window():
     """Without jumps or noise a line's slope is the velocity about half a window back: at 0.4 s the error
     is about half that at 0.8 s (why the default window is the shorter one)."""
     rng = np.random.default_rng(1)
-    clean = []
-    for _ in range(200):
-        motion = sample_motion(rng, (0.0, 0.0), 0.10, np.deg2rad(45.0), max_offset=0.08)
-        offset = np.array([*rng.uniform(-0.06, 0.06, 2), 0.0])
-        t = np.cumsum(rng.uniform(0.06, 0.12, 30))
-        p = np.zeros((30, 3))
-        p[:, :2] = [motion.object_pose(tk, offset)[:2] for tk in t]
-        clean.append((t, p, motion.object_velocity(t[-1], offset)[:2]))
+    clean = [track(rng, jump=0.0, noise=0.0) for _ in range(200)]
     short, long = final_errors(clean, 0.4), final_errors(clean, 0.8)
     assert np.median(short) < 0.6 * np.median(long)
     assert np.median(short) < 0.006  # m/s
